@@ -1,0 +1,15 @@
+# The `nuno` command. RobotClient is a library of its own: the service tests use it too.
+add_library(nuno_robot_client STATIC robot_client.cpp)
+target_include_directories(nuno_robot_client PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(nuno_robot_client PUBLIC nuno_common nuno_hal)
+
+add_executable(nuno
+  main.cpp
+  topic_command.cpp
+  topic_printers.cpp
+  raw_type.cpp
+  discovery.cpp
+  robot_command.cpp
+  demo_command.cpp)
+target_link_libraries(nuno PRIVATE nuno_robot_client nuno_common CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
+target_include_directories(nuno PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")

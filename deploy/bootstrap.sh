@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Set up nuno on a Debian 12 machine and run it:
+#   deploy/bootstrap.sh demo   install what is missing, build, run `nuno demo` on the simulation
+#   deploy/bootstrap.sh test   install what is missing, build, run every test (what CI runs)
+#   deploy/bootstrap.sh build  install what is missing and build
+# Idempotent: a second run installs nothing and rebuilds only what changed.
+set -euo pipefail
+
+cd "$(dirname "$0")/.."
+build_dir=${NUNO_BUILD_DIR:-build}
+jobs=${NUNO_JOBS:-2}
+
+# Debian 12 packages nuno builds and runs with (docs/development.md says what each is for).
+packages=(
+  build-essential cmake pkg-config git
+  libfastrtps-dev libfastcdr-dev fastddsgen
+  libeigen3-dev libopencv-dev libsimbody-dev liburdfdom-dev liburdfdom-headers-dev libtinyxml2-dev
+  libcli11-dev libspdlog-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "bootstrap: installing ${missing[*]}"
+  sudo_cmd=()
+  [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y --no-install-recommends "${missing[@]}"
+fi
+
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo > "$build_dir.configure.log" 2>&1 \
+  || { cat "$build_dir.configure.log"; exit 1; }
+echo "bootstrap: building in $build_dir with $jobs jobs (the first build takes several minutes)"
+cmake --build "$build_dir" -j"$jobs"
+
+case "${1:-build}" in
+  build) ;;
+  demo)
+    shift
+    exec "$build_dir/bin/nuno" demo "$@"
+    ;;
+  test)
+    shift
+    # A private DDS domain per run keeps tests away from any stack running on this machine.
+    export NUNO_TEST_DOMAIN_BASE=${NUNO_TEST_DOMAIN_BASE:-$((100 + RANDOM % 100))}
+    exec ctest --test-dir "$build_dir" --output-on-failure -j"$jobs" "$@"
+    ;;
+  *)
+    echo "usage: $0 demo|test|build" >&2
+    exit 2
+    ;;
+esac

@@ -1,0 +1,41 @@
+#pragma once
+// Robot time (seconds, double) to and from builtin_interfaces Time and Duration.
+
+#include <cmath>
+#include <cstdint>
+
+#include "builtin_interfaces/msg/Duration.h"
+#include "builtin_interfaces/msg/Time.h"
+
+namespace nuno::common {
+
+inline builtin_interfaces::msg::Time to_time_msg(double t_s) {
+  builtin_interfaces::msg::Time msg;
+  const double whole = std::floor(t_s);
+  auto nanosec = static_cast<std::int64_t>(std::llround((t_s - whole) * 1e9));
+  auto sec = static_cast<std::int64_t>(whole);
+  if (nanosec >= 1000000000) { nanosec -= 1000000000; ++sec; }
+  msg.sec(static_cast<std::int32_t>(sec));
+  msg.nanosec(static_cast<std::uint32_t>(nanosec));
+  return msg;
+}
+
+inline double to_seconds(const builtin_interfaces::msg::Time& msg) { return msg.sec() + msg.nanosec() * 1e-9; }
+inline double to_seconds(const builtin_interfaces::msg::Duration& msg) { return msg.sec() + msg.nanosec() * 1e-9; }
+
+inline builtin_interfaces::msg::Duration to_duration_msg(double d_s) {
+  const auto t = to_time_msg(d_s);
+  builtin_interfaces::msg::Duration msg;
+  msg.sec(t.sec());
+  msg.nanosec(t.nanosec());
+  return msg;
+}
+
+inline bool operator==(const builtin_interfaces::msg::Time& a, const builtin_interfaces::msg::Time& b) {
+  return a.sec() == b.sec() && a.nanosec() == b.nanosec();
+}
+
+/// Seconds on the wall clock (system_clock), for stamping commands a person sends.
+double wall_time_s();
+
+}  // namespace nuno::common

@@ -1,0 +1,43 @@
+#pragma once
+// The topic contract (docs/topics.md): DDS topic names under a robot namespace, and the
+// QoS profile of deploy/dds/nuno_qos.xml that each topic uses. The one place that maps
+// a topic to its QoS, so that every writer and reader of a topic agrees.
+
+#include <string>
+
+namespace nuno::common::topics {
+
+// QoS profiles (names of <data_writer>/<data_reader> profiles in nuno_qos.xml).
+inline constexpr const char* kSensorData = "sensor_data";  // best effort, keep last 5
+inline constexpr const char* kCommand = "command";         // reliable, keep last 10
+inline constexpr const char* kLatched = "latched";         // reliable, transient local, keep last 1
+inline constexpr const char* kLatest = "latest";           // reliable, keep last 1
+
+inline std::string ns(const std::string& robot) { return "rt/" + robot + "/"; }
+
+inline std::string joint_states(const std::string& robot) { return ns(robot) + "joint_states"; }
+inline std::string robot_description(const std::string& robot) { return ns(robot) + "robot_description"; }
+inline std::string joint_trajectory(const std::string& robot, const std::string& group) {
+  return ns(robot) + group + "/joint_trajectory";
+}
+inline std::string trajectory_status(const std::string& robot, const std::string& group) {
+  return ns(robot) + group + "/trajectory_status";
+}
+inline std::string gripper_command(const std::string& robot, const std::string& hand) {
+  return ns(robot) + hand + "/gripper/command";
+}
+inline std::string gripper_state(const std::string& robot, const std::string& hand) {
+  return ns(robot) + hand + "/gripper/state";
+}
+inline std::string image_raw(const std::string& robot, const std::string& camera) {
+  return ns(robot) + camera + "/image_raw";
+}
+inline std::string camera_info(const std::string& robot, const std::string& camera) {
+  return ns(robot) + camera + "/camera_info";
+}
+inline std::string hal_state(const std::string& robot) { return ns(robot) + "hal/state"; }
+inline std::string hal_command(const std::string& robot) { return ns(robot) + "hal/command"; }
+inline std::string sim_control(const std::string& robot) { return ns(robot) + "sim/control"; }
+inline std::string clock() { return "rt/clock"; }
+
+}  // namespace nuno::common::topics

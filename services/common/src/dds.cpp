@@ -1,0 +1,98 @@
+#include "nuno/common/dds.hpp"
+
+#include <chrono>
+#include <cstdlib>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+
+#include "nuno/common/logging.hpp"
+#include "nuno/common/paths.hpp"
+
+namespace nuno::common {
+
+using eprosima::fastdds::dds::DomainParticipantFactory;
+
+std::filesystem::path default_qos_profiles_path() {
+  if (const char* env = std::getenv("NUNO_DDS_PROFILES"); env && *env) return env;
+  return deploy_path("dds/nuno_qos.xml");
+}
+
+std::uint32_t effective_domain_id(std::uint32_t configured) {
+  const char* env = std::getenv("ROS_DOMAIN_ID");
+  if (!env || !*env) return configured;
+  char* end = nullptr;
+  const long id = std::strtol(env, &end, 10);
+  if (*end != '\0' || id < 0 || id > 232)
+    throw DdsError(std::string("ROS_DOMAIN_ID='") + env + "' is not a domain id (fix: 0..232, or unset it)");
+  return static_cast<std::uint32_t>(id);
+}
+
+void report_callback_error(const std::string& topic, const char* what) noexcept {
+  // Rate-limited: a flood of bad messages must not flood the log too.
+  static std::atomic<std::int64_t> last_report_s{0};
+  const auto now_s = std::chrono::duration_cast<std::chrono::seconds>(
+                         std::chrono::steady_clock::now().time_since_epoch()).count();
+  if (now_s - last_report_s.exchange(now_s) < 1) return;
+  try {
+    logger("dds")->error("callback on {} threw: {}", topic, what);
+  } catch (...) {
+  }
+}
+
+namespace {
+
+// Profiles are process-wide in Fast DDS: load each file once.
+void load_profiles_once(const std::filesystem::path& path) {
+  static std::mutex mutex;
+  static std::string loaded;
+  std::lock_guard lock(mutex);
+  if (loaded == path.string()) return;
+  if (!std::filesystem::exists(path))
+    throw DdsError(path.string() + ": QoS profile file not found (fix: set NUNO_DDS_PROFILES or reinstall deploy/dds/)");
+  if (DomainParticipantFactory::get_instance()->load_XML_profiles_file(path.string()) != ReturnCode_t::RETCODE_OK)
+    throw DdsError(path.string() + ": Fast DDS could not load these QoS profiles (fix: check the XML)");
+  loaded = path.string();
+}
+
+}  // namespace
+
+DdsNode::DdsNode(const std::string& name, std::uint32_t domain_id, const std::filesystem::path& qos_profiles,
+                 eprosima::fastdds::dds::DomainParticipantListener* listener)
+    : domain_id_(domain_id) {
+  load_profiles_once(qos_profiles);
+  auto* factory = DomainParticipantFactory::get_instance();
+  eprosima::fastdds::dds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile("nuno_participant", qos) != ReturnCode_t::RETCODE_OK)
+    throw DdsError(qos_profiles.string() + ": no participant profile 'nuno_participant'");
+  qos.name(name);
+  participant_ = listener ? factory->create_participant(domain_id, qos, listener)
+                         : factory->create_participant(domain_id, qos);
+  if (!participant_) throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain_id));
+  publisher_ = participant_->create_publisher(eprosima::fastdds::dds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(eprosima::fastdds::dds::SUBSCRIBER_QOS_DEFAULT);
+  if (!publisher_ || !subscriber_) throw DdsError("cannot create a DDS publisher/subscriber");
+}
+
+DdsNode::~DdsNode() {
+  if (!participant_) return;
+  participant_->delete_contained_entities();
+  DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+eprosima::fastdds::dds::Topic& DdsNode::topic(const std::string& name, eprosima::fastdds::dds::TypeSupport type) {
+  std::lock_guard lock(topics_mutex_);
+  if (auto it = topics_.find(name); it != topics_.end()) {
+    if (it->second->get_type_name() != type.get_type_name())
+      throw DdsError("topic " + name + " is already used with type " + it->second->get_type_name());
+    return *it->second;
+  }
+  if (participant_->find_type(type.get_type_name()).empty() &&
+      type.register_type(participant_) != ReturnCode_t::RETCODE_OK)
+    throw DdsError("cannot register type " + type.get_type_name());
+  auto* topic = participant_->create_topic(name, type.get_type_name(), eprosima::fastdds::dds::TOPIC_QOS_DEFAULT);
+  if (!topic) throw DdsError("cannot create topic " + name + " of type " + type.get_type_name());
+  topics_[name] = topic;
+  return *topic;
+}
+
+}  // namespace nuno::common

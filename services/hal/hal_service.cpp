@@ -1,0 +1,467 @@
+#include "hal_service.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "builtin_interfaces/msg/TimePubSubTypes.h"
+#include "nuno_msgs/msg/GripperCommandPubSubTypes.h"
+#include "nuno_msgs/msg/GripperStatePubSubTypes.h"
+#include "nuno_msgs/msg/HalCommandPubSubTypes.h"
+#include "nuno_msgs/msg/HalStatePubSubTypes.h"
+#include "nuno_msgs/msg/SimControlPubSubTypes.h"
+#include "nuno_msgs/msg/TrajectoryStatusPubSubTypes.h"
+#include "rosgraph_msgs/msg/ClockPubSubTypes.h"
+#include "sensor_msgs/msg/CameraInfoPubSubTypes.h"
+#include "sensor_msgs/msg/ImagePubSubTypes.h"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
+#include "std_msgs/msg/StringPubSubTypes.h"
+#include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
+
+#include "nuno/common/logging.hpp"
+#include "nuno/common/paths.hpp"
+#include "nuno/common/time.hpp"
+#include "nuno/common/topics.hpp"
+#include "nuno/hal/simulation_control.hpp"
+
+namespace nuno::services {
+
+namespace topics = common::topics;
+using common::Reader;
+using common::Writer;
+using Clock = std::chrono::steady_clock;
+namespace TS = nuno_msgs::msg::TrajectoryStatus_Constants;
+
+HalSettings parse_hal_settings(common::ConfigFile& file) {
+  auto& section = file.section("hal");
+  HalSettings s;
+  s.robot = section.take_string("robot", s.robot);
+  if (s.robot.empty() || s.robot.find_first_of("/ \t") != std::string::npos)
+    throw common::ConfigError(section.source() + ": [hal] robot = '" + s.robot +
+                              "' must be one name without '/' or spaces (fix: e.g. robot = nextage)");
+  s.driver = section.take_string("driver", s.driver);
+  s.urdf = section.take_string("urdf", "urdf/nextage.urdf");
+  if (s.urdf.is_relative()) s.urdf = common::deploy_path(s.urdf.string());
+  s.domain_id = static_cast<std::uint32_t>(section.take_int("domain_id", 0, 0, 232));
+  s.joint_states_rate_hz = section.take_double("joint_states_rate_hz", s.joint_states_rate_hz, 1, 1000);
+  s.camera_rate_hz = section.take_double("camera_rate_hz", s.camera_rate_hz, 0, 60);
+  s.gripper_state_rate_hz = section.take_double("gripper_state_rate_hz", s.gripper_state_rate_hz, 1, 100);
+  s.activate_at_start = section.take_bool("activate_at_start", s.activate_at_start);
+  section.finish();
+  file.check_sections({"hal", s.driver});
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------
+
+struct HalService::GroupChannel {
+  const hal::JointGroup* group = nullptr;
+  std::unique_ptr<Writer<nuno_msgs::msg::TrajectoryStatus, nuno_msgs::msg::TrajectoryStatusPubSubType>> status;
+  std::unique_ptr<Reader<trajectory_msgs::msg::JointTrajectory, trajectory_msgs::msg::JointTrajectoryPubSubType>>
+      trajectories;
+  std::mutex mutex;  // guards the fields below and `status`
+  std::map<std::uint64_t, builtin_interfaces::msg::Time> stamps;  // trajectory id -> its header stamp
+  std::uint64_t current_id = 0;
+  hal::TrajectoryPhase last_phase = hal::TrajectoryPhase::Idle;
+  Clock::time_point last_progress_report{};
+  nuno_msgs::msg::TrajectoryStatus msg;
+};
+
+struct HalService::HandChannel {
+  const hal::Gripper* gripper = nullptr;
+  std::unique_ptr<Writer<nuno_msgs::msg::GripperState, nuno_msgs::msg::GripperStatePubSubType>> state;
+  std::unique_ptr<Reader<nuno_msgs::msg::GripperCommand, nuno_msgs::msg::GripperCommandPubSubType>> commands;
+  std::mutex mutex;
+  nuno_msgs::msg::GripperState msg;
+  hal::GripperPhase last_phase = hal::GripperPhase::Open;
+  Clock::time_point last_report{};
+};
+
+struct HalService::CameraChannel {
+  const hal::CameraSpec* camera = nullptr;
+  std::unique_ptr<Writer<sensor_msgs::msg::Image, sensor_msgs::msg::ImagePubSubType>> image;
+  std::unique_ptr<Writer<sensor_msgs::msg::CameraInfo, sensor_msgs::msg::CameraInfoPubSubType>> info;
+  hal::CameraImage frame;
+  sensor_msgs::msg::Image msg;
+};
+
+struct HalService::Writers {
+  std::unique_ptr<Writer<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType>> joint_states;
+  std::unique_ptr<Writer<std_msgs::msg::String, std_msgs::msg::StringPubSubType>> robot_description;
+  std::unique_ptr<Writer<rosgraph_msgs::msg::Clock, rosgraph_msgs::msg::ClockPubSubType>> clock;
+  std::unique_ptr<Writer<nuno_msgs::msg::HalState, nuno_msgs::msg::HalStatePubSubType>> hal_state;
+  std::mutex hal_state_mutex;
+};
+
+struct HalService::Readers {
+  std::unique_ptr<Reader<nuno_msgs::msg::HalCommand, nuno_msgs::msg::HalCommandPubSubType>> hal_command;
+  std::unique_ptr<Reader<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType>> sim_control;
+};
+
+// ---------------------------------------------------------------------------------------
+
+HalService::HalService(const HalSettings& settings, std::unique_ptr<hal::Driver> driver)
+    : settings_(settings), driver_(std::move(driver)) {
+  auto log = common::logger("svc.hal");
+  const auto& model = driver_->model();
+  node_ = std::make_unique<common::DdsNode>("nuno-hal", common::effective_domain_id(settings_.domain_id));
+  const std::string& robot = settings_.robot;
+
+  writers_ = std::make_unique<Writers>();
+  writers_->joint_states = std::make_unique<decltype(writers_->joint_states)::element_type>(
+      *node_, topics::joint_states(robot), topics::kSensorData);
+  writers_->robot_description = std::make_unique<decltype(writers_->robot_description)::element_type>(
+      *node_, topics::robot_description(robot), topics::kLatched);
+  writers_->hal_state = std::make_unique<decltype(writers_->hal_state)::element_type>(
+      *node_, topics::hal_state(robot), topics::kLatched);
+  if (dynamic_cast<hal::SimulationControl*>(driver_.get()))
+    writers_->clock = std::make_unique<decltype(writers_->clock)::element_type>(*node_, topics::clock(),
+                                                                               topics::kSensorData);
+
+  for (const auto& group : model.groups()) {
+    auto channel = std::make_unique<GroupChannel>();
+    channel->group = &group;
+    channel->status = std::make_unique<decltype(channel->status)::element_type>(
+        *node_, topics::trajectory_status(robot, group.name), topics::kCommand);
+    channel->msg.group(group.name);
+    groups_.push_back(std::move(channel));
+  }
+  for (const auto& gripper : model.grippers()) {
+    auto channel = std::make_unique<HandChannel>();
+    channel->gripper = &gripper;
+    channel->state = std::make_unique<decltype(channel->state)::element_type>(
+        *node_, topics::gripper_state(robot, gripper.hand), topics::kCommand);
+    channel->msg.hand(gripper.hand);
+    hands_.push_back(std::move(channel));
+  }
+  if (settings_.camera_rate_hz > 0) {
+    for (const auto& camera : model.cameras()) {
+      auto channel = std::make_unique<CameraChannel>();
+      channel->camera = &camera;
+      channel->image = std::make_unique<decltype(channel->image)::element_type>(
+          *node_, topics::image_raw(robot, camera.name), topics::kSensorData);
+      channel->info = std::make_unique<decltype(channel->info)::element_type>(
+          *node_, topics::camera_info(robot, camera.name), topics::kLatched);
+      cameras_.push_back(std::move(channel));
+    }
+  }
+
+  // Bring the driver up before accepting commands, as ros2_control does at start.
+  if (auto status = driver_->configure(); !status.ok)
+    throw std::runtime_error("driver '" + driver_->name() + "' failed to configure: " + status.reason);
+  if (settings_.activate_at_start) {
+    if (auto status = driver_->activate(); !status.ok)
+      throw std::runtime_error("driver '" + driver_->name() + "' failed to activate: " + status.reason);
+  }
+
+  std_msgs::msg::String description;
+  description.data(model.urdf_xml());
+  writers_->robot_description->write(description);
+  for (auto& channel : cameras_) {
+    hal::CameraIntrinsics k;
+    driver_->camera_intrinsics(channel->camera->name, k);
+    sensor_msgs::msg::CameraInfo info;
+    info.header().stamp(common::to_time_msg(driver_->now_s()));
+    info.header().frame_id(k.optical_frame);
+    info.width(static_cast<std::uint32_t>(k.width_px));
+    info.height(static_cast<std::uint32_t>(k.height_px));
+    info.distortion_model("plumb_bob");
+    info.d({0, 0, 0, 0, 0});
+    info.k({k.fx_px, 0, k.cx_px, 0, k.fy_px, k.cy_px, 0, 0, 1});
+    info.r({1, 0, 0, 0, 1, 0, 0, 0, 1});
+    info.p({k.fx_px, 0, k.cx_px, 0, 0, k.fy_px, k.cy_px, 0, 0, 0, 1, 0});
+    channel->info->write(info);
+  }
+
+  // Readers last: their callbacks may fire at once and use everything above.
+  for (auto& channel : groups_) {
+    GroupChannel* g = channel.get();
+    g->trajectories = std::make_unique<decltype(g->trajectories)::element_type>(
+        *node_, topics::joint_trajectory(robot, g->group->name), topics::kCommand,
+        [this, g](const trajectory_msgs::msg::JointTrajectory& msg) { on_trajectory(*g, msg); });
+  }
+  for (auto& channel : hands_) {
+    HandChannel* h = channel.get();
+    h->commands = std::make_unique<decltype(h->commands)::element_type>(
+        *node_, topics::gripper_command(robot, h->gripper->hand), topics::kCommand,
+        [this, h](const nuno_msgs::msg::GripperCommand& msg) { on_gripper_command(*h, msg); });
+  }
+  readers_ = std::make_unique<Readers>();
+  readers_->hal_command = std::make_unique<decltype(readers_->hal_command)::element_type>(
+      *node_, topics::hal_command(robot), topics::kCommand,
+      [this](const nuno_msgs::msg::HalCommand& msg) { on_hal_command(msg); });
+  if (dynamic_cast<hal::SimulationControl*>(driver_.get()))
+    readers_->sim_control = std::make_unique<decltype(readers_->sim_control)::element_type>(
+        *node_, topics::sim_control(robot), topics::kCommand,
+        [this](const nuno_msgs::msg::SimControl& msg) { on_sim_control(msg); });
+
+  publish_hal_state();
+  log->info("serving driver '{}' ({}) for robot '{}' on DDS domain {}: {} joints, {} groups, {} hands, {} cameras",
+            driver_->name(), hal::to_string(driver_->state()), robot, node_->domain_id(), model.joints().size(),
+            groups_.size(), hands_.size(), cameras_.size());
+}
+
+HalService::~HalService() { stop(); }
+
+void HalService::run() {
+  if (running_.exchange(true)) return;
+  threads_.emplace_back([this] { joint_states_loop(); });
+  threads_.emplace_back([this] { status_loop(); });
+  if (!cameras_.empty()) threads_.emplace_back([this] { camera_loop(); });
+}
+
+void HalService::stop() {
+  const bool was_running = running_.exchange(false);
+  for (auto& t : threads_)
+    if (t.joinable()) t.join();
+  threads_.clear();
+  // Readers first, so that no callback runs while the rest is torn down.
+  for (auto& g : groups_) g->trajectories.reset();
+  for (auto& h : hands_) h->commands.reset();
+  readers_.reset();
+  if (driver_ && driver_->state() != hal::LifecycleState::Finalized) {
+    driver_->shutdown();
+    if (was_running) common::logger("svc.hal")->info("driver '{}' shut down", driver_->name());
+  }
+}
+
+// --- publishing loops ----------------------------------------------------------------
+
+void HalService::joint_states_loop() {
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / settings_.joint_states_rate_hz));
+  const auto& joints = driver_->model().joints();
+  sensor_msgs::msg::JointState msg;
+  for (const auto& joint : joints) msg.name().push_back(joint.name);
+  hal::JointStateSample sample;
+  rosgraph_msgs::msg::Clock clock;
+  auto next = Clock::now();
+  while (running_) {
+    next += period;
+    std::this_thread::sleep_until(next);
+    if (Clock::now() - next > 10 * period) next = Clock::now();  // fell far behind: do not burst
+    if (!driver_->read_joint_states(sample).ok) continue;
+    msg.header().stamp(common::to_time_msg(sample.stamp_s));
+    msg.position() = sample.position_rad;  // same size every cycle: no allocation after the first
+    msg.velocity() = sample.velocity_rad_s;
+    msg.effort() = sample.effort_nm;
+    writers_->joint_states->write(msg);
+    if (writers_->clock) {
+      clock.clock(msg.header().stamp());
+      writers_->clock->write(clock);
+    }
+  }
+}
+
+void HalService::camera_loop() {
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / settings_.camera_rate_hz));
+  auto next = Clock::now();
+  while (running_) {
+    next += period;
+    std::this_thread::sleep_until(next);
+    if (Clock::now() - next > 3 * period) next = Clock::now();
+    for (auto& channel : cameras_) {
+      if (!driver_->capture_image(channel->camera->name, channel->frame).ok) continue;
+      auto& msg = channel->msg;
+      msg.header().stamp(common::to_time_msg(channel->frame.stamp_s));
+      msg.header().frame_id(channel->camera->optical_frame);
+      msg.width(static_cast<std::uint32_t>(channel->frame.width_px));
+      msg.height(static_cast<std::uint32_t>(channel->frame.height_px));
+      msg.encoding("rgb8");
+      msg.is_bigendian(0);
+      msg.step(static_cast<std::uint32_t>(3 * channel->frame.width_px));
+      msg.data() = channel->frame.rgb;
+      channel->image->write(msg);
+    }
+  }
+}
+
+void HalService::status_loop() {
+  using namespace std::chrono_literals;
+  const auto gripper_period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / settings_.gripper_state_rate_hz));
+  auto last_hal_state = Clock::now();
+  while (running_) {
+    std::this_thread::sleep_for(10ms);
+    const auto now = Clock::now();
+    for (auto& channel : groups_) {
+      auto& g = *channel;
+      const auto progress = driver_->trajectory_progress(g.group->name);
+      std::lock_guard lock(g.mutex);
+      if (progress.trajectory_id == 0 || progress.trajectory_id != g.current_id) continue;
+      const auto it = g.stamps.find(progress.trajectory_id);
+      if (it == g.stamps.end()) continue;
+      const bool changed = progress.phase != g.last_phase;
+      const bool report_progress =
+          progress.phase == hal::TrajectoryPhase::Executing && now - g.last_progress_report > 100ms;
+      if (!changed && !report_progress) continue;
+      g.last_phase = progress.phase;
+      g.last_progress_report = now;
+      std::uint8_t status = TS::EXECUTING;
+      switch (progress.phase) {
+        case hal::TrajectoryPhase::Idle: continue;
+        case hal::TrajectoryPhase::Executing: status = TS::EXECUTING; break;
+        case hal::TrajectoryPhase::Succeeded: status = TS::SUCCEEDED; break;
+        case hal::TrajectoryPhase::Aborted: status = TS::ABORTED; break;
+        case hal::TrajectoryPhase::Preempted: status = TS::PREEMPTED; break;
+      }
+      g.msg.header().stamp(common::to_time_msg(driver_->now_s()));
+      g.msg.trajectory_stamp(it->second);
+      g.msg.status(status);
+      g.msg.reason(progress.reason);
+      g.msg.progress(progress.progress);
+      g.status->write(g.msg);
+      if (progress.phase != hal::TrajectoryPhase::Executing) g.stamps.erase(g.stamps.begin(), std::next(it));
+    }
+    for (auto& channel : hands_) {
+      hal::GripperStateSample sample;
+      if (!driver_->read_gripper(channel->gripper->hand, sample).ok) continue;
+      std::lock_guard lock(channel->mutex);
+      if (sample.phase != channel->last_phase || now - channel->last_report > gripper_period) {
+        channel->last_phase = sample.phase;
+        channel->last_report = now;
+        publish_gripper_state(*channel);
+      }
+    }
+    if (now - last_hal_state > 1s) {
+      last_hal_state = now;
+      publish_hal_state();
+    }
+  }
+}
+
+// --- commands ------------------------------------------------------------------------
+
+void HalService::publish_trajectory_status(GroupChannel& g, const builtin_interfaces::msg::Time& stamp,
+                                           std::uint8_t status, const std::string& reason, double progress) {
+  g.msg.header().stamp(common::to_time_msg(driver_->now_s()));
+  g.msg.trajectory_stamp(stamp);
+  g.msg.status(status);
+  g.msg.reason(reason);
+  g.msg.progress(progress);
+  g.status->write(g.msg);
+}
+
+void HalService::on_trajectory(GroupChannel& g, const trajectory_msgs::msg::JointTrajectory& msg) {
+  hal::TrajectoryRequest request;
+  request.joint_names = msg.joint_names();
+  request.points.reserve(msg.points().size());
+  for (const auto& p : msg.points()) {
+    hal::TrajectoryRequest::Point point;
+    point.positions = p.positions();
+    point.velocities = p.velocities();
+    point.accelerations = p.accelerations();
+    point.effort = p.effort();
+    point.time_from_start_s = common::to_seconds(p.time_from_start());
+    request.points.push_back(std::move(point));
+  }
+  const std::uint64_t id = next_trajectory_id_.fetch_add(1);
+  std::lock_guard lock(g.mutex);
+  const std::uint64_t previous_id = g.current_id;
+  const bool previous_running = previous_id != 0 && g.last_phase == hal::TrajectoryPhase::Executing;
+  const auto status = driver_->execute_trajectory(g.group->name, request, id);
+  if (!status.ok) {
+    publish_trajectory_status(g, msg.header().stamp(), TS::REJECTED, status.reason, 0);
+    static std::atomic<std::int64_t> last_log_s{0};
+    const auto now_s = std::chrono::duration_cast<std::chrono::seconds>(Clock::now().time_since_epoch()).count();
+    if (now_s - last_log_s.exchange(now_s) >= 1)
+      common::logger("svc.hal")->warn("rejected trajectory for {}: {}", g.group->name, status.reason);
+    return;
+  }
+  if (previous_running) {
+    if (auto it = g.stamps.find(previous_id); it != g.stamps.end())
+      publish_trajectory_status(g, it->second, TS::PREEMPTED, "replaced by a newer trajectory", 0);
+  }
+  g.stamps.clear();
+  g.stamps[id] = msg.header().stamp();
+  g.current_id = id;
+  g.last_phase = hal::TrajectoryPhase::Idle;
+  publish_trajectory_status(g, msg.header().stamp(), TS::ACCEPTED, "", 0);
+}
+
+void HalService::publish_gripper_state(HandChannel& h) {
+  hal::GripperStateSample sample;
+  if (!driver_->read_gripper(h.gripper->hand, sample).ok) return;
+  namespace GS = nuno_msgs::msg::GripperState_Constants;
+  std::uint8_t state = GS::OPEN;
+  switch (sample.phase) {
+    case hal::GripperPhase::Open: state = GS::OPEN; break;
+    case hal::GripperPhase::Closed: state = GS::CLOSED; break;
+    case hal::GripperPhase::Opening: state = GS::OPENING; break;
+    case hal::GripperPhase::Closing: state = GS::CLOSING; break;
+  }
+  h.msg.header().stamp(common::to_time_msg(sample.stamp_s));
+  h.msg.state(state);
+  h.msg.width_m(sample.width_m);
+  h.state->write(h.msg);
+}
+
+void HalService::on_gripper_command(HandChannel& h, const nuno_msgs::msg::GripperCommand& msg) {
+  namespace GC = nuno_msgs::msg::GripperCommand_Constants;
+  std::lock_guard lock(h.mutex);
+  hal::Status status;
+  if (msg.action() != GC::OPEN && msg.action() != GC::CLOSE) {
+    status = hal::Status::failure(h.gripper->hand + ": unknown gripper action " + std::to_string(msg.action()) +
+                                  " (fix: OPEN = 0 or CLOSE = 1)");
+  } else {
+    status = driver_->command_gripper(
+        h.gripper->hand, msg.action() == GC::CLOSE ? hal::GripperAction::Close : hal::GripperAction::Open);
+  }
+  if (status.ok) {
+    h.msg.command_stamp(msg.header().stamp());
+  } else {
+    h.msg.rejected_commands(h.msg.rejected_commands() + 1);
+    h.msg.last_rejection(status.reason);
+  }
+  publish_gripper_state(h);
+}
+
+void HalService::on_hal_command(const nuno_msgs::msg::HalCommand& msg) {
+  namespace HC = nuno_msgs::msg::HalCommand_Constants;
+  auto log = common::logger("svc.hal");
+  hal::Status status;
+  if (msg.command() == HC::ACTIVATE) {
+    status = driver_->activate();
+  } else if (msg.command() == HC::DEACTIVATE) {
+    status = driver_->deactivate();
+  } else {
+    status = hal::Status::failure("unknown HalCommand " + std::to_string(msg.command()));
+  }
+  if (status.ok)
+    log->info("driver '{}' is now {}", driver_->name(), hal::to_string(driver_->state()));
+  else
+    log->warn("lifecycle command refused: {}", status.reason);
+  publish_hal_state();
+}
+
+void HalService::on_sim_control(const nuno_msgs::msg::SimControl& msg) {
+  namespace SC = nuno_msgs::msg::SimControl_Constants;
+  auto* sim = dynamic_cast<hal::SimulationControl*>(driver_.get());
+  if (!sim) return;
+  if (msg.command() == SC::RESET_ROBOT) {
+    const auto status = sim->reset_robot();
+    if (!status.ok) common::logger("svc.hal")->warn("sim reset refused: {}", status.reason);
+  } else {
+    common::logger("svc.hal")->warn("unknown SimControl command {}", msg.command());
+  }
+}
+
+void HalService::publish_hal_state() {
+  namespace HS = nuno_msgs::msg::HalState_Constants;
+  std::lock_guard lock(writers_->hal_state_mutex);
+  nuno_msgs::msg::HalState msg;
+  msg.header().stamp(common::to_time_msg(driver_->now_s()));
+  msg.driver(driver_->name());
+  switch (driver_->state()) {
+    case hal::LifecycleState::Unconfigured: msg.lifecycle_state(HS::UNCONFIGURED); break;
+    case hal::LifecycleState::Inactive: msg.lifecycle_state(HS::INACTIVE); break;
+    case hal::LifecycleState::Active: msg.lifecycle_state(HS::ACTIVE); break;
+    case hal::LifecycleState::Finalized: msg.lifecycle_state(HS::FINALIZED); break;
+  }
+  msg.clock_mode(driver_->clock_mode());
+  auto* sim = dynamic_cast<hal::SimulationControl*>(driver_.get());
+  msg.real_time_factor(sim ? sim->real_time_factor() : 1.0);
+  writers_->hal_state->write(msg);
+}
+
+}  // namespace nuno::services

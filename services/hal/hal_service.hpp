@@ -1,0 +1,88 @@
+#pragma once
+// nuno-hal: serves one robot driver on DDS. The only process that owns a driver; every
+// other component sees the robot through the topics it publishes (docs/topics.md).
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "nuno_msgs/msg/GripperCommand.h"
+#include "nuno_msgs/msg/HalCommand.h"
+#include "nuno_msgs/msg/SimControl.h"
+#include "trajectory_msgs/msg/JointTrajectory.h"
+
+#include "nuno/common/config.hpp"
+#include "nuno/common/dds.hpp"
+#include "nuno/hal/driver.hpp"
+#include "nuno/hal/registry.hpp"
+
+namespace nuno::services {
+
+/// The [hal] section of the service config, with its defaults (docs/configuration.md).
+struct HalSettings {
+  std::string robot = "nextage";        // topic namespace: rt/<robot>/...
+  std::string driver = "sim";           // registry name: sim, fake, nextage-ros1
+  std::filesystem::path urdf;           // robot description; relative paths are under deploy/
+  std::uint32_t domain_id = 0;          // overridden by ROS_DOMAIN_ID
+  double joint_states_rate_hz = 200;    // 1..1000
+  double camera_rate_hz = 30;           // 0 turns the cameras off
+  double gripper_state_rate_hz = 10;    // besides every change
+  bool activate_at_start = true;        // as ros2_control: configure and activate at start
+};
+
+/// Reads [hal] from `file` and leaves the driver's own section for the driver.
+/// Throws common::ConfigError naming file, line and key.
+HalSettings parse_hal_settings(common::ConfigFile& file);
+
+class HalService {
+ public:
+  /// Builds the driver through `registry` and the DDS entities; configures (and, when set,
+  /// activates) the driver. Throws on a bad config, URDF or driver failure.
+  HalService(const HalSettings& settings, std::unique_ptr<hal::Driver> driver);
+  ~HalService();
+
+  /// Starts the publishing threads; returns at once.
+  void run();
+  /// Stops the threads and shuts the driver down. Idempotent.
+  void stop();
+
+ private:
+  struct GroupChannel;
+  struct HandChannel;
+  struct CameraChannel;
+
+  void joint_states_loop();
+  void camera_loop();
+  void status_loop();
+  void on_trajectory(GroupChannel& group, const trajectory_msgs::msg::JointTrajectory& msg);
+  void on_gripper_command(HandChannel& hand, const nuno_msgs::msg::GripperCommand& msg);
+  void on_hal_command(const nuno_msgs::msg::HalCommand& msg);
+  void on_sim_control(const nuno_msgs::msg::SimControl& msg);
+  void publish_trajectory_status(GroupChannel& group, const builtin_interfaces::msg::Time& stamp,
+                                 std::uint8_t status, const std::string& reason, double progress);
+  void publish_gripper_state(HandChannel& hand);
+  void publish_hal_state();
+
+  HalSettings settings_;
+  std::unique_ptr<hal::Driver> driver_;
+  std::unique_ptr<common::DdsNode> node_;
+  std::vector<std::unique_ptr<GroupChannel>> groups_;
+  std::vector<std::unique_ptr<HandChannel>> hands_;
+  std::vector<std::unique_ptr<CameraChannel>> cameras_;
+  struct Writers;
+  std::unique_ptr<Writers> writers_;
+  struct Readers;
+  std::unique_ptr<Readers> readers_;
+
+  std::atomic<bool> running_{false};
+  std::vector<std::thread> threads_;
+  std::atomic<std::uint64_t> next_trajectory_id_{1};
+};
+
+}  // namespace nuno::services

@@ -1,0 +1,107 @@
+#pragma once
+// A small software renderer for the simulated cameras: flat-shaded triangles with a
+// z-buffer, no GL and no display. It draws the URDF's <visual> shapes on their links and
+// any extra triangle meshes (the cloth) given in the world frame.
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+namespace urdf {
+class ModelInterface;
+}
+
+namespace nuno::sim {
+
+/// An 8-bit RGB colour.
+struct Rgb {
+  std::uint8_t r = 0, g = 0, b = 0;
+};
+
+/// Triangles with one colour each. Vertices are in the mesh's own frame (a link frame for
+/// rigid meshes, the world for extra meshes), metres. Closed meshes are wound
+/// counter-clockwise seen from outside, so their back faces can be skipped.
+struct TriangleMesh {
+  std::vector<Eigen::Vector3f> vertices;
+  std::vector<std::array<std::uint32_t, 3>> triangles;
+  std::vector<Rgb> colors;  // one per triangle
+  bool two_sided = false;   // true for open surfaces (cloth): draw both faces
+};
+
+/// An ideal pinhole camera looking along +z of its optical frame, +x right, +y down.
+struct PinholeCamera {
+  Eigen::Isometry3d world_from_optical = Eigen::Isometry3d::Identity();
+  int width_px = 0;
+  int height_px = 0;
+  double fx_px = 0, fy_px = 0, cx_px = 0, cy_px = 0;
+  double near_m = 0.01;  // nearer geometry is clipped
+};
+
+/// Scene-wide appearance.
+struct RenderOptions {
+  Rgb background{190, 190, 190};  // neutral grey
+  bool floor = true;              // a large plane at world z = 0
+  Rgb floor_color{110, 110, 105};
+  double floor_half_size_m = 4.0;
+  Eigen::Vector3d light_towards_world{0.3, -0.2, 1.0};  // direction to a distant light
+  double ambient = 0.35;                                // share of light without direction
+};
+
+/// The triangles of basic shapes, centred on their origin: a box of the given edge lengths,
+/// a cylinder along z, a sphere. `segments` sets the tessellation around the round ones.
+TriangleMesh make_box_mesh(const Eigen::Vector3f& size_m, Rgb color);
+TriangleMesh make_cylinder_mesh(float radius_m, float length_m, Rgb color, int segments = 24);
+TriangleMesh make_sphere_mesh(float radius_m, Rgb color, int segments = 16);
+
+/// Renders rigid meshes attached to frames plus world-frame meshes. Holds its scratch
+/// buffers, so it allocates only when the image size changes; not thread-safe (one caller
+/// at a time).
+class Renderer {
+ public:
+  explicit Renderer(RenderOptions options = {});
+
+  /// Attaches `mesh` to frame `frame`: render() places it at frame_poses[frame].
+  void add_rigid_mesh(int frame, TriangleMesh mesh);
+
+  /// Adds a mesh for every box, cylinder and sphere <visual> of every URDF link named in
+  /// `frame_links` (frame index = position in that list), with the visual's origin and
+  /// material colour; mesh visuals are skipped. Returns the number of visuals added.
+  int add_urdf_visuals(const urdf::ModelInterface& urdf, const std::vector<std::string>& frame_links);
+
+  /// Draws everything into `rgb` (rgb8, row-major, width*height*3; resized when needed).
+  /// `frame_poses` are world poses of the frames (metres); `world_meshes` are drawn as
+  /// given, in the world frame.
+  void render(const PinholeCamera& camera, std::span<const Eigen::Isometry3d> frame_poses,
+              std::span<const TriangleMesh* const> world_meshes, std::vector<std::uint8_t>& rgb);
+
+  std::size_t rigid_triangle_count() const;
+  const RenderOptions& options() const { return options_; }
+
+ private:
+  struct RigidMesh {
+    int frame = 0;
+    TriangleMesh mesh;
+  };
+  struct ScreenVertex {
+    float x, y, inv_z;  // pixels, and 1/depth for the z-buffer
+  };
+
+  void draw_mesh(const TriangleMesh& mesh, const Eigen::Isometry3f& optical_from_mesh,
+                 const Eigen::Matrix3f& world_from_mesh_rotation, std::vector<std::uint8_t>& rgb);
+  void draw_triangle(const Eigen::Vector3f* optical, Rgb shaded, std::vector<std::uint8_t>& rgb);
+  void fill(const ScreenVertex& a, const ScreenVertex& b, const ScreenVertex& c, Rgb color,
+            std::vector<std::uint8_t>& rgb);
+
+  RenderOptions options_;
+  std::vector<RigidMesh> rigid_;
+  TriangleMesh floor_;
+  std::vector<float> inv_depth_;  // z-buffer of 1/depth (0 = nothing drawn), width*height
+  PinholeCamera camera_;          // of the frame being drawn
+  Eigen::Vector3f light_world_;
+};
+
+}  // namespace nuno::sim

@@ -1,0 +1,31 @@
+#pragma once
+// The simulated NEXTAGE: a Simbody multibody built from the URDF (no joint hand-coded),
+// joint control at the physics rate tracking the HAL's trajectories, prismatic grippers,
+// and the head camera rendered with OpenCV from the camera model. Registered as "sim".
+
+#include <memory>
+
+#include "nuno/hal/driver.hpp"
+#include "nuno/hal/registry.hpp"
+
+namespace nuno::sim {
+
+/// Settings of the [sim] section of the HAL config, with their defaults.
+struct SimSettings {
+  /// "realtime": paced to the wall clock. "fast": free-running while anything moves
+  /// (a trajectory, a gripper, joints not yet settled), idle otherwise.
+  std::string clock = "realtime";
+  double physics_rate_hz = 1000;  // control and integration rate
+  std::uint64_t random_seed = 0;  // for anything randomised (scene resets, later)
+};
+
+/// Parses the [sim] section; throws hal::DriverConfigError naming file, line, key and fix.
+SimSettings parse_sim_settings(const hal::DriverConfig& config);
+
+std::unique_ptr<hal::Driver> make_sim_driver(std::shared_ptr<const hal::RobotModel> model,
+                                             const SimSettings& settings);
+
+/// Adds "sim" to the registry.
+void register_sim_driver(hal::DriverRegistry& registry);
+
+}  // namespace nuno::sim

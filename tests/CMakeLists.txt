@@ -1,0 +1,25 @@
+# Cross-module, service and CLI tests. Unit tests sit beside their module (hal/tests, sim/tests).
+add_subdirectory(hal_contract)
+
+add_library(nuno_test_support STATIC support/child_process.cpp)
+target_include_directories(nuno_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/support")
+
+# Each service test binary runs as one ctest test (not one per case): its cases share one
+# nuno-hal on one private DDS domain, and parallel ctest jobs never share a domain.
+function(nuno_service_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE nuno_robot_client nuno_test_support GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE NUNO_BIN_DIR="${NUNO_BINARY_BIN_DIR}")
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "service" TIMEOUT 600)
+endfunction()
+
+nuno_service_test(hal_service_test service/hal_service_test.cpp)
+add_dependencies(hal_service_test nuno-hal)
+
+nuno_service_test(cli_test service/cli_test.cpp)
+add_dependencies(cli_test nuno-hal nuno)
+
+nuno_service_test(demo_test service/demo_test.cpp)
+target_link_libraries(demo_test PRIVATE opencv_core opencv_imgcodecs)
+add_dependencies(demo_test nuno-hal nuno)

@@ -1,0 +1,11 @@
+# The HAL contract suite: the same tests against every driver (fake and sim).
+# To add a driver: link its library here and add one line to drivers_under_test() in
+# hal_contract_test.cpp.
+include(GoogleTest)
+
+add_executable(hal_contract_test hal_contract_test.cpp)
+target_link_libraries(hal_contract_test PRIVATE nuno_hal GTest::gmock GTest::gtest_main)
+target_compile_definitions(hal_contract_test PRIVATE
+  NUNO_URDF_PATH="${CMAKE_CURRENT_SOURCE_DIR}/../../deploy/urdf/nextage.urdf")
+gtest_discover_tests(hal_contract_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "hal;contract"
+  DISCOVERY_TIMEOUT 30)

@@ -1,0 +1,137 @@
+// The `nuno` command's output against a real nuno-hal on a private DDS domain, as a user
+// would type it.
+
+#include <gtest/gtest.h>
+
+#include "child_process.hpp"
+
+namespace nuno {
+namespace {
+
+using namespace std::chrono_literals;
+
+constexpr const char* kHalBinary = NUNO_BIN_DIR "/nuno-hal";
+constexpr const char* kNuno = NUNO_BIN_DIR "/nuno";
+
+class CliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    domain_ = testing::test_domain(2);
+    const auto config = testing::write_temp_file(
+        "hal.conf", "[hal]\ndriver = sim\ncamera_rate_hz = 10\n[sim]\nclock = fast\n");
+    hal_ = new testing::ChildProcess(kHalBinary, {"--config", config.string()}, env());
+    // Ready once `robot state` answers.
+    for (int i = 0; i < 60; ++i) {
+      if (nuno({"robot", "state", "--timeout", "1"}).exit_code == 0) break;
+    }
+  }
+  static void TearDownTestSuite() {
+    hal_->stop();
+    delete hal_;
+  }
+  static std::map<std::string, std::string> env() { return {{"ROS_DOMAIN_ID", std::to_string(domain_)}}; }
+  static testing::RunResult nuno(const std::vector<std::string>& args) { return testing::run(kNuno, args, env(), 60s); }
+
+  static inline std::uint32_t domain_ = 0;
+  static inline testing::ChildProcess* hal_ = nullptr;
+};
+
+TEST_F(CliTest, TopicListShowsTheContractTopics) {
+  const auto result = nuno({"topic", "list"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  for (const char* topic :
+       {"rt/nextage/joint_states", "rt/nextage/robot_description", "rt/nextage/larm/joint_trajectory",
+        "rt/nextage/rarm/trajectory_status", "rt/nextage/head/joint_trajectory", "rt/nextage/torso/joint_trajectory",
+        "rt/nextage/lhand/gripper/command", "rt/nextage/rhand/gripper/state", "rt/nextage/head_camera/image_raw",
+        "rt/nextage/head_camera/camera_info", "rt/clock", "rt/nextage/hal/state"})
+    EXPECT_NE(result.out.find(topic), std::string::npos) << topic << " missing from:\n" << result.out;
+}
+
+TEST_F(CliTest, TopicListWithTypesSpellsThemLikeRos) {
+  const auto result = nuno({"topic", "list", "-t"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("sensor_msgs/msg/JointState"), std::string::npos) << result.out;
+}
+
+TEST_F(CliTest, TopicEchoPrintsOneJointStateAsYaml) {
+  const auto result = nuno({"topic", "echo", "rt/nextage/joint_states", "--once"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("LARM_JOINT0"), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("position:"), std::string::npos) << result.out;
+}
+
+TEST_F(CliTest, TopicEchoAcceptsRosNamesAndReadsLatchedTopics) {
+  const auto result = nuno({"topic", "echo", "/nextage/robot_description", "--once"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("<robot"), std::string::npos) << result.out;
+}
+
+TEST_F(CliTest, TopicHzMeasuresTheJointStateRate) {
+  const auto result = nuno({"topic", "hz", "rt/nextage/joint_states", "--duration", "3"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("average rate"), std::string::npos) << result.out;
+}
+
+TEST_F(CliTest, TopicInfoCountsPublishers) {
+  const auto result = nuno({"topic", "info", "rt/nextage/joint_states"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("sensor_msgs/msg/JointState"), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("Publisher count: 1"), std::string::npos) << result.out;
+}
+
+TEST_F(CliTest, TopicEchoOfAnUnknownTopicFailsWithAHint) {
+  const auto result = nuno({"topic", "echo", "rt/nextage/no_such_topic", "--once", "--timeout", "2"});
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_NE(result.err.find("no_such_topic"), std::string::npos) << result.err;
+}
+
+TEST_F(CliTest, RobotMoveMovesTheArmAndStateShowsIt) {
+  const auto moved = nuno({"robot", "move", "larm", "LARM_JOINT0=0.3", "--duration", "1"});
+  ASSERT_EQ(moved.exit_code, 0) << moved.err;
+  EXPECT_NE(moved.out.find("SUCCEEDED"), std::string::npos) << moved.out;
+  const auto state = nuno({"robot", "state"});
+  ASSERT_EQ(state.exit_code, 0) << state.err;
+  const auto line = state.out.find("LARM_JOINT0");
+  ASSERT_NE(line, std::string::npos) << state.out;
+  const double position = std::stod(state.out.substr(line + std::string("LARM_JOINT0").size()));
+  EXPECT_NEAR(position, 0.3, 0.02) << state.out;
+  const auto back = nuno({"robot", "move", "larm", "LARM_JOINT0=0.6deg"});
+  EXPECT_EQ(back.exit_code, 0) << back.err;
+}
+
+TEST_F(CliTest, RobotMoveOutsideTheLimitsIsRejectedWithTheReason) {
+  const auto result = nuno({"robot", "move", "larm", "LARM_JOINT0=3.0"});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_NE(result.err.find("REJECTED"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("LARM_JOINT0"), std::string::npos) << result.err;
+}
+
+TEST_F(CliTest, RobotMoveWithAMalformedTargetSaysHowToWriteIt) {
+  const auto result = nuno({"robot", "move", "larm", "LARM_JOINT0:0.3"});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_NE(result.err.find("JOINT=VALUE"), std::string::npos) << result.err;
+}
+
+TEST_F(CliTest, RobotGripperClosesAndOpens) {
+  const auto closed = nuno({"robot", "gripper", "rhand", "close"});
+  ASSERT_EQ(closed.exit_code, 0) << closed.err;
+  EXPECT_NE(closed.out.find("CLOSED"), std::string::npos) << closed.out;
+  const auto opened = nuno({"robot", "gripper", "rhand", "open"});
+  ASSERT_EQ(opened.exit_code, 0) << opened.err;
+  EXPECT_NE(opened.out.find("OPEN"), std::string::npos) << opened.out;
+}
+
+TEST_F(CliTest, RobotCommandsWithoutAHalSayWhatToCheck) {
+  const auto result = testing::run(kNuno, {"robot", "state", "--timeout", "1"}, {{"ROS_DOMAIN_ID", std::to_string(testing::test_domain(9))}}, 30s);
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_NE(result.err.find("is nuno-hal running"), std::string::npos) << result.err;
+}
+
+TEST_F(CliTest, HelpListsTheSubcommands) {
+  const auto result = nuno({"--help"});
+  EXPECT_EQ(result.exit_code, 0);
+  for (const char* word : {"topic", "robot", "demo"}) EXPECT_NE(result.out.find(word), std::string::npos) << result.out;
+}
+
+}  // namespace
+}  // namespace nuno

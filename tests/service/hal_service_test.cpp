@@ -1,0 +1,250 @@
+// nuno-hal as a real process on a private DDS domain, driven through its topics by a
+// RobotClient in this process: the topic contract, motion, every kind of bad command,
+// the lifecycle, the camera, and bad configs.
+
+#include <cmath>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "child_process.hpp"
+#include "nuno/common/time.hpp"
+#include "robot_client.hpp"
+
+namespace nuno {
+namespace {
+
+using namespace std::chrono_literals;
+using cli::CommandResult;
+using cli::RobotClient;
+
+constexpr const char* kHalBinary = NUNO_BIN_DIR "/nuno-hal";
+
+std::string sim_config(const std::string& clock) {
+  return "[hal]\nrobot = nextage\ndriver = sim\njoint_states_rate_hz = 200\ncamera_rate_hz = 10\n"
+         "[sim]\nclock = " + clock + "\n";
+}
+
+class HalServiceTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    domain_ = testing::test_domain(1);
+    config_ = testing::write_temp_file("hal.conf", sim_config("fast"));
+    hal_ = new testing::ChildProcess(kHalBinary, {"--config", config_.string()},
+                                     {{"ROS_DOMAIN_ID", std::to_string(domain_)}});
+    node_ = new common::DdsNode("hal-service-test", domain_);
+    client_ = new RobotClient(*node_, "nextage");
+    connect_error_ = client_->connect(30s);
+  }
+  static void TearDownTestSuite() {
+    delete client_;
+    delete node_;
+    const int code = hal_->stop();
+    EXPECT_EQ(code, 0) << "nuno-hal did not shut down cleanly on SIGTERM:\n" << hal_->stderr_text();
+    delete hal_;
+  }
+  void SetUp() override {
+    ASSERT_EQ(connect_error_, "") << hal_->stderr_text();
+    // Every test starts from the initial pose with open grippers.
+    const auto& model = client_->model();
+    const auto initial = model.initial_positions_rad();
+    for (const auto& group : model.groups()) {
+      std::vector<double> positions;
+      for (auto i : group.joint_indices) positions.push_back(initial[i]);
+      ASSERT_TRUE(client_->move(group.name, group.joint_names, positions, 0, 10s).ok);
+    }
+  }
+
+  static double position_of(const std::string& joint) {
+    const auto state = client_->joint_state();
+    for (std::size_t i = 0; i < state->name().size(); ++i)
+      if (state->name()[i] == joint) return state->position()[i];
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+
+  static trajectory_msgs::msg::JointTrajectory one_point(std::vector<std::string> joints, std::vector<double> positions,
+                                                        double time_s) {
+    trajectory_msgs::msg::JointTrajectory t;
+    t.joint_names(std::move(joints));
+    trajectory_msgs::msg::JointTrajectoryPoint p;
+    p.positions(std::move(positions));
+    p.time_from_start(common::to_duration_msg(time_s));
+    t.points().push_back(p);
+    return t;
+  }
+
+  /// Sends `bad`, expects a REJECTED whose reason mentions `word`, and no motion.
+  static void expect_rejected(const std::string& group, const trajectory_msgs::msg::JointTrajectory& bad,
+                              const std::string& word) {
+    const double before = position_of("LARM_JOINT0");
+    const CommandResult result = client_->execute(group, bad, 10s);
+    EXPECT_EQ(result.outcome, "REJECTED") << result.reason;
+    EXPECT_NE(result.reason.find(word), std::string::npos) << "reason: " << result.reason;
+    client_->sleep(100ms);
+    EXPECT_NEAR(position_of("LARM_JOINT0"), before, 1e-3) << "a rejected trajectory moved the arm";
+  }
+
+  static inline std::uint32_t domain_ = 0;
+  static inline std::filesystem::path config_;
+  static inline testing::ChildProcess* hal_ = nullptr;
+  static inline common::DdsNode* node_ = nullptr;
+  static inline RobotClient* client_ = nullptr;
+  static inline std::string connect_error_;
+};
+
+TEST_F(HalServiceTest, PublishesTheFifteenNextageJointsInHrpsysOrder) {
+  const auto state = client_->joint_state();
+  ASSERT_TRUE(state);
+  const std::vector<std::string> expected = {
+      "CHEST_JOINT0", "HEAD_JOINT0", "HEAD_JOINT1", "RARM_JOINT0", "RARM_JOINT1",
+      "RARM_JOINT2",  "RARM_JOINT3", "RARM_JOINT4", "RARM_JOINT5", "LARM_JOINT0",
+      "LARM_JOINT1",  "LARM_JOINT2", "LARM_JOINT3", "LARM_JOINT4", "LARM_JOINT5"};
+  EXPECT_EQ(state->name(), expected);
+  EXPECT_EQ(state->position().size(), 15u);
+  EXPECT_EQ(state->velocity().size(), 15u);
+  EXPECT_EQ(state->effort().size(), 15u);
+  EXPECT_EQ(client_->model().groups().size(), 4u);  // from robot_description
+}
+
+TEST_F(HalServiceTest, MovesAnArmAndJointStatesFollow) {
+  const CommandResult result = client_->move("larm", {"LARM_JOINT0"}, {0.3}, 1.0, 10s);
+  ASSERT_TRUE(result.ok) << result.outcome << " " << result.reason;
+  client_->sleep(200ms);
+  EXPECT_NEAR(position_of("LARM_JOINT0"), 0.3, 0.02);
+}
+
+TEST_F(HalServiceTest, RejectsUnknownJointNames) {
+  expect_rejected("larm", one_point({"LARM_JOINT9"}, {0.1}, 1.0), "LARM_JOINT9");
+}
+
+TEST_F(HalServiceTest, RejectsJointsOfAnotherGroup) {
+  expect_rejected("larm", one_point({"RARM_JOINT0"}, {0.1}, 1.0), "RARM_JOINT0");
+}
+
+TEST_F(HalServiceTest, RejectsNaNAndInfinity) {
+  expect_rejected("larm", one_point({"LARM_JOINT0"}, {std::nan("")}, 1.0), "LARM_JOINT0");
+  expect_rejected("larm", one_point({"LARM_JOINT0"}, {std::numeric_limits<double>::infinity()}, 1.0), "LARM_JOINT0");
+}
+
+TEST_F(HalServiceTest, RejectsPositionsOutsideJointLimits) {
+  expect_rejected("larm", one_point({"LARM_JOINT0"}, {2.0}, 5.0), "limit");
+}
+
+TEST_F(HalServiceTest, RejectsMotionFasterThanVelocityLimits) {
+  expect_rejected("larm", one_point({"LARM_JOINT0"}, {1.5}, 0.05), "velocity");
+}
+
+TEST_F(HalServiceTest, RejectsNonIncreasingTimeFromStart) {
+  auto t = one_point({"LARM_JOINT0"}, {0.1}, 1.0);
+  auto second = t.points().front();
+  second.positions({0.2});
+  second.time_from_start(common::to_duration_msg(1.0));
+  t.points().push_back(second);
+  expect_rejected("larm", t, "time_from_start");
+}
+
+TEST_F(HalServiceTest, RejectsEmptyTrajectories) {
+  trajectory_msgs::msg::JointTrajectory empty;
+  empty.joint_names({"LARM_JOINT0"});
+  expect_rejected("larm", empty, "point");
+}
+
+TEST_F(HalServiceTest, RejectsMismatchedArrayLengths) {
+  expect_rejected("larm", one_point({"LARM_JOINT0", "LARM_JOINT1"}, {0.1}, 1.0), "position");
+}
+
+TEST_F(HalServiceTest, ClosesAndOpensAGripper) {
+  auto closed = client_->gripper("lhand", true, 10s);
+  EXPECT_TRUE(closed.ok) << closed.outcome << " " << closed.reason;
+  auto opened = client_->gripper("lhand", false, 10s);
+  EXPECT_TRUE(opened.ok) << opened.outcome << " " << opened.reason;
+}
+
+TEST_F(HalServiceTest, RejectsUnknownGripperActions) {
+  // Straight on the topic: RobotClient only sends valid actions.
+  common::Writer<nuno_msgs::msg::GripperCommand, nuno_msgs::msg::GripperCommandPubSubType> writer(
+      *node_, "rt/nextage/lhand/gripper/command", "command");
+  const auto before = client_->gripper_state("lhand");
+  ASSERT_TRUE(before);
+  nuno_msgs::msg::GripperCommand bad;
+  bad.action(7);
+  while (writer.matched_readers() == 0) client_->sleep(10ms);
+  writer.write(bad);
+  for (int i = 0; i < 200; ++i) {
+    const auto state = client_->gripper_state("lhand");
+    if (state->rejected_commands() > before->rejected_commands()) {
+      EXPECT_NE(state->last_rejection().find("unknown gripper action"), std::string::npos) << state->last_rejection();
+      return;
+    }
+    client_->sleep(10ms);
+  }
+  FAIL() << "the bad gripper command was not reported as rejected";
+}
+
+TEST_F(HalServiceTest, RefusesCommandsWhileInactiveAndAcceptsThemAgainWhenActive) {
+  ASSERT_TRUE(client_->set_active(false, 10s).ok);
+  const auto refused = client_->move("larm", {"LARM_JOINT0"}, {0.2}, 1.0, 10s);
+  EXPECT_EQ(refused.outcome, "REJECTED");
+  EXPECT_NE(refused.reason.find("inactive"), std::string::npos) << refused.reason;
+  const auto gripper = client_->gripper("rhand", true, 5s);
+  EXPECT_EQ(gripper.outcome, "REJECTED") << gripper.reason;
+  ASSERT_TRUE(client_->set_active(true, 10s).ok);
+  EXPECT_TRUE(client_->move("larm", {"LARM_JOINT0"}, {0.2}, 1.0, 10s).ok);
+}
+
+TEST_F(HalServiceTest, CameraImagesHaveTheirSizeAndShowTheArmMoving) {
+  const std::string camera = "head_camera";
+  auto before = client_->wait_for_image(camera, client_->image_count(camera), 10s);
+  ASSERT_TRUE(before);
+  EXPECT_EQ(before->encoding(), "rgb8");
+  EXPECT_EQ(before->width(), 640u);
+  EXPECT_EQ(before->height(), 480u);
+  EXPECT_EQ(before->step(), 3u * 640u);
+  EXPECT_EQ(before->data().size(), std::size_t(before->step()) * before->height());
+  ASSERT_TRUE(client_->move("larm", {"LARM_JOINT0", "LARM_JOINT1"}, {0.5, -0.8}, 1.0, 10s).ok);
+  auto after = client_->wait_for_image(camera, client_->image_count(camera), 10s);
+  ASSERT_TRUE(after);
+  std::size_t changed = 0;
+  for (std::size_t i = 0; i < after->data().size(); ++i)
+    if (std::abs(int(after->data()[i]) - int(before->data()[i])) > 30) ++changed;
+  EXPECT_GT(changed, 1000u) << "the arm moved but the image did not change";
+}
+
+TEST(HalServiceConfig, ExitsWithAClearErrorOnAnUnknownKey) {
+  const auto config = testing::write_temp_file("bad.conf", "[hal]\ndriver = sim\njoint_state_rate = 5\n");
+  const auto result = testing::run(kHalBinary, {"--config", config.string()}, {}, 30s);
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_NE(result.err.find("joint_state_rate"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find(":3"), std::string::npos) << "the error should name the line: " << result.err;
+}
+
+TEST(HalServiceConfig, ExitsWithAClearErrorOnABadValue) {
+  const auto config = testing::write_temp_file("bad.conf", "[hal]\ndriver = sim\njoint_states_rate_hz = 5000\n");
+  const auto result = testing::run(kHalBinary, {"--config", config.string()}, {}, 30s);
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_NE(result.err.find("joint_states_rate_hz"), std::string::npos) << result.err;
+}
+
+TEST(HalServiceConfig, ExitsWithAClearErrorOnAnUnknownDriver) {
+  const auto config = testing::write_temp_file("bad.conf", "[hal]\ndriver = simulator\n");
+  const auto result = testing::run(kHalBinary, {"--config", config.string()}, {}, 30s);
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_NE(result.err.find("simulator"), std::string::npos) << result.err;
+}
+
+TEST(HalServiceConfig, ExitsWithAClearErrorOnABrokenUrdf) {
+  const auto urdf = testing::write_temp_file("broken.urdf", "<robot name='x'><link name='a'></robot>");
+  const auto config = testing::write_temp_file("bad.conf", "[hal]\ndriver = sim\nurdf = " + urdf.string() + "\n");
+  const auto result = testing::run(kHalBinary, {"--config", config.string()}, {}, 30s);
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_NE(result.err.find("broken.urdf"), std::string::npos) << result.err;
+}
+
+TEST(HalServiceConfig, ExitsWithAClearErrorOnAMissingConfigFile) {
+  const auto result = testing::run(kHalBinary, {"--config", "/nonexistent/hal.conf"}, {}, 30s);
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_NE(result.err.find("/nonexistent/hal.conf"), std::string::npos) << result.err;
+}
+
+}  // namespace
+}  // namespace nuno
