@@ -1,6 +1,6 @@
 #include "discovery.hpp"
 
-#include <sstream>
+#include <cstdio>
 #include <utility>
 
 #include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
@@ -40,10 +40,20 @@ void fill_qos(const Qos& qos, EndpointInfo& info) {
   info.transient_local = qos.m_durability.kind != eprosima::fastdds::dds::VOLATILE_DURABILITY_QOS;
 }
 
+// As ros2 topic info -v prints a GID: the 16 bytes, hex, dot-separated.
 std::string to_string(const rtps::GUID_t& guid) {
-  std::ostringstream out;
-  out << guid;
-  return out.str();
+  std::string out;
+  char byte[4];
+  const auto append = [&](const rtps::octet* bytes, std::size_t count) {
+    for (std::size_t i = 0; i < count; ++i) {
+      std::snprintf(byte, sizeof byte, "%02x", bytes[i]);
+      out += out.empty() ? "" : ".";
+      out += byte;
+    }
+  };
+  append(guid.guidPrefix.value, rtps::GuidPrefix_t::size);
+  append(guid.entityId.value, rtps::EntityId_t::size);
+  return out;
 }
 }  // namespace
 

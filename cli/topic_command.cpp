@@ -31,12 +31,16 @@ namespace topics = common::topics;
 
 struct ListOptions {
   bool show_types = false;
-  double wait_s = 1.5;  // discovery has no end: we listen this long, then answer
+  // Discovery has no end: we listen this long, then answer. Now and then Fast DDS takes up
+  // to 3 s to discover a participant; scripts that must see everything pass --wait 3.5.
+  double wait_s = 1.5;
 };
 
 struct EchoOptions {
   std::string topic;
-  double wait_s = 3.0;     // for a publisher to appear
+  // Fast DDS now and then discovers a participant only at its next periodic announcement,
+  // up to 3 s later; waiting ends as soon as a publisher is seen.
+  double wait_s = 5.0;
   bool once = false;
   std::size_t count = 0;   // 0: until Ctrl-C
   double timeout_s = 0.0;  // 0: none
@@ -45,7 +49,7 @@ struct EchoOptions {
 
 struct HzOptions {
   std::string topic;
-  double wait_s = 3.0;
+  double wait_s = 5.0;  // as EchoOptions::wait_s
   std::size_t window = 100;  // samples
   double duration_s = 0.0;   // 0: until Ctrl-C
 };
@@ -53,7 +57,7 @@ struct HzOptions {
 struct InfoOptions {
   std::string topic;
   bool verbose = false;
-  double wait_s = 1.5;
+  double wait_s = 5.0;  // ends 0.5 s after the topic is first seen
 };
 
 /// Our participant on the domain, and what discovery tells it.
@@ -105,8 +109,10 @@ void print_not_found(const std::string& name, const Context& context, double wai
 
 /// Waits for `name` to show up (with a writer when `need_writer`) and returns its DDS
 /// name; nullopt when it did not (the error is printed and `exit_code` set) or on Ctrl-C.
+/// Once the topic is there it listens `settle_s` longer (within `wait_s`), so that the
+/// other endpoints of a participant's burst of announcements are in too.
 std::optional<std::string> find_topic(Session& session, Context& context, const std::string& name, double wait_s,
-                                      bool need_writer, int& exit_code) {
+                                      bool need_writer, double settle_s, int& exit_code) {
   const auto candidates = candidate_names(name, context);
   std::optional<std::string> found;
   auto seen = [&](bool writer_needed) {
@@ -118,8 +124,14 @@ std::optional<std::string> find_topic(Session& session, Context& context, const 
     return false;
   };
   exit_code = 0;
-  if (!wait_until(context, wait_s, [&] { return seen(need_writer); })) return std::nullopt;
-  if (found) return found;
+  std::optional<SteadyClock::time_point> first_seen;
+  const auto settled = [&] {
+    if (!seen(need_writer)) return false;
+    if (!first_seen) first_seen = SteadyClock::now();
+    return SteadyClock::now() - *first_seen >= to_ms(settle_s);
+  };
+  if (!wait_until(context, wait_s, settled)) return std::nullopt;
+  if (seen(need_writer)) return found;
   exit_code = 1;
   if (need_writer && seen(false)) {
     std::fprintf(stderr,
@@ -202,9 +214,7 @@ int run_list(Context& context, const ListOptions& options) {
 int run_info(Context& context, const InfoOptions& options) {
   Session session(context);
   int exit_code = 0;
-  // Listen the whole wait, as list does: endpoints of slower participants come later.
-  if (!wait_until(context, options.wait_s, [] { return false; })) return 0;
-  const auto topic = find_topic(session, context, options.topic, 0.0, false, exit_code);
+  const auto topic = find_topic(session, context, options.topic, options.wait_s, false, 0.5, exit_code);
   if (!topic) return exit_code;
   const auto endpoints = session.discovery.endpoints_on(*topic);
   std::set<std::string> types;
@@ -248,17 +258,17 @@ int run_info(Context& context, const InfoOptions& options) {
 int run_echo(Context& context, const EchoOptions& options) {
   Session session(context);
   int exit_code = 0;
-  const auto topic = find_topic(session, context, options.topic, options.wait_s, true, exit_code);
+  const auto topic = find_topic(session, context, options.topic, options.wait_s, true, 0.0, exit_code);
   if (!topic) return exit_code;
   const auto writers = writers_on(session, *topic);
   const std::string type = writers_type(writers, *topic);
   const Decoder decoder = find_decoder(type);
   if (!decoder) {
     std::string known;
-    for (const auto& name : decodable_types()) known += "\n  " + ros_type_name(name);
+    for (const auto& name : decodable_types()) known += (known.empty() ? "" : ", ") + ros_type_name(name);
     std::fprintf(stderr,
                  "nuno: no decoder for type %s (%s) on %s: printing each sample's size only.\n"
-                 "  nuno decodes:%s\n",
+                 "  nuno decodes: %s\n",
                  ros_type_name(type).c_str(), type.c_str(), topic->c_str(), known.c_str());
   }
   // A closed pipe (`| head`) should end the loop, not kill us before DDS shuts down.
@@ -345,7 +355,7 @@ std::string rate_report(const std::deque<ReceivedSample>& window) {
 int run_hz(Context& context, const HzOptions& options) {
   Session session(context);
   int exit_code = 0;
-  const auto topic = find_topic(session, context, options.topic, options.wait_s, true, exit_code);
+  const auto topic = find_topic(session, context, options.topic, options.wait_s, true, 0.0, exit_code);
   if (!topic) return exit_code;
   const auto writers = writers_on(session, *topic);
   const std::string type = writers_type(writers, *topic);
@@ -412,7 +422,8 @@ void add_topic_commands(CLI::App& app, Context& context) {
   auto list_options = std::make_shared<ListOptions>();
   auto* list = topic->add_subcommand("list", "the topics of every publisher and subscription on the domain");
   list->add_flag("-t,--show-types", list_options->show_types, "add each topic's type, [pkg/msg/Type]");
-  list->add_option("--wait", list_options->wait_s, "seconds to listen for discovery")
+  list->add_option("--wait", list_options->wait_s,
+                   "seconds to listen for discovery (a participant may take up to ~3 s to show up)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   list->callback([&context, list_options] { guarded(context, [&] { return run_list(context, *list_options); }); });
@@ -454,7 +465,7 @@ void add_topic_commands(CLI::App& app, Context& context) {
   auto* info = topic->add_subcommand("info", "a topic's type and its publishers and subscriptions");
   info->add_option("topic", info_options->topic, name_help)->required();
   info->add_flag("-v,--verbose", info_options->verbose, "each endpoint: participant, GUID, reliability, durability");
-  info->add_option("--wait", info_options->wait_s, "seconds to listen for discovery")
+  info->add_option("--wait", info_options->wait_s, "seconds to wait for the topic to appear")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   info->callback([&context, info_options] { guarded(context, [&] { return run_info(context, *info_options); }); });

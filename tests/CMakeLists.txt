@@ -23,3 +23,10 @@ add_dependencies(cli_test nuno-hal nuno)
 nuno_service_test(demo_test service/demo_test.cpp)
 target_link_libraries(demo_test PRIVATE opencv_core opencv_imgcodecs)
 add_dependencies(demo_test nuno-hal nuno)
+
+# Benchmarks measure, tests assert: nuno_dds_bench is built, never run by ctest.
+# Its figures go to docs/benchmarks.md with the command that reproduces them.
+add_executable(nuno_dds_bench bench/dds_bench.cpp)
+target_link_libraries(nuno_dds_bench PRIVATE nuno_common nuno_test_support CLI11::CLI11)
+target_compile_definitions(nuno_dds_bench PRIVATE NUNO_BIN_DIR="${NUNO_BINARY_BIN_DIR}")
+add_dependencies(nuno_dds_bench nuno-hal)

@@ -11,6 +11,9 @@
 namespace nuno::hal {
 namespace {
 
+// How far a t = 0 first point may be from the current position and still count as "here".
+constexpr double kStartPointTolerance_rad = 0.02;
+
 std::string num(double value) {
   if (std::isnan(value)) return "NaN";
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
@@ -113,6 +116,23 @@ TrajectoryValidation validate_trajectory(const RobotModel& model, const std::str
                     " and " + std::to_string(c) + "); name each joint once");
     }
     column_of[k] = c;
+  }
+
+  // MoveIt and other ROS clients start with a point at t = 0 that repeats the current
+  // position; accept and drop it when it does, as joint_trajectory_controller does.
+  if (request.points.size() > 1 && request.points.front().time_from_start_s == 0 &&
+      request.points.front().positions.size() == request.joint_names.size()) {
+    bool at_current = true;
+    for (std::size_t c = 0; c < request.joint_names.size(); ++c) {
+      const double q = request.points.front().positions[c];
+      at_current = at_current && std::abs(q - current_position_rad[*model.joint_index(request.joint_names[c])]) <=
+                                     kStartPointTolerance_rad;
+    }
+    if (at_current) {
+      TrajectoryRequest rest = request;
+      rest.points.erase(rest.points.begin());
+      return validate_trajectory(model, group_name, rest, current_position_rad, rules);
+    }
   }
 
   // --- points: count, shapes, finiteness, time ---------------------------------------

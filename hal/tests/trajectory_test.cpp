@@ -177,6 +177,17 @@ TEST_F(TrajectoryValidationTest, RefusesFirstPointAtTimeZero) {
   EXPECT_THAT(refusal(r), HasSubstr("points[0].time_from_start is 0 s"));
 }
 
+TEST_F(TrajectoryValidationTest, AcceptsAndDropsAFirstPointAtTimeZeroThatIsTheCurrentPosition) {
+  auto r = larm_request();
+  TrajectoryRequest::Point here;
+  for (const auto& name : r.joint_names) here.positions.push_back(current_[*model_->joint_index(name)]);
+  here.time_from_start_s = 0.0;
+  r.points.insert(r.points.begin(), here);
+  const auto v = validate(r);
+  ASSERT_TRUE(v.ok()) << v.error;
+  EXPECT_EQ(v.trajectory->points.size(), r.points.size() - 1);
+}
+
 TEST_F(TrajectoryValidationTest, RefusesMorePointsThanTheLimit) {
   TrajectoryRules rules;
   rules.max_points = 1;

@@ -234,29 +234,33 @@ void Renderer::draw_triangle(const Eigen::Vector3f* optical, Rgb shaded, std::ve
 
 void Renderer::fill(const ScreenVertex& a, const ScreenVertex& b, const ScreenVertex& c, Rgb color,
                     std::vector<std::uint8_t>& rgb) {
-  const float area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
-  if (std::abs(area) < 1e-8f) return;
+  // Edge functions in double: near-clipped triangles project to coordinates far outside
+  // the image, where float steps would open cracks along shared edges.
+  const double ax = a.x, ay = a.y, bx = b.x, by = b.y, cx = c.x, cy = c.y;
+  const double area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+  if (std::abs(area) < 1e-12) return;
   const int w = camera_.width_px, h = camera_.height_px;
-  const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x, b.x, c.x}))));
-  const int x1 = std::min(w - 1, static_cast<int>(std::ceil(std::max({a.x, b.x, c.x}))));
-  const int y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y, b.y, c.y}))));
-  const int y1 = std::min(h - 1, static_cast<int>(std::ceil(std::max({a.y, b.y, c.y}))));
+  const int x0 = std::max(0, static_cast<int>(std::floor(std::min({ax, bx, cx}))));
+  const int x1 = std::min(w - 1, static_cast<int>(std::ceil(std::max({ax, bx, cx}))));
+  const int y0 = std::max(0, static_cast<int>(std::floor(std::min({ay, by, cy}))));
+  const int y1 = std::min(h - 1, static_cast<int>(std::ceil(std::max({ay, by, cy}))));
   if (x0 > x1 || y0 > y1) return;
-  const float inv_area = 1.0f / area;
-  // Edge functions, normalised so that they are barycentric weights inside the triangle.
-  const float e0dx = (c.y - b.y) * -inv_area, e0dy = (c.x - b.x) * inv_area;
-  const float e1dx = (a.y - c.y) * -inv_area, e1dy = (a.x - c.x) * inv_area;
-  const float px = static_cast<float>(x0) + 0.5f, py = static_cast<float>(y0) + 0.5f;
-  float row_w0 = ((c.x - b.x) * (py - b.y) - (c.y - b.y) * (px - b.x)) * inv_area;
-  float row_w1 = ((a.x - c.x) * (py - c.y) - (a.y - c.y) * (px - c.x)) * inv_area;
+  const double inv_area = 1.0 / area;
+  // Barycentric weights of a and b at pixel centres, and their steps per pixel.
+  const double w0_dx = -(cy - by) * inv_area, w0_dy = (cx - bx) * inv_area;
+  const double w1_dx = -(ay - cy) * inv_area, w1_dy = (ax - cx) * inv_area;
+  const double px = x0 + 0.5, py = y0 + 0.5;
+  double row_w0 = ((cx - bx) * (py - by) - (cy - by) * (px - bx)) * inv_area;
+  double row_w1 = ((ax - cx) * (py - cy) - (ay - cy) * (px - cx)) * inv_area;
+  constexpr double kEdge = -1e-9;  // shared edges belong to both triangles: no cracks
   for (int y = y0; y <= y1; ++y) {
-    float w0 = row_w0, w1 = row_w1;
+    double w0 = row_w0, w1 = row_w1;
     std::uint8_t* out = rgb.data() + (static_cast<std::size_t>(y) * w + x0) * 3;
     float* depth = inv_depth_.data() + static_cast<std::size_t>(y) * w + x0;
     for (int x = x0; x <= x1; ++x, out += 3, ++depth) {
-      const float w2 = 1.0f - w0 - w1;
-      if (w0 >= 0 && w1 >= 0 && w2 >= 0) {
-        const float inv_z = w0 * a.inv_z + w1 * b.inv_z + w2 * c.inv_z;
+      const double w2 = 1.0 - w0 - w1;
+      if (w0 >= kEdge && w1 >= kEdge && w2 >= kEdge) {
+        const auto inv_z = static_cast<float>(w0 * a.inv_z + w1 * b.inv_z + w2 * c.inv_z);
         if (inv_z > *depth) {
           *depth = inv_z;
           out[0] = color.r;
@@ -264,11 +268,11 @@ void Renderer::fill(const ScreenVertex& a, const ScreenVertex& b, const ScreenVe
           out[2] = color.b;
         }
       }
-      w0 += e0dx;
-      w1 += e1dx;
+      w0 += w0_dx;
+      w1 += w1_dx;
     }
-    row_w0 += e0dy;
-    row_w1 += e1dy;
+    row_w0 += w0_dy;
+    row_w1 += w1_dy;
   }
 }
 

@@ -21,7 +21,8 @@ SimDriver::SimDriver(std::shared_ptr<const hal::RobotModel> model, SimSettings s
       // Keep the servo well inside what an explicit step can follow at low physics rates.
       kp_(0),
       kd_(0),
-      mb_(*model) {
+      mb_(*model),
+      inverse_dynamics_(mb_) {
   const double wn = std::min(tuning_.natural_frequency_rad_s, 0.2 * settings_.physics_rate_hz);
   kp_ = wn * wn;
   kd_ = 2 * wn;
@@ -295,8 +296,9 @@ bool SimDriver::control_locked() {
   }
 
   // Computed torque: the efforts that give every joint the reference acceleration plus a
-  // critically damped PD correction, through Simbody's inverse dynamics with gravity and
-  // the URDF damping; then the actuators' effort limits.
+  // critically damped PD correction, by inverse dynamics with gravity and the URDF
+  // damping; then the actuators' effort limits. (Our own Newton-Euler: Simbody's
+  // calcResidualForceIgnoringConstraints allocates on every call.)
   const SimTK::Vector& q = state_.getQ();
   const SimTK::Vector& u = state_.getU();
   for (std::size_t j = 0; j < joints.size(); ++j) {
@@ -307,8 +309,7 @@ bool SimDriver::control_locked() {
     applied_mobility_[joint.u_index] = -joint.damping * u[joint.u_index];
     if (std::abs(u[joint.u_index]) > tuning_.rest_speed || std::abs(error) > tuning_.rest_error) moving = true;
   }
-  mb_.matter().calcResidualForceIgnoringConstraints(state_, applied_mobility_, mb_.gravity().getBodyForces(state_),
-                                                    udot_desired_, residual_);
+  inverse_dynamics_.calc(state_, udot_desired_, applied_mobility_, residual_);
   for (const ActuatedJoint& joint : joints) {
     const double limit = joint.effort_limit > 0 ? joint.effort_limit : SimTK::Infinity;
     effort_[joint.u_index] = std::clamp(residual_[joint.u_index], -limit, limit);

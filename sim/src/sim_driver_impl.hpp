@@ -17,6 +17,7 @@
 #include "nuno/hal/simulation_control.hpp"
 #include "nuno/sim/renderer.hpp"
 #include "nuno/sim/sim_driver.hpp"
+#include "inverse_dynamics.hpp"
 #include "urdf_multibody.hpp"
 
 namespace nuno::sim {
@@ -119,6 +120,7 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
 
   // Owned by the physics thread (or by whoever holds the driver while it is stopped).
   UrdfMultibody mb_;
+  InverseDynamics inverse_dynamics_;
   SimTK::State state_;
   SimTK::Vector udot_desired_, applied_mobility_, residual_, effort_, udot_, qdot_;
   std::vector<double> q_ref_, qd_ref_, qdd_ref_;  // every mb_ joint

@@ -26,7 +26,7 @@ SimTK::Transform to_simbody(const urdf::Pose& pose) {
 SimTK::MassProperties merged_mass_properties(const urdf::ModelInterface& urdf, const std::vector<LinkBody>& links) {
   double mass = 0;
   SimTK::Vec3 moment(0);
-  SimTK::Mat33 about_origin(0);
+  SimTK::SymMat33 about_origin(0);
   for (const LinkBody& part : links) {
     const urdf::LinkConstSharedPtr link = urdf.getLink(part.name);
     if (!link->inertial || link->inertial->mass <= 0) continue;
@@ -41,16 +41,14 @@ SimTK::MassProperties merged_mass_properties(const urdf::ModelInterface& urdf, c
     }
     const SimTK::Inertia central_B = central_C.reexpress(~X_BC.R());
     const SimTK::Vec3 com_B = X_BC.p();
-    about_origin += central_B.shiftFromMassCenter(-com_B, in.mass).toMat33();
+    about_origin += central_B.shiftFromMassCenter(-com_B, in.mass).asSymMat33();
     moment += in.mass * com_B;
     mass += in.mass;
   }
   if (mass <= 0) {
     return SimTK::MassProperties(kTinyMass_kg, SimTK::Vec3(0), SimTK::Inertia(kTinyInertia_kg_m2));
   }
-  const SimTK::SymMat33 symmetric(about_origin(0, 0), about_origin(1, 0), about_origin(1, 1), about_origin(2, 0),
-                                  about_origin(2, 1), about_origin(2, 2));
-  return SimTK::MassProperties(mass, moment / mass, SimTK::Inertia(symmetric));
+  return SimTK::MassProperties(mass, moment / mass, SimTK::Inertia(about_origin));
 }
 
 // A rotation whose `axis` (CoordinateAxis of the mobilizer: z for Pin, x for Slider) is the
@@ -155,6 +153,8 @@ void UrdfMultibody::add_children(const hal::RobotModel& model, const std::vector
       if (joint->dynamics) actuated.damping = joint->dynamics->damping;
       if (const auto index = model.joint_index(joint->name)) actuated.model_joint = static_cast<int>(*index);
 
+      const Eigen::Vector3d axis(joint->axis.x, joint->axis.y, joint->axis.z);
+      if (axis.norm() > 1e-12) actuated.axis_body = axis.normalized();
       SimTK::MobilizedBodyIndex index;
       switch (joint->type) {
         case urdf::Joint::REVOLUTE:

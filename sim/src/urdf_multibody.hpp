@@ -1,6 +1,8 @@
 #pragma once
-// The Simbody multibody of a URDF: every link a body, every joint a mobilizer, the root
-// link Ground. Nothing about the robot is hand-coded here; it all comes from the URDF.
+// The Simbody multibody of a URDF: every moving joint a mobilizer (revolute: Pin,
+// prismatic: Slider) carrying its child link as a body; links on fixed joints are merged
+// into their parent's body (the root and what is fixed to it are Ground). Nothing about
+// the robot is hand-coded here; it all comes from the URDF.
 // Internal to the sim module (Simbody types must not leak into public headers).
 
 #include <cstddef>
@@ -29,6 +31,7 @@ struct ActuatedJoint {
   int mimic_of = -1;          // index into joints() of the joint it mimics, or -1
   double mimic_multiplier = 1;
   double mimic_offset = 0;
+  Eigen::Vector3d axis_body = Eigen::Vector3d::UnitZ();  // unit joint axis in the child body frame
 };
 
 /// One URDF link: the body it belongs to (Ground for the root and everything fixed to it)
@@ -41,7 +44,8 @@ struct LinkBody {
 };
 
 /// The Simbody system built from a RobotModel's URDF, with gravity, URDF joint damping
-/// and a DiscreteForces element through which the controller applies joint efforts.
+/// (MobilityLinearDamper) and a DiscreteForces element through which the controller
+/// applies joint efforts.
 /// Realize the state before asking for poses; all accessors are const and allocate nothing.
 class UrdfMultibody {
  public:

@@ -10,6 +10,7 @@
 
 #include "nuno/hal/kinematics.hpp"
 #include "nuno/hal/robot_model.hpp"
+#include "inverse_dynamics.hpp"
 #include "urdf_multibody.hpp"
 
 namespace nuno::sim {
@@ -136,6 +137,28 @@ TEST_F(UrdfMultibodyTest, MassPropertiesAgreeWithTheUrdfInertials) {
   const SimTK::Mat33 simbody_central = mb_->matter().calcSystemCentralInertiaInGround(state).toMat33();
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) EXPECT_NEAR(simbody_central(i, j), central(i, j), 1e-10) << i << "," << j;
+  }
+}
+
+TEST_F(UrdfMultibodyTest, InverseDynamicsAgreesWithSimbodys) {
+  std::mt19937_64 rng(99);
+  InverseDynamics inverse_dynamics(*mb_);
+  std::uniform_real_distribution<double> speed(-2.0, 2.0);
+  for (int sample = 0; sample < 5; ++sample) {
+    double finger_m = 0;
+    SimTK::State state = state_at(random_configuration(rng, finger_m), finger_m);
+    const int nu = state.getNU();
+    SimTK::Vector udot(nu), applied(nu), ours(nu), simbody(nu);
+    for (int i = 0; i < nu; ++i) {
+      state.updU()[i] = speed(rng);
+      udot[i] = 3 * speed(rng);
+      applied[i] = speed(rng);
+    }
+    mb_->system().realize(state, SimTK::Stage::Velocity);
+    inverse_dynamics.calc(state, udot, applied, ours);
+    mb_->matter().calcResidualForceIgnoringConstraints(state, applied, mb_->gravity().getBodyForces(state), udot,
+                                                       simbody);
+    for (int i = 0; i < nu; ++i) EXPECT_NEAR(ours[i], simbody[i], 1e-9) << "mobility " << i << " sample " << sample;
   }
 }
 

@@ -4,7 +4,7 @@
 include(GoogleTest)
 
 add_executable(hal_contract_test hal_contract_test.cpp)
-target_link_libraries(hal_contract_test PRIVATE nuno_hal GTest::gmock GTest::gtest_main)
+target_link_libraries(hal_contract_test PRIVATE nuno_hal nuno_sim GTest::gmock GTest::gtest_main)
 target_compile_definitions(hal_contract_test PRIVATE
   NUNO_URDF_PATH="${CMAKE_CURRENT_SOURCE_DIR}/../../deploy/urdf/nextage.urdf")
 gtest_discover_tests(hal_contract_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "hal;contract"

@@ -13,6 +13,7 @@
 
 #include "nuno/hal/kinematics.hpp"
 #include "nuno/hal/registry.hpp"
+#include "nuno/sim/sim_driver.hpp"
 
 namespace nuno::hal {
 namespace {
@@ -31,7 +32,7 @@ struct DriverUnderTest {
 const std::vector<DriverUnderTest>& drivers_under_test() {
   static const std::vector<DriverUnderTest> drivers = {
       {"fake", {}, {}},
-      // {"sim", &nuno::sim::register_sim_driver, {{{"clock", {"fast", "hal_contract_test"}}}}},
+      {"sim", &nuno::sim::register_sim_driver, {{{"clock", {"fast", "hal_contract_test"}}}}},
   };
   return drivers;
 }

@@ -38,7 +38,7 @@ struct PinholeCamera {
   int width_px = 0;
   int height_px = 0;
   double fx_px = 0, fy_px = 0, cx_px = 0, cy_px = 0;
-  double near_m = 0.01;  // nearer geometry is clipped
+  double near_m = 0.03;  // nearer geometry is clipped
 };
 
 /// Scene-wide appearance.
