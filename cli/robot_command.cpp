@@ -125,6 +125,7 @@ void add_robot_commands(CLI::App& app, Context& context) {
   auto options = std::make_shared<RobotOptions>();
   auto* robot = app.add_subcommand("robot", "command the robot through nuno-hal");
   robot->require_subcommand(1);
+  robot->fallthrough();  // `nuno robot state --timeout 1` as well as `nuno robot --timeout 1 state`
   robot->add_option("--timeout", options->timeout_s, "seconds to wait for nuno-hal's answers")->capture_default_str();
 
   auto* move = robot->add_subcommand("move", "move joints of one group: nuno robot move larm LARM_JOINT0=0.3");

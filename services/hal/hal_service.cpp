@@ -2,6 +2,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
+
+#include <pthread.h>
+#include <sched.h>
 
 #include "builtin_interfaces/msg/TimePubSubTypes.h"
 #include "nuno_msgs/msg/GripperCommandPubSubTypes.h"
@@ -46,6 +50,7 @@ HalSettings parse_hal_settings(common::ConfigFile& file) {
   s.camera_rate_hz = section.take_double("camera_rate_hz", s.camera_rate_hz, 0, 60);
   s.gripper_state_rate_hz = section.take_double("gripper_state_rate_hz", s.gripper_state_rate_hz, 1, 100);
   s.activate_at_start = section.take_bool("activate_at_start", s.activate_at_start);
+  s.realtime_priority = static_cast<int>(section.take_int("realtime_priority", s.realtime_priority, 0, 99));
   section.finish();
   file.check_sections({"hal", s.driver});
   return s;
@@ -227,6 +232,16 @@ void HalService::stop() {
 // --- publishing loops ----------------------------------------------------------------
 
 void HalService::joint_states_loop() {
+  // As ros2_control's controller manager: a SCHED_FIFO thread keeps the period steady while
+  // the simulation and the renderer share the cores. Needs root or an rtprio limit.
+  if (settings_.realtime_priority > 0) {
+    sched_param param{};
+    param.sched_priority = settings_.realtime_priority;
+    if (const int error = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param); error != 0)
+      common::logger("svc.hal")->warn("joint_states thread stays at normal priority: SCHED_FIFO {} refused ({}; fix: "
+                                      "run as root, raise `ulimit -r`, or set realtime_priority = 0)",
+                                      settings_.realtime_priority, std::strerror(error));
+  }
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / settings_.joint_states_rate_hz));
   const auto& joints = driver_->model().joints();

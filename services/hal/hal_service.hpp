@@ -34,6 +34,7 @@ struct HalSettings {
   double camera_rate_hz = 30;           // 0 turns the cameras off
   double gripper_state_rate_hz = 10;    // besides every change
   bool activate_at_start = true;        // as ros2_control: configure and activate at start
+  int realtime_priority = 50;           // SCHED_FIFO priority of the joint_states thread; 0 = normal
 };
 
 /// Reads [hal] from `file` and leaves the driver's own section for the driver.

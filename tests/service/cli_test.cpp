@@ -22,8 +22,9 @@ class CliTest : public ::testing::Test {
     hal_ = new testing::ChildProcess(kHalBinary, {"--config", config.string()}, env());
     // Ready once `robot state` answers.
     for (int i = 0; i < 60; ++i) {
-      if (nuno({"robot", "state", "--timeout", "1"}).exit_code == 0) break;
+      if (nuno({"robot", "state", "--timeout", "1"}).exit_code == 0) return;
     }
+    ADD_FAILURE() << "nuno-hal did not come up:\n" << hal_->stderr_text();
   }
   static void TearDownTestSuite() {
     hal_->stop();
@@ -61,7 +62,7 @@ TEST_F(CliTest, TopicEchoPrintsOneJointStateAsYaml) {
 }
 
 TEST_F(CliTest, TopicEchoAcceptsRosNamesAndReadsLatchedTopics) {
-  const auto result = nuno({"topic", "echo", "/nextage/robot_description", "--once"});
+  const auto result = nuno({"topic", "echo", "/nextage/robot_description", "--once", "--full"});
   ASSERT_EQ(result.exit_code, 0) << result.err;
   EXPECT_NE(result.out.find("<robot"), std::string::npos) << result.out;
 }

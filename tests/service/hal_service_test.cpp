@@ -53,6 +53,7 @@ class HalServiceTest : public ::testing::Test {
       for (auto i : group.joint_indices) positions.push_back(initial[i]);
       ASSERT_TRUE(client_->move(group.name, group.joint_names, positions, 0, 10s).ok);
     }
+    client_->sleep(300ms);  // SUCCEEDED means within tolerance: let the arms come to rest
   }
 
   static double position_of(const std::string& joint) {
