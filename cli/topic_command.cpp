@@ -65,12 +65,6 @@ struct Session {
   explicit Session(const Context& context)
       : node("nuno-cli", context.domain_id, common::default_qos_profiles_path(), &discovery) {
     discovery.ignore_participant(node.participant().guid().guidPrefix);
-    // DdsNode registers the listener for every status. Fast DDS hands new data to a
-    // listener that takes data_on_readers in preference to the readers' own listeners,
-    // so that status goes; discovery callbacks do not depend on the mask.
-    auto mask = eprosima::fastdds::dds::StatusMask::all();
-    mask >> eprosima::fastdds::dds::StatusMask::data_on_readers();
-    node.participant().set_listener(&discovery, mask);
   }
   Discovery discovery;  // before node: it must outlive the participant
   common::DdsNode node;

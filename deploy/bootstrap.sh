@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 build_dir=${NUNO_BUILD_DIR:-build}
 jobs=${NUNO_JOBS:-2}
 
-# Debian 12 packages nuno builds and runs with (docs/development.md says what each is for).
+# Debian 12 packages nuno builds and runs with (docs/architecture.md, "Dependencies").
 packages=(
   build-essential cmake pkg-config git
   libfastrtps-dev libfastcdr-dev fastddsgen

@@ -9,17 +9,12 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "text.hpp"
+
 namespace nuno::hal {
 namespace {
 
-std::string join(const std::vector<std::string>& names) {
-  std::string out;
-  for (const auto& n : names) {
-    if (!out.empty()) out += ", ";
-    out += n;
-  }
-  return out.empty() ? "(none)" : out;
-}
+using text::join;
 
 std::string known_groups(const RobotModel& model) {
   std::vector<std::string> names;

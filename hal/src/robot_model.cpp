@@ -15,8 +15,12 @@
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include "text.hpp"
+
 namespace nuno::hal {
 namespace {
+
+using text::join;
 
 // Builds error messages of the form "<source>: <what> (line N); <fix>".
 class ErrorContext {
@@ -34,15 +38,6 @@ class ErrorContext {
  private:
   std::string source_;
 };
-
-std::string join(const std::vector<std::string>& names) {
-  std::string out;
-  for (const auto& n : names) {
-    if (!out.empty()) out += ", ";
-    out += n;
-  }
-  return out.empty() ? "(none)" : out;
-}
 
 const char* required_attribute(const ErrorContext& ctx, const tinyxml2::XMLElement* element,
                                const char* attribute) {

@@ -8,8 +8,12 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "text.hpp"
+
 namespace nuno::hal {
 namespace {
+
+using text::join;
 
 // How far a t = 0 first point may be from the current position and still count as "here".
 constexpr double kStartPointTolerance_rad = 0.02;
@@ -20,15 +24,6 @@ std::string num(double value) {
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "%.6g", value);
   return buffer;
-}
-
-std::string join(const std::vector<std::string>& names) {
-  std::string out;
-  for (const auto& n : names) {
-    if (!out.empty()) out += ", ";
-    out += n;
-  }
-  return out;
 }
 
 TrajectoryValidation refuse(std::string why) {

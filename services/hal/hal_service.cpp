@@ -8,6 +8,7 @@
 #include <sched.h>
 
 #include "builtin_interfaces/msg/TimePubSubTypes.h"
+#include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
 #include "nuno_msgs/msg/GripperCommandPubSubTypes.h"
 #include "nuno_msgs/msg/GripperStatePubSubTypes.h"
 #include "nuno_msgs/msg/HalCommandPubSubTypes.h"
@@ -20,6 +21,8 @@
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 #include "std_msgs/msg/StringPubSubTypes.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
+
+#include <urdf_model/model.h>
 
 #include "nuno/common/logging.hpp"
 #include "nuno/common/paths.hpp"
@@ -85,8 +88,10 @@ struct HalService::CameraChannel {
   const hal::CameraSpec* camera = nullptr;
   std::unique_ptr<Writer<sensor_msgs::msg::Image, sensor_msgs::msg::ImagePubSubType>> image;
   std::unique_ptr<Writer<sensor_msgs::msg::CameraInfo, sensor_msgs::msg::CameraInfoPubSubType>> info;
+  std::unique_ptr<Writer<geometry_msgs::msg::PoseStamped, geometry_msgs::msg::PoseStampedPubSubType>> pose;
   hal::CameraImage frame;
   sensor_msgs::msg::Image msg;
+  geometry_msgs::msg::PoseStamped pose_msg;
 };
 
 struct HalService::Writers {
@@ -146,6 +151,8 @@ HalService::HalService(const HalSettings& settings, std::unique_ptr<hal::Driver>
           *node_, topics::image_raw(robot, camera.name), topics::kSensorData);
       channel->info = std::make_unique<decltype(channel->info)::element_type>(
           *node_, topics::camera_info(robot, camera.name), topics::kLatched);
+      channel->pose = std::make_unique<decltype(channel->pose)::element_type>(
+          *node_, topics::camera_pose(robot, camera.name), topics::kSensorData);
       cameras_.push_back(std::move(channel));
     }
   }
@@ -287,6 +294,21 @@ void HalService::camera_loop() {
       msg.step(static_cast<std::uint32_t>(3 * channel->frame.width_px));
       msg.data() = channel->frame.rgb;
       channel->image->write(msg);
+      // The optical frame's pose at acquisition, in the URDF root frame, so that a reader can
+      // map pixels to table coordinates without computing the robot's kinematics itself.
+      auto& pose = channel->pose_msg;
+      const Eigen::Isometry3d& world_from_optical = channel->frame.world_from_optical;
+      const Eigen::Quaterniond q(world_from_optical.rotation());
+      pose.header().stamp(msg.header().stamp());
+      pose.header().frame_id(driver_->model().urdf().getRoot()->name);
+      pose.pose().position().x(world_from_optical.translation().x());
+      pose.pose().position().y(world_from_optical.translation().y());
+      pose.pose().position().z(world_from_optical.translation().z());
+      pose.pose().orientation().x(q.x());
+      pose.pose().orientation().y(q.y());
+      pose.pose().orientation().z(q.z());
+      pose.pose().orientation().w(q.w());
+      channel->pose->write(pose);
     }
   }
 }

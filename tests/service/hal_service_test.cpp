@@ -8,7 +8,11 @@
 #include <gtest/gtest.h>
 
 #include "child_process.hpp"
+#include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
 #include "nuno/common/time.hpp"
+#include "nuno/hal/kinematics.hpp"
+#include "nuno_msgs/msg/HalCommandPubSubTypes.h"
+#include "nuno_msgs/msg/SimControlPubSubTypes.h"
 #include "robot_client.hpp"
 
 namespace nuno {
@@ -209,6 +213,61 @@ TEST_F(HalServiceTest, CameraImagesHaveTheirSizeAndShowTheArmMoving) {
   for (std::size_t i = 0; i < after->data().size(); ++i)
     if (std::abs(int(after->data()[i]) - int(before->data()[i])) > 30) ++changed;
   EXPECT_GT(changed, 1000u) << "the arm moved but the image did not change";
+}
+
+TEST_F(HalServiceTest, PublishesTheCameraPoseOfTheImageItComesWith) {
+  std::mutex mutex;
+  std::optional<geometry_msgs::msg::PoseStamped> pose;
+  common::Reader<geometry_msgs::msg::PoseStamped, geometry_msgs::msg::PoseStampedPubSubType> reader(
+      *node_, "rt/nextage/head_camera/pose", "sensor_data", [&](const geometry_msgs::msg::PoseStamped& msg) {
+        std::lock_guard lock(mutex);
+        pose = msg;
+      });
+  ASSERT_TRUE(client_->move("head", {"HEAD_JOINT0", "HEAD_JOINT1"}, {0.3, 0.2}, 1.0, 10s).ok);
+  client_->sleep(500ms);
+  std::lock_guard lock(mutex);
+  ASSERT_TRUE(pose) << "no pose on rt/nextage/head_camera/pose";
+  EXPECT_EQ(pose->header().frame_id(), "world");
+  // Independently: forward kinematics of the URDF at the published joint positions.
+  const auto state = client_->joint_state();
+  const auto expected = hal::link_pose(client_->model(), "head_camera_optical_frame", state->position());
+  EXPECT_NEAR(pose->pose().position().x(), expected.translation().x(), 2e-3);
+  EXPECT_NEAR(pose->pose().position().y(), expected.translation().y(), 2e-3);
+  EXPECT_NEAR(pose->pose().position().z(), expected.translation().z(), 2e-3);
+  const Eigen::Quaterniond q_expected(expected.rotation());
+  const Eigen::Quaterniond q(pose->pose().orientation().w(), pose->pose().orientation().x(),
+                             pose->pose().orientation().y(), pose->pose().orientation().z());
+  EXPECT_LT(q.angularDistance(q_expected), 5e-3);
+}
+
+TEST_F(HalServiceTest, SimControlResetsTheRobotToItsInitialPose) {
+  ASSERT_TRUE(client_->move("rarm", {"RARM_JOINT0"}, {-0.5}, 1.0, 10s).ok);
+  common::Writer<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType> writer(
+      *node_, "rt/nextage/sim/control", "command");
+  while (writer.matched_readers() == 0) client_->sleep(10ms);
+  nuno_msgs::msg::SimControl reset;
+  reset.command(nuno_msgs::msg::SimControl_Constants::RESET_ROBOT);
+  writer.write(reset);
+  for (int i = 0; i < 300 && std::abs(position_of("RARM_JOINT0") - (-0.010472)) > 1e-3; ++i) client_->sleep(10ms);
+  EXPECT_NEAR(position_of("RARM_JOINT0"), -0.010472, 1e-3);
+}
+
+TEST_F(HalServiceTest, IgnoresUnknownLifecycleAndSimCommandsAndKeepsServing) {
+  common::Writer<nuno_msgs::msg::HalCommand, nuno_msgs::msg::HalCommandPubSubType> hal_writer(
+      *node_, "rt/nextage/hal/command", "command");
+  common::Writer<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType> sim_writer(
+      *node_, "rt/nextage/sim/control", "command");
+  while (hal_writer.matched_readers() == 0 || sim_writer.matched_readers() == 0) client_->sleep(10ms);
+  nuno_msgs::msg::HalCommand bad_lifecycle;
+  bad_lifecycle.command(42);
+  hal_writer.write(bad_lifecycle);
+  nuno_msgs::msg::SimControl bad_sim;
+  bad_sim.command(99);
+  sim_writer.write(bad_sim);
+  client_->sleep(300ms);
+  ASSERT_TRUE(client_->hal_state());
+  EXPECT_EQ(client_->hal_state()->lifecycle_state(), nuno_msgs::msg::HalState_Constants::ACTIVE);
+  EXPECT_TRUE(client_->move("larm", {"LARM_JOINT0"}, {0.2}, 1.0, 10s).ok) << "nuno-hal stopped serving";
 }
 
 TEST(HalServiceConfig, ExitsWithAClearErrorOnAnUnknownKey) {

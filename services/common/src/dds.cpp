@@ -65,8 +65,12 @@ DdsNode::DdsNode(const std::string& name, std::uint32_t domain_id, const std::fi
   if (factory->get_participant_qos_from_profile("nuno_participant", qos) != ReturnCode_t::RETCODE_OK)
     throw DdsError(qos_profiles.string() + ": no participant profile 'nuno_participant'");
   qos.name(name);
-  participant_ = listener ? factory->create_participant(domain_id, qos, listener)
-                         : factory->create_participant(domain_id, qos);
+  // A participant listener that also takes data_on_readers would receive every sample in place
+  // of the readers' own listeners: hand it everything else (discovery does not need the mask).
+  auto mask = eprosima::fastdds::dds::StatusMask::all();
+  mask >> eprosima::fastdds::dds::StatusMask::data_on_readers();
+  participant_ = listener ? factory->create_participant(domain_id, qos, listener, mask)
+                          : factory->create_participant(domain_id, qos);
   if (!participant_) throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain_id));
   publisher_ = participant_->create_publisher(eprosima::fastdds::dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(eprosima::fastdds::dds::SUBSCRIBER_QOS_DEFAULT);

@@ -35,6 +35,9 @@ inline std::string image_raw(const std::string& robot, const std::string& camera
 inline std::string camera_info(const std::string& robot, const std::string& camera) {
   return ns(robot) + camera + "/camera_info";
 }
+inline std::string camera_pose(const std::string& robot, const std::string& camera) {
+  return ns(robot) + camera + "/pose";
+}
 inline std::string hal_state(const std::string& robot) { return ns(robot) + "hal/state"; }
 inline std::string hal_command(const std::string& robot) { return ns(robot) + "hal/command"; }
 inline std::string sim_control(const std::string& robot) { return ns(robot) + "sim/control"; }
