@@ -2,7 +2,7 @@
 //   1. real-time factor of the full robot (15 joints + 4 fingers) at the physics rate, fast
 //      clock, while both arms move through a long trajectory and both grippers cycle;
 //   2. the head camera renderer's time per 640x480 frame.
-// Usage: nuno_sim_bench [URDF] [--rate HZ] [--seconds SIM_S] [--frames N] [--save IMAGE.png]
+// Usage: nuno_sim_bench [URDF] [--rate HZ] [--seconds SIM_S] [--frames N] [--save IMAGE.png] (--help)
 
 #include <algorithm>
 #include <chrono>
@@ -14,6 +14,7 @@
 
 #include <sys/resource.h>
 
+#include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -61,22 +62,22 @@ int main(int argc, char** argv) {
   double sim_s = 20;
   int frames = 200;
   std::string save_path;  // the last frame, to look at
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--rate" && i + 1 < argc) {
-      rate_hz = std::atof(argv[++i]);
-    } else if (arg == "--seconds" && i + 1 < argc) {
-      sim_s = std::atof(argv[++i]);
-    } else if (arg == "--frames" && i + 1 < argc) {
-      frames = std::atoi(argv[++i]);
-    } else if (arg == "--save" && i + 1 < argc) {
-      save_path = argv[++i];
-    } else {
-      urdf = arg;
-    }
-  }
+  CLI::App app{"nuno_sim_bench: real-time factor of the simulated NEXTAGE (fast clock, both arms and grippers "
+               "moving) and the head camera's frame time"};
+  app.add_option("urdf", urdf, "robot description")->capture_default_str();
+  app.add_option("--rate", rate_hz, "physics rate, Hz")->capture_default_str()->check(CLI::Range(100.0, 10000.0));
+  app.add_option("--seconds", sim_s, "simulated seconds to run")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--frames", frames, "frames to render")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--save", save_path, "save the last frame to this PNG");
+  CLI11_PARSE(app, argc, argv);
 
-  const auto model = nuno::hal::RobotModel::from_urdf_file(urdf);
+  std::shared_ptr<const nuno::hal::RobotModel> model;
+  try {
+    model = nuno::hal::RobotModel::from_urdf_file(urdf);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "nuno_sim_bench: %s\n", e.what());
+    return 1;
+  }
   nuno::sim::SimSettings settings;
   settings.clock = "fast";
   settings.physics_rate_hz = rate_hz;

@@ -310,9 +310,11 @@ bool SimDriver::control_locked() {
     if (std::abs(u[joint.u_index]) > tuning_.rest_speed || std::abs(error) > tuning_.rest_error) moving = true;
   }
   inverse_dynamics_.calc(state_, udot_desired_, applied_mobility_, residual_);
+  efforts_clamped_ = false;
   for (const ActuatedJoint& joint : joints) {
     const double limit = joint.effort_limit > 0 ? joint.effort_limit : SimTK::Infinity;
     effort_[joint.u_index] = std::clamp(residual_[joint.u_index], -limit, limit);
+    efforts_clamped_ = efforts_clamped_ || effort_[joint.u_index] != residual_[joint.u_index];
   }
   mb_.efforts().setAllMobilityForces(state_, effort_);
 
@@ -324,10 +326,18 @@ void SimDriver::integrate() {
   // Semi-explicit (symplectic) Euler, as SimTK::SemiExplicitEulerIntegrator does it:
   // u1 = u0 + h udot(q0, u0), q1 = q0 + h N(q0) u1. Written out so that efforts set
   // between steps and jumps of time at rest need no integrator reinitialisation.
-  mb_.system().realize(state_, SimTK::Stage::Acceleration);
+  // With every effort within its limit, the efforts are the exact inverse dynamics of the
+  // desired accelerations, so forward dynamics would return those (to round-off: the inverse
+  // dynamics agrees with Simbody's to 1e-9). Simbody's forward dynamics is needed only when a
+  // limit cut an effort; skipping it otherwise more than halves the cost of a step.
   const int nu = state_.getNU();
-  const SimTK::Vector& udot = state_.getUDot();
-  for (int i = 0; i < nu; ++i) udot_[i] = udot[i];
+  if (efforts_clamped_) {
+    mb_.system().realize(state_, SimTK::Stage::Acceleration);
+    const SimTK::Vector& udot = state_.getUDot();
+    for (int i = 0; i < nu; ++i) udot_[i] = udot[i];
+  } else {
+    for (int i = 0; i < nu; ++i) udot_[i] = udot_desired_[i];
+  }
   SimTK::Vector& u = state_.updU();
   for (int i = 0; i < nu; ++i) u[i] += step_s_ * udot_[i];
   mb_.matter().multiplyByN(state_, false, state_.getU(), qdot_);

@@ -123,6 +123,7 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
   InverseDynamics inverse_dynamics_;
   SimTK::State state_;
   SimTK::Vector udot_desired_, applied_mobility_, residual_, effort_, udot_, qdot_;
+  bool efforts_clamped_ = false;  // an effort limit cut this step's computed torque
   std::vector<double> q_ref_, qd_ref_, qdd_ref_;  // every mb_ joint
 
   // Shared, under mutex_.
