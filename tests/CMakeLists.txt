@@ -30,3 +30,5 @@ add_executable(nuno_dds_bench bench/dds_bench.cpp)
 target_link_libraries(nuno_dds_bench PRIVATE nuno_common nuno_test_support CLI11::CLI11)
 target_compile_definitions(nuno_dds_bench PRIVATE NUNO_BIN_DIR="${NUNO_BINARY_BIN_DIR}")
 add_dependencies(nuno_dds_bench nuno-hal)
+
+add_subdirectory(interop)
