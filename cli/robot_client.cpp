@@ -268,7 +268,10 @@ CommandResult RobotClient::gripper(const std::string& hand, bool close, Duration
   Hand& h = *it->second;
   if (!wait_until([&] { return h.commands->matched_readers() > 0 && h.state_reader->matched_writers() > 0; }, timeout))
     return {false, "TIMEOUT", "nuno-hal does not serve " + topics::gripper_command(robot_, hand)};
-  const std::uint32_t rejected_before = h.state ? h.state->rejected_commands() : 0;
+  const std::uint32_t rejected_before = [&] {
+    std::lock_guard lock(mutex_);
+    return h.state ? h.state->rejected_commands() : 0u;
+  }();
   namespace GC = nuno_msgs::msg::GripperCommand_Constants;
   namespace GS = nuno_msgs::msg::GripperState_Constants;
   nuno_msgs::msg::GripperCommand command;

@@ -53,8 +53,7 @@ class FakeDriver final : public Driver {
   // --- lifecycle -------------------------------------------------------------------------
   Status do_configure() override {
     std::lock_guard lock(mutex_);
-    epoch_ = Clock::now();
-    reset_locked();
+    reset_locked();  // the clock keeps its epoch: robot time never goes backwards
     return Status::success();
   }
   Status do_activate() override { return Status::success(); }
@@ -224,7 +223,7 @@ class FakeDriver final : public Driver {
   }
 
   mutable std::mutex mutex_;
-  Clock::time_point epoch_ = Clock::now();
+  const Clock::time_point epoch_ = Clock::now();  // robot time 0
   // Mutable: reading the state advances the ideal robot to the present.
   mutable std::vector<double> position_rad_;    // every model joint
   mutable std::vector<double> velocity_rad_s_;  // every model joint

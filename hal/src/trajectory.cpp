@@ -18,6 +18,49 @@ using text::join;
 // How far a t = 0 first point may be from the current position and still count as "here".
 constexpr double kStartPointTolerance_rad = 0.02;
 
+struct SegmentExtremes {
+  double peak_speed_rad_s = 0;
+  double min_position_rad = 0;
+  double max_position_rad = 0;
+};
+
+// Extremes of the cubic Hermite segment Trajectory::sample() follows from (q0, v0) to
+// (q1, v1) over h seconds. With s = t/h: dq/ds = a s^2 + b s + c.
+SegmentExtremes segment_extremes(double q0, double v0, double q1, double v1, double h) {
+  const double a = 6 * q0 + 3 * h * v0 - 6 * q1 + 3 * h * v1;
+  const double b = -6 * q0 - 4 * h * v0 + 6 * q1 - 2 * h * v1;
+  const double c = h * v0;
+  const auto position = [&](double s) {
+    const double s2 = s * s, s3 = s2 * s;
+    return (2 * s3 - 3 * s2 + 1) * q0 + (s3 - 2 * s2 + s) * h * v0 + (-2 * s3 + 3 * s2) * q1 + (s3 - s2) * h * v1;
+  };
+  SegmentExtremes e;
+  e.min_position_rad = std::min(q0, q1);
+  e.max_position_rad = std::max(q0, q1);
+  e.peak_speed_rad_s = std::max(std::abs(v0), std::abs(v1));
+  if (a != 0) {
+    const double s_vertex = -b / (2 * a);  // where the speed peaks
+    if (s_vertex > 0 && s_vertex < 1)
+      e.peak_speed_rad_s = std::max(e.peak_speed_rad_s, std::abs((a * s_vertex + b) * s_vertex + c) / h);
+  }
+  // Where the velocity is zero inside the segment, the position turns.
+  double roots[2];
+  int n_roots = 0;
+  if (a == 0) {
+    if (b != 0) roots[n_roots++] = -c / b;
+  } else if (const double disc = b * b - 4 * a * c; disc >= 0) {
+    roots[n_roots++] = (-b - std::sqrt(disc)) / (2 * a);
+    roots[n_roots++] = (-b + std::sqrt(disc)) / (2 * a);
+  }
+  for (int r = 0; r < n_roots; ++r) {
+    if (!(roots[r] > 0 && roots[r] < 1)) continue;
+    const double q = position(roots[r]);
+    e.min_position_rad = std::min(e.min_position_rad, q);
+    e.max_position_rad = std::max(e.max_position_rad, q);
+  }
+  return e;
+}
+
 std::string num(double value) {
   if (std::isnan(value)) return "NaN";
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
@@ -241,6 +284,35 @@ TrajectoryValidation validate_trajectory(const RobotModel& model, const std::str
         out.velocity_rad_s[k] =
             interior_velocity(slope_before, slope_after, joints[group->joint_indices[k]].limits.velocity_rad_s);
       }  // the last point of a request without velocities ends at rest
+    }
+  }
+  // What the robot will really do is the interpolated curve, not the straight segments: a
+  // segment from rest to rest peaks at 1.5x its mean speed, and given velocities can
+  // overshoot a position between the points. Check the curve's extremes.
+  for (std::size_t i = 0; i < n_points; ++i) {
+    const auto& p1 = trajectory.points[i];
+    const double t0 = i == 0 ? 0.0 : trajectory.points[i - 1].time_from_start_s;
+    const double h = p1.time_from_start_s - t0;
+    for (std::size_t k = 0; k < n_joints; ++k) {
+      if (column_of[k] == npos) continue;
+      const double q0 = i == 0 ? trajectory.start_position_rad[k] : trajectory.points[i - 1].position_rad[k];
+      const double v0 = i == 0 ? 0.0 : trajectory.points[i - 1].velocity_rad_s[k];
+      const SegmentExtremes e = segment_extremes(q0, v0, p1.position_rad[k], p1.velocity_rad_s[k], h);
+      const JointLimits& limits = joints[group->joint_indices[k]].limits;
+      const std::string& name = group->joint_names[k];
+      if (e.peak_speed_rad_s > limits.velocity_rad_s * rules.velocity_tolerance) {
+        return refuse(g + ": " + name + " would reach " + num(e.peak_speed_rad_s) + " rad/s on its way to points[" +
+                      std::to_string(i) + "] (a segment that starts and ends at rest peaks at 1.5x its mean speed), "
+                      "above its velocity limit " + num(limits.velocity_rad_s) + " rad/s; give points[" +
+                      std::to_string(i) + "] a time_from_start of at least " +
+                      num(t0 + h * e.peak_speed_rad_s / limits.velocity_rad_s) + " s");
+      }
+      if (e.min_position_rad < limits.lower_rad || e.max_position_rad > limits.upper_rad) {
+        return refuse(g + ": " + name + " would overshoot its limits [" + num(limits.lower_rad) + ", " +
+                      num(limits.upper_rad) + "] rad between points (reaching " +
+                      num(e.min_position_rad < limits.lower_rad ? e.min_position_rad : e.max_position_rad) +
+                      " rad on the way to points[" + std::to_string(i) + "]); send smaller velocities or more points");
+      }
     }
   }
   TrajectoryValidation result;

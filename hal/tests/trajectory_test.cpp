@@ -156,7 +156,8 @@ TEST_F(TrajectoryValidationTest, AcceptsVelocityWithinTolerance) {
   TrajectoryRequest r;
   r.joint_names = {"LARM_JOINT0"};
   const double limit = 3.0019663;
-  r.points.push_back({{current_[9] + limit * 1.005 * 0.1}, {}, {}, {}, 0.1});
+  // From rest to rest the cubic peaks at 1.5x the mean speed: this peak is 1.005x the limit.
+  r.points.push_back({{current_[9] + limit * 1.005 * 0.1 / 1.5}, {}, {}, {}, 0.1});
   EXPECT_TRUE(validate(r).ok());
   TrajectoryRules strict;
   strict.velocity_tolerance = 1.0;
@@ -186,6 +187,27 @@ TEST_F(TrajectoryValidationTest, AcceptsAndDropsAFirstPointAtTimeZeroThatIsTheCu
   const auto v = validate(r);
   ASSERT_TRUE(v.ok()) << v.error;
   EXPECT_EQ(v.trajectory->points.size(), r.points.size() - 1);
+}
+
+TEST_F(TrajectoryValidationTest, RefusesACurveThatPeaksAboveTheVelocityLimitThoughItsMeanIsWithin) {
+  // From rest to rest the cubic peaks at 1.5x the mean speed: a mean of 0.8x the limit is too fast.
+  const std::size_t j = *model_->joint_index("LARM_JOINT0");
+  const double limit = model_->joints()[j].limits.velocity_rad_s;
+  TrajectoryRequest r;
+  r.joint_names = {"LARM_JOINT0"};
+  r.points.push_back({{current_[j] + 0.8 * limit * 0.5}, {}, {}, {}, 0.5});
+  EXPECT_THAT(refusal(r), HasSubstr("peaks at 1.5x its mean speed"));
+  r.points[0].positions[0] = current_[j] + 0.6 * limit * 0.5;  // peak 0.9x the limit
+  EXPECT_TRUE(validate(r).ok()) << validate(r).error;
+}
+
+TEST_F(TrajectoryValidationTest, RefusesGivenVelocitiesThatOvershootAPositionLimit) {
+  // LARM_JOINT2's upper limit is 0: arriving there fast, the curve overshoots it.
+  TrajectoryRequest r;
+  r.joint_names = {"LARM_JOINT2"};
+  r.points.push_back({{-0.5}, {3.0}, {}, {}, 2.0});
+  r.points.push_back({{-0.01}, {0.0}, {}, {}, 3.0});
+  EXPECT_THAT(refusal(r), HasSubstr("overshoot"));
 }
 
 TEST_F(TrajectoryValidationTest, RefusesMorePointsThanTheLimit) {

@@ -1,5 +1,7 @@
 #include "hal_service.hpp"
 
+#include "loop_timing.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -48,7 +50,7 @@ HalSettings parse_hal_settings(common::ConfigFile& file) {
   s.driver = section.take_string("driver", s.driver);
   s.urdf = section.take_string("urdf", "urdf/nextage.urdf");
   if (s.urdf.is_relative()) s.urdf = common::deploy_path(s.urdf.string());
-  s.domain_id = static_cast<std::uint32_t>(section.take_int("domain_id", 0, 0, 232));
+  s.domain_id = static_cast<std::uint32_t>(section.take_int("domain_id", s.domain_id, 0, 232));
   s.joint_states_rate_hz = section.take_double("joint_states_rate_hz", s.joint_states_rate_hz, 1, 1000);
   s.camera_rate_hz = section.take_double("camera_rate_hz", s.camera_rate_hz, 0, 60);
   s.gripper_state_rate_hz = section.take_double("gripper_state_rate_hz", s.gripper_state_rate_hz, 1, 100);
@@ -256,10 +258,12 @@ void HalService::joint_states_loop() {
   for (const auto& joint : joints) msg.name().push_back(joint.name);
   hal::JointStateSample sample;
   rosgraph_msgs::msg::Clock clock;
+  LoopTiming timing(1.0 / settings_.joint_states_rate_hz);
   auto next = Clock::now();
   while (running_) {
     next += period;
     std::this_thread::sleep_until(next);
+    timing.add_lateness(std::chrono::duration<double>(Clock::now() - next).count());
     if (Clock::now() - next > 10 * period) next = Clock::now();  // fell far behind: do not burst
     if (!driver_->read_joint_states(sample).ok) continue;
     msg.header().stamp(common::to_time_msg(sample.stamp_s));
@@ -272,6 +276,7 @@ void HalService::joint_states_loop() {
       writers_->clock->write(clock);
     }
   }
+  common::logger("svc.hal")->info("joint_states loop: {}", timing.summary());
 }
 
 void HalService::camera_loop() {
@@ -320,6 +325,10 @@ void HalService::status_loop() {
   auto last_hal_state = Clock::now();
   while (running_) {
     std::this_thread::sleep_for(10ms);
+    if (reset_requested_.exchange(false)) {
+      if (const auto status = dynamic_cast<hal::SimulationControl&>(*driver_).reset_robot(); !status.ok)
+        common::logger("svc.hal")->warn("sim reset failed: {}", status.reason);
+    }
     const auto now = Clock::now();
     for (auto& channel : groups_) {
       auto& g = *channel;
@@ -342,12 +351,7 @@ void HalService::status_loop() {
         case hal::TrajectoryPhase::Aborted: status = TS::ABORTED; break;
         case hal::TrajectoryPhase::Preempted: status = TS::PREEMPTED; break;
       }
-      g.msg.header().stamp(common::to_time_msg(driver_->now_s()));
-      g.msg.trajectory_stamp(it->second);
-      g.msg.status(status);
-      g.msg.reason(progress.reason);
-      g.msg.progress(progress.progress);
-      g.status->write(g.msg);
+      publish_trajectory_status(g, it->second, status, progress.reason, progress.progress);
       if (progress.phase != hal::TrajectoryPhase::Executing) g.stamps.erase(g.stamps.begin(), std::next(it));
     }
     for (auto& channel : hands_) {
@@ -395,7 +399,9 @@ void HalService::on_trajectory(GroupChannel& g, const trajectory_msgs::msg::Join
   const std::uint64_t id = next_trajectory_id_.fetch_add(1);
   std::lock_guard lock(g.mutex);
   const std::uint64_t previous_id = g.current_id;
-  const bool previous_running = previous_id != 0 && g.last_phase == hal::TrajectoryPhase::Executing;
+  // A trajectory keeps its stamp until its final status is out: then it is still running
+  // (or about to), even if the status loop has not yet seen it execute.
+  const bool previous_running = previous_id != 0 && g.stamps.contains(previous_id);
   const auto status = driver_->execute_trajectory(g.group->name, request, id);
   if (!status.ok) {
     publish_trajectory_status(g, msg.header().stamp(), TS::REJECTED, status.reason, 0);
@@ -476,8 +482,12 @@ void HalService::on_sim_control(const nuno_msgs::msg::SimControl& msg) {
   auto* sim = dynamic_cast<hal::SimulationControl*>(driver_.get());
   if (!sim) return;
   if (msg.command() == SC::RESET_ROBOT) {
-    const auto status = sim->reset_robot();
-    if (!status.ok) common::logger("svc.hal")->warn("sim reset refused: {}", status.reason);
+    if (driver_->state() != hal::LifecycleState::Active) {
+      common::logger("svc.hal")->warn("sim reset refused: the driver is {}; activate it first",
+                                      hal::to_string(driver_->state()));
+      return;
+    }
+    reset_requested_ = true;  // done by the status loop: a reset waits for the physics thread
   } else {
     common::logger("svc.hal")->warn("unknown SimControl command {}", msg.command());
   }

@@ -43,8 +43,8 @@ HalSettings parse_hal_settings(common::ConfigFile& file);
 
 class HalService {
  public:
-  /// Builds the driver through `registry` and the DDS entities; configures (and, when set,
-  /// activates) the driver. Throws on a bad config, URDF or driver failure.
+  /// Creates the DDS entities for `driver`'s model and configures (and, when set, activates)
+  /// the driver. Throws on a DDS or driver failure.
   HalService(const HalSettings& settings, std::unique_ptr<hal::Driver> driver);
   ~HalService();
 
@@ -84,6 +84,7 @@ class HalService {
   std::atomic<bool> running_{false};
   std::vector<std::thread> threads_;
   std::atomic<std::uint64_t> next_trajectory_id_{1};
+  std::atomic<bool> reset_requested_{false};  // SimControl RESET_ROBOT, done by the status loop
 };
 
 }  // namespace nuno::services

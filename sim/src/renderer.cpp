@@ -222,7 +222,9 @@ void Renderer::draw_triangle(const Eigen::Vector3f* optical, Rgb shaded, std::ve
   }
   if (n < 3) return;
   const float fx = static_cast<float>(camera_.fx_px), fy = static_cast<float>(camera_.fy_px);
-  const float cx = static_cast<float>(camera_.cx_px), cy = static_cast<float>(camera_.cy_px);
+  // CameraInfo (ROS) puts pixel centres at integer coordinates; the rasterizer samples pixel
+  // centres at x + 0.5: shift by half a pixel so the image matches the published K and P.
+  const float cx = static_cast<float>(camera_.cx_px) + 0.5f, cy = static_cast<float>(camera_.cy_px) + 0.5f;
   ScreenVertex s[4];
   for (int i = 0; i < n; ++i) {
     const float inv_z = 1.0f / poly[i].z();

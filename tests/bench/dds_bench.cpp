@@ -144,6 +144,7 @@ struct HalRun {
   double image_rate_hz = 0;
   std::vector<double> image_latency_ms;
   std::size_t images = 0;
+  std::string hal_loop_timing;  // nuno-hal's wake-up lateness summary
 };
 
 HalRun measure_hal(const std::string& hal_binary, std::uint32_t domain, double rate_hz, double seconds,
@@ -152,7 +153,7 @@ HalRun measure_hal(const std::string& hal_binary, std::uint32_t domain, double r
       "bench-hal.conf", "[hal]\ndriver = sim\njoint_states_rate_hz = " + std::to_string(rate_hz) +
                             "\ncamera_rate_hz = " + std::string(images ? "30" : "0") + "\n[sim]\nclock = realtime\n");
   nuno::testing::ChildProcess hal(hal_binary, {"--config", config.string()},
-                                  {{"ROS_DOMAIN_ID", std::to_string(domain)}, {"NUNO_LOG_LEVEL", "warn"}});
+                                  {{"ROS_DOMAIN_ID", std::to_string(domain)}, {"NUNO_LOG_LEVEL", "info"}});
   DdsNode node("nuno-bench", domain);
   HalRun run;
   run.nominal_ms = 1000.0 / rate_hz;
@@ -230,6 +231,11 @@ HalRun measure_hal(const std::string& hal_binary, std::uint32_t domain, double r
       }
     }
   }
+  // nuno-hal's own view of its publishing loop, from the line it logs at shutdown.
+  hal.stop();
+  const std::string log = hal.stderr_text();
+  if (const auto at = log.find("joint_states loop: "); at != std::string::npos)
+    run.hal_loop_timing = log.substr(at, log.find('\n', at) - at);
   return run;
 }
 
@@ -271,6 +277,9 @@ int main(int argc, char** argv) {
     std::printf("| %.0f Hz | %zu | %.3f | %.3f | %.3f | %.1f %% |\n", 1000 / r->nominal_ms, r->period_ms.size(),
                 percentile(r->period_ms, 50), percentile(d, 50), percentile(d, 99), 100 * percentile(d, 99) / r->nominal_ms);
   }
+  std::printf("\nAt the publisher (nuno-hal's own log):\n\n");
+  for (const HalRun* r : {&at200, &at1000})
+    std::printf("- %.0f Hz: %s\n", 1000 / r->nominal_ms, r->hal_loop_timing.c_str());
   std::printf("\n#### (c) trajectory published → first joint_states showing motion (joint_states at 1 kHz, physics 1 kHz)\n\n");
   std::printf("| what | samples | p50 ms | p99 ms | max ms |\n|---|---|---|---|---|\n");
   print_stats("nuno-hal: trajectory → joint_states with LARM_JOINT0 moving", at1000.motion_latency_ms);

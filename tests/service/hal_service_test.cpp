@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <mutex>
 
 #include <gtest/gtest.h>
 
@@ -158,6 +159,39 @@ TEST_F(HalServiceTest, RejectsMismatchedArrayLengths) {
   expect_rejected("larm", one_point({"LARM_JOINT0", "LARM_JOINT1"}, {0.1}, 1.0), "position");
 }
 
+TEST_F(HalServiceTest, ReportsAReplacedTrajectoryAsPreempted) {
+  // Straight on the topics, so that the second trajectory follows the first at once.
+  common::Writer<trajectory_msgs::msg::JointTrajectory, trajectory_msgs::msg::JointTrajectoryPubSubType> writer(
+      *node_, "rt/nextage/larm/joint_trajectory", "command");
+  std::mutex mutex;
+  std::vector<nuno_msgs::msg::TrajectoryStatus> statuses;
+  common::Reader<nuno_msgs::msg::TrajectoryStatus, nuno_msgs::msg::TrajectoryStatusPubSubType> reader(
+      *node_, "rt/nextage/larm/trajectory_status", "command", [&](const nuno_msgs::msg::TrajectoryStatus& msg) {
+        std::lock_guard lock(mutex);
+        statuses.push_back(msg);
+      });
+  for (int i = 0; i < 500 && (writer.matched_readers() == 0 || reader.matched_writers() == 0); ++i) client_->sleep(10ms);
+  ASSERT_GT(writer.matched_readers() * reader.matched_writers(), 0);
+  client_->sleep(100ms);
+  auto first = one_point({"LARM_JOINT0"}, {0.4}, 2.0);
+  first.header().stamp(common::to_time_msg(1.0));
+  auto second = one_point({"LARM_JOINT0"}, {0.2}, 2.0);
+  second.header().stamp(common::to_time_msg(2.0));
+  writer.write(first);
+  writer.write(second);
+  const auto final_status_of = [&](double stamp_s) -> int {
+    std::lock_guard lock(mutex);
+    for (const auto& s : statuses)
+      if (common::to_seconds(s.trajectory_stamp()) == stamp_s && s.status() >= nuno_msgs::msg::TrajectoryStatus_Constants::SUCCEEDED)
+        return s.status();
+    return -1;
+  };
+  for (int i = 0; i < 1000 && (final_status_of(1.0) < 0 || final_status_of(2.0) < 0); ++i) client_->sleep(10ms);
+  EXPECT_EQ(final_status_of(1.0), nuno_msgs::msg::TrajectoryStatus_Constants::PREEMPTED);
+  EXPECT_EQ(final_status_of(2.0), nuno_msgs::msg::TrajectoryStatus_Constants::SUCCEEDED);
+  EXPECT_NEAR(position_of("LARM_JOINT0"), 0.2, 0.02);
+}
+
 TEST_F(HalServiceTest, ClosesAndOpensAGripper) {
   auto closed = client_->gripper("lhand", true, 10s);
   EXPECT_TRUE(closed.ok) << closed.outcome << " " << closed.reason;
@@ -173,7 +207,8 @@ TEST_F(HalServiceTest, RejectsUnknownGripperActions) {
   ASSERT_TRUE(before);
   nuno_msgs::msg::GripperCommand bad;
   bad.action(7);
-  while (writer.matched_readers() == 0) client_->sleep(10ms);
+  for (int i = 0; i < 500 && writer.matched_readers() == 0; ++i) client_->sleep(10ms);
+  ASSERT_GT(writer.matched_readers(), 0) << "nuno-hal does not read rt/nextage/lhand/gripper/command";
   writer.write(bad);
   for (int i = 0; i < 200; ++i) {
     const auto state = client_->gripper_state("lhand");
@@ -244,7 +279,8 @@ TEST_F(HalServiceTest, SimControlResetsTheRobotToItsInitialPose) {
   ASSERT_TRUE(client_->move("rarm", {"RARM_JOINT0"}, {-0.5}, 1.0, 10s).ok);
   common::Writer<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType> writer(
       *node_, "rt/nextage/sim/control", "command");
-  while (writer.matched_readers() == 0) client_->sleep(10ms);
+  for (int i = 0; i < 500 && writer.matched_readers() == 0; ++i) client_->sleep(10ms);
+  ASSERT_GT(writer.matched_readers(), 0) << "nuno-hal does not read rt/nextage/sim/control";
   nuno_msgs::msg::SimControl reset;
   reset.command(nuno_msgs::msg::SimControl_Constants::RESET_ROBOT);
   writer.write(reset);
@@ -257,7 +293,9 @@ TEST_F(HalServiceTest, IgnoresUnknownLifecycleAndSimCommandsAndKeepsServing) {
       *node_, "rt/nextage/hal/command", "command");
   common::Writer<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType> sim_writer(
       *node_, "rt/nextage/sim/control", "command");
-  while (hal_writer.matched_readers() == 0 || sim_writer.matched_readers() == 0) client_->sleep(10ms);
+  for (int i = 0; i < 500 && (hal_writer.matched_readers() == 0 || sim_writer.matched_readers() == 0); ++i)
+    client_->sleep(10ms);
+  ASSERT_GT(hal_writer.matched_readers() * sim_writer.matched_readers(), 0);
   nuno_msgs::msg::HalCommand bad_lifecycle;
   bad_lifecycle.command(42);
   hal_writer.write(bad_lifecycle);

@@ -1,7 +1,7 @@
 #pragma once
 // The topic contract (docs/topics.md): DDS topic names under a robot namespace, and the
-// QoS profile of deploy/dds/nuno_qos.xml that each topic uses. The one place that maps
-// a topic to its QoS, so that every writer and reader of a topic agrees.
+// names of the QoS profiles of deploy/dds/nuno_qos.xml. docs/topics.md says which profile
+// each topic uses; writers and readers name it at their call site.
 
 #include <string>
 
@@ -11,7 +11,7 @@ namespace nuno::common::topics {
 inline constexpr const char* kSensorData = "sensor_data";  // best effort, keep last 5
 inline constexpr const char* kCommand = "command";         // reliable, keep last 10
 inline constexpr const char* kLatched = "latched";         // reliable, transient local, keep last 1
-inline constexpr const char* kLatest = "latest";           // reliable, keep last 1
+inline constexpr const char* kLatest = "latest";           // reliable, keep last 1 (status topics, later)
 
 inline std::string ns(const std::string& robot) { return "rt/" + robot + "/"; }
 
