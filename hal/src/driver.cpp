@@ -7,7 +7,9 @@
 #include "nuno/hal/driver.hpp"
 
 #include <cmath>
+#include <chrono>
 #include <stdexcept>
+#include <thread>
 
 #include "text.hpp"
 
@@ -202,6 +204,19 @@ Status Driver::camera_intrinsics(const std::string& camera, CameraIntrinsics& ou
   }
   out = intrinsics_of(*spec);
   return Status::success();
+}
+
+bool Driver::wait_for_state_after(double stamp_s, double timeout_s) {
+  if (!readable()) {
+    std::this_thread::sleep_for(std::chrono::duration<double>(timeout_s));
+    return false;
+  }
+  return do_wait_for_state_after(stamp_s, timeout_s);
+}
+
+bool Driver::do_wait_for_state_after(double, double timeout_s) {
+  std::this_thread::sleep_for(std::chrono::duration<double>(timeout_s));
+  return false;
 }
 
 TrajectoryProgress Driver::trajectory_progress(const std::string& group) const {

@@ -258,14 +258,31 @@ void HalService::joint_states_loop() {
   for (const auto& joint : joints) msg.name().push_back(joint.name);
   hal::JointStateSample sample;
   rosgraph_msgs::msg::Clock clock;
-  LoopTiming timing(1.0 / settings_.joint_states_rate_hz);
+  const double period_s = 1.0 / settings_.joint_states_rate_hz;
+  LoopTiming timing(period_s);
+  // With a driver that says when it has a new state, publish each state as soon as it exists,
+  // one per period of robot time: a command's effect goes out within one physics step. Other
+  // drivers are sampled on this thread's own timer.
+  const bool follow_driver = driver_->notifies_new_states();
+  double last_stamp_s = -1e300;
   auto next = Clock::now();
   while (running_) {
-    next += period;
-    std::this_thread::sleep_until(next);
-    timing.add_lateness(std::chrono::duration<double>(Clock::now() - next).count());
-    if (Clock::now() - next > 10 * period) next = Clock::now();  // fell far behind: do not burst
+    if (follow_driver) {
+      // Half a physics step of slack: a state due at the period boundary counts as due.
+      if (!driver_->wait_for_state_after(last_stamp_s + period_s * 0.999, 2 * period_s)) {
+        if (Clock::now() - next < 2 * period) continue;  // no new state yet: keep waiting
+      }
+      const auto now = Clock::now();
+      timing.add_lateness(std::max(0.0, std::chrono::duration<double>(now - next).count()));
+      next = now + period;
+    } else {
+      next += period;
+      std::this_thread::sleep_until(next);
+      timing.add_lateness(std::chrono::duration<double>(Clock::now() - next).count());
+      if (Clock::now() - next > 10 * period) next = Clock::now();  // fell far behind: do not burst
+    }
     if (!driver_->read_joint_states(sample).ok) continue;
+    last_stamp_s = sample.stamp_s;
     msg.header().stamp(common::to_time_msg(sample.stamp_s));
     msg.position() = sample.position_rad;  // same size every cycle: no allocation after the first
     msg.velocity() = sample.velocity_rad_s;

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <sstream>
 
+#include <pthread.h>
+#include <sched.h>
+
 namespace nuno::sim {
 namespace {
 
@@ -123,6 +126,7 @@ void SimDriver::stop_physics() {
     if (!running_) return;
     stop_ = true;
     wake_.notify_all();
+    stepped_.notify_all();
   }
   physics_.join();
   std::lock_guard lock(mutex_);
@@ -139,6 +143,13 @@ void SimDriver::stop_physics() {
 
 void SimDriver::run_physics() {
   const bool fast = settings_.clock == "fast";
+  if (!fast && settings_.realtime_priority > 0) {
+    sched_param param{};
+    param.sched_priority = settings_.realtime_priority;
+    // Refused without root or an rtprio limit: the simulation then runs at normal priority
+    // (the HAL's own thread reports the same refusal in its log).
+    pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+  }
   std::unique_lock lock(mutex_);
   WallClock::time_point anchor_wall = WallClock::now();
   double anchor_sim = state_.getTime();
@@ -160,9 +171,17 @@ void SimDriver::run_physics() {
       anchor_sim = state_.getTime();
       continue;
     }
+    // A command came in while pacing: step now and pace from here, so that the command
+    // takes effect within one step's computation rather than up to a whole period later.
+    const bool commanded = !fast && wake_requested_;
     lock.unlock();
     const bool moving = step();
     lock.lock();
+    stepped_.notify_all();
+    if (commanded) {
+      anchor_wall = WallClock::now();
+      anchor_sim = state_.getTime();
+    }
     if (fast) {
       if (!moving && !wake_requested_ && !reset_requested_) {
         // Nothing moves: stop integrating. Zero the residual speeds so the pose is exact.
@@ -186,7 +205,7 @@ void SimDriver::run_physics() {
     if (t + step_s_ <= target) continue;
     const auto due = anchor_wall + std::chrono::duration_cast<WallClock::duration>(
                                        std::chrono::duration<double>(t + step_s_ - anchor_sim));
-    wake_.wait_until(lock, due, [this] { return stop_ || reset_requested_; });
+    wake_.wait_until(lock, due, [this] { return stop_ || reset_requested_ || wake_requested_; });
   }
 }
 
@@ -460,6 +479,13 @@ std::optional<Eigen::Isometry3d> SimDriver::link_pose(const std::string& link) c
 }
 
 // --- state ----------------------------------------------------------------------------------
+
+bool SimDriver::do_wait_for_state_after(double stamp_s, double timeout_s) {
+  std::unique_lock lock(mutex_);
+  return stepped_.wait_for(lock, std::chrono::duration<double>(timeout_s),
+                           [&] { return stop_ || snapshot_.time_s > stamp_s; }) &&
+         snapshot_.time_s > stamp_s;
+}
 
 double SimDriver::do_now_s() const {
   std::lock_guard lock(mutex_);

@@ -42,6 +42,9 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
 
   std::string name() const override { return "sim"; }
   std::string clock_mode() const override { return settings_.clock; }
+  /// In realtime the physics steps at a steady rate and says when it has; the fast clock
+  /// steps far faster than anyone should publish, so the HAL keeps its own timer there.
+  bool notifies_new_states() const override { return settings_.clock == "realtime"; }
 
   hal::Status reset_robot() override;
   double real_time_factor() override;
@@ -96,6 +99,7 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
   hal::Status do_capture_image(const hal::CameraSpec& camera, hal::CameraImage& out) override;
   hal::TrajectoryProgress do_trajectory_progress(const hal::JointGroup& group) const override;
   hal::Status do_execute_trajectory(const hal::Trajectory& trajectory, std::uint64_t trajectory_id) override;
+  bool do_wait_for_state_after(double stamp_s, double timeout_s) override;
   hal::Status do_command_gripper(const hal::Gripper& gripper, hal::GripperAction action) override;
 
   void start_physics();
@@ -129,6 +133,7 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
   // Shared, under mutex_.
   mutable std::mutex mutex_;
   std::condition_variable wake_;
+  std::condition_variable stepped_;  // notified after each step's snapshot
   std::vector<GroupSlot> groups_;
   std::vector<GripperSlot> grippers_;
   Snapshot snapshot_;

@@ -44,9 +44,16 @@ SimSettings parse_sim_settings(const hal::DriverConfig& config) {
         fail(entry, key, "'" + value + "' is not a non-negative integer", "write e.g. random_seed = 0");
       }
       settings.random_seed = seed;
+    } else if (key == "realtime_priority") {
+      int priority = 0;
+      const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), priority);
+      if (ec != std::errc() || end != value.data() + value.size() || priority < 0 || priority > 99) {
+        fail(entry, key, "'" + value + "' is not a priority in 0..99", "write e.g. realtime_priority = 49, or 0 for none");
+      }
+      settings.realtime_priority = priority;
     } else {
       fail(entry, key, "unknown setting of the sim driver",
-           "remove it, or use one of clock, physics_rate_hz, random_seed");
+           "remove it, or use one of clock, physics_rate_hz, random_seed, realtime_priority");
     }
   }
   return settings;

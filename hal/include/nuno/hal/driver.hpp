@@ -125,6 +125,12 @@ class Driver {
   TrajectoryProgress trajectory_progress(const std::string& group) const;
   /// How the robot's time advances ("realtime", "fast", or "robot" for real hardware).
   virtual std::string clock_mode() const { return "robot"; }
+  /// True when the driver can say when a new state exists (wait_for_state_after), so that
+  /// the HAL publishes each state as soon as it is computed instead of on its own timer.
+  virtual bool notifies_new_states() const { return false; }
+  /// Blocks until the robot's state is newer than `stamp_s` (robot time) or `timeout_s` of
+  /// wall time passed; true when it is newer. Without notifications: sleeps `timeout_s`, false.
+  bool wait_for_state_after(double stamp_s, double timeout_s);
 
   // --- commands: accepted only when Active ----------------------------------------------
   /// Validates `request` for `group` (validate_trajectory) against the current joint states
@@ -156,6 +162,7 @@ class Driver {
   virtual Status do_execute_trajectory(const Trajectory& trajectory,
                                        std::uint64_t trajectory_id) = 0;
   virtual Status do_command_gripper(const Gripper& gripper, GripperAction action) = 0;
+  virtual bool do_wait_for_state_after(double stamp_s, double timeout_s);
 
   bool readable() const;  // Inactive or Active
 

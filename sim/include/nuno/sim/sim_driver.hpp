@@ -17,6 +17,10 @@ struct SimSettings {
   std::string clock = "realtime";
   double physics_rate_hz = 1000;  // control and integration rate
   std::uint64_t random_seed = 0;  // for anything randomised (scene resets, later)
+  /// SCHED_FIFO priority of the physics thread with the realtime clock (0: normal). The
+  /// physics thread paces joint_states, so it gets real-time scheduling like the HAL's own
+  /// thread; never with the fast clock, whose busy loop would starve everything else.
+  int realtime_priority = 49;
 };
 
 /// Parses the [sim] section; throws hal::DriverConfigError naming file, line, key and fix.
