@@ -3,6 +3,7 @@
 
 #include "nuno/hal/robot_model.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -245,6 +246,14 @@ std::shared_ptr<const RobotModel> RobotModel::from_urdf_string(const std::string
       if (model->joint_index(joint_name)) {
         ctx.fail("finger joint '" + joint_name + "' is also in a group; fingers are not group joints", j);
       }
+      for (const auto& other : model->grippers_) {
+        if (std::find(other.finger_joints.begin(), other.finger_joints.end(), joint_name) != other.finger_joints.end())
+          ctx.fail("finger joint '" + joint_name + "' is already a finger of gripper '" + other.hand +
+                       "'; each finger joint belongs to one gripper",
+                   j);
+      }
+      if (std::find(gripper.finger_joints.begin(), gripper.finger_joints.end(), joint_name) != gripper.finger_joints.end())
+        ctx.fail("gripper '" + gripper.hand + "' lists finger joint '" + joint_name + "' twice; name it once", j);
       gripper.finger_joints.push_back(joint_name);
     }
     if (gripper.finger_joints.empty()) {

@@ -78,7 +78,7 @@ TEST_F(FakeDriverTest, RefusesCommandsUnlessActive) {
   EXPECT_THAT(driver_->command_gripper("lhand", GripperAction::Close).reason, HasSubstr("lhand: driver is inactive"));
 }
 
-TEST_F(FakeDriverTest, ShutdownOfAnActiveDriverAbortsItsTrajectories) {
+TEST_F(FakeDriverTest, ShutdownOfAnActiveDriverWithATrajectoryRunningFinalizesIt) {
   ASSERT_TRUE(driver_->configure().ok);
   ASSERT_TRUE(driver_->activate().ok);
   ASSERT_TRUE(driver_->execute_trajectory("head", head_request(0.5, 100.0), 3).ok);

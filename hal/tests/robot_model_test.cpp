@@ -208,6 +208,15 @@ TEST(RobotModelErrors, RefusesFingerJointThatIsNotPrismatic) {
   EXPECT_THAT(error, HasSubstr("finger joint 'j2' is continuous"));
 }
 
+TEST(RobotModelErrors, RefusesAFingerJointInTwoGrippers) {
+  const std::string error = load_error(urdf_with(R"(<group name="arm"><joint name="j1"/></group>
+      <gripper hand="h" group="arm" link="l2" open_width="0.08" closed_width="0" motion_time="0.5">
+        <joint name="f"/></gripper>
+      <gripper hand="g" group="arm" link="l2" open_width="0.08" closed_width="0" motion_time="0.5">
+        <joint name="f"/></gripper>)"));
+  EXPECT_THAT(error, HasSubstr("already a finger of gripper 'h'"));
+}
+
 TEST(RobotModelErrors, RefusesGripperOfUnknownGroup) {
   const std::string error = load_error(urdf_with(R"(<group name="arm"><joint name="j1"/></group>
       <gripper hand="h" group="leg" link="l2" open_width="0.08" closed_width="0" motion_time="0.5">

@@ -383,6 +383,8 @@ void HalService::status_loop() {
     }
     if (now - last_hal_state > 1s) {
       last_hal_state = now;
+      // Measured here only, once a second: the simulation reports the factor since it was last asked.
+      if (auto* sim = dynamic_cast<hal::SimulationControl*>(driver_.get())) real_time_factor_ = sim->real_time_factor();
       publish_hal_state();
     }
   }
@@ -523,8 +525,7 @@ void HalService::publish_hal_state() {
     case hal::LifecycleState::Finalized: msg.lifecycle_state(HS::FINALIZED); break;
   }
   msg.clock_mode(driver_->clock_mode());
-  auto* sim = dynamic_cast<hal::SimulationControl*>(driver_.get());
-  msg.real_time_factor(sim ? sim->real_time_factor() : 1.0);
+  msg.real_time_factor(real_time_factor_);
   writers_->hal_state->write(msg);
 }
 

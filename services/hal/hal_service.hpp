@@ -84,7 +84,8 @@ class HalService {
   std::atomic<bool> running_{false};
   std::vector<std::thread> threads_;
   std::atomic<std::uint64_t> next_trajectory_id_{1};
-  std::atomic<bool> reset_requested_{false};  // SimControl RESET_ROBOT, done by the status loop
+  std::atomic<bool> reset_requested_{false};
+  std::atomic<double> real_time_factor_{1.0};  // robot s per wall s over the last second  // SimControl RESET_ROBOT, done by the status loop
 };
 
 }  // namespace nuno::services

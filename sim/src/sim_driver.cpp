@@ -21,11 +21,11 @@ SimDriver::SimDriver(std::shared_ptr<const hal::RobotModel> model, SimSettings s
       settings_(std::move(settings)),
       tuning_(tuning),
       step_s_(1.0 / settings_.physics_rate_hz),
-      // Keep the servo well inside what an explicit step can follow at low physics rates.
       kp_(0),
       kd_(0),
       mb_(*model),
       inverse_dynamics_(mb_) {
+  // Keep the servo well inside what an explicit step can follow at low physics rates.
   const double wn = std::min(tuning_.natural_frequency_rad_s, 0.2 * settings_.physics_rate_hz);
   kp_ = wn * wn;
   kd_ = 2 * wn;

@@ -367,11 +367,14 @@ TEST_P(HalContract, CameraImageHasTheSpecSizeAndPose) {
 
     CameraIntrinsics k;
     ASSERT_TRUE(driver_->camera_intrinsics(spec.name, k).ok);
-    const CameraIntrinsics want = intrinsics_of(spec);
-    EXPECT_EQ(k.width_px, want.width_px);
-    EXPECT_EQ(k.height_px, want.height_px);
-    EXPECT_DOUBLE_EQ(k.fx_px, want.fx_px);
-    EXPECT_DOUBLE_EQ(k.cx_px, want.cx_px);
+    // A pinhole whose width spans the field of view, square pixels, centred (ROS: pixel
+    // centres at integer coordinates).
+    EXPECT_EQ(k.width_px, spec.width_px);
+    EXPECT_EQ(k.height_px, spec.height_px);
+    EXPECT_NEAR(k.fx_px, 0.5 * spec.width_px / std::tan(0.5 * spec.horizontal_fov_rad), 1e-9);
+    EXPECT_DOUBLE_EQ(k.fy_px, k.fx_px);
+    EXPECT_DOUBLE_EQ(k.cx_px, 0.5 * (spec.width_px - 1));
+    EXPECT_DOUBLE_EQ(k.cy_px, 0.5 * (spec.height_px - 1));
     EXPECT_EQ(k.optical_frame, spec.optical_frame);
   }
 }

@@ -2,6 +2,7 @@
 // RobotClient in this process: the topic contract, motion, every kind of bad command,
 // the lifecycle, the camera, and bad configs.
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -10,6 +11,8 @@
 
 #include "child_process.hpp"
 #include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
+#include "rosgraph_msgs/msg/ClockPubSubTypes.h"
+#include "sensor_msgs/msg/CameraInfoPubSubTypes.h"
 #include "nuno/common/time.hpp"
 #include "nuno/hal/kinematics.hpp"
 #include "nuno_msgs/msg/HalCommandPubSubTypes.h"
@@ -273,6 +276,58 @@ TEST_F(HalServiceTest, PublishesTheCameraPoseOfTheImageItComesWith) {
   const Eigen::Quaterniond q(pose->pose().orientation().w(), pose->pose().orientation().x(),
                              pose->pose().orientation().y(), pose->pose().orientation().z());
   EXPECT_LT(q.angularDistance(q_expected), 5e-3);
+}
+
+TEST_F(HalServiceTest, CameraInfoIsLatchedAndDescribesThePinholeOfTheImages) {
+  // Created long after nuno-hal published it: transient local delivers it anyway.
+  std::mutex mutex;
+  std::optional<sensor_msgs::msg::CameraInfo> info;
+  common::Reader<sensor_msgs::msg::CameraInfo, sensor_msgs::msg::CameraInfoPubSubType> reader(
+      *node_, "rt/nextage/head_camera/camera_info", "latched", [&](const sensor_msgs::msg::CameraInfo& msg) {
+        std::lock_guard lock(mutex);
+        info = msg;
+      });
+  for (int i = 0; i < 500; ++i) {
+    {
+      std::lock_guard lock(mutex);
+      if (info) break;
+    }
+    client_->sleep(10ms);
+  }
+  std::lock_guard lock(mutex);
+  ASSERT_TRUE(info) << "no camera_info";
+  const auto* camera = client_->model().camera("head_camera");
+  ASSERT_NE(camera, nullptr);
+  EXPECT_EQ(info->width(), 640u);
+  EXPECT_EQ(info->height(), 480u);
+  EXPECT_EQ(info->header().frame_id(), camera->optical_frame);
+  EXPECT_EQ(info->distortion_model(), "plumb_bob");
+  const double fx = 0.5 * 640 / std::tan(0.5 * camera->horizontal_fov_rad);
+  // K = [fx 0 cx; 0 fy cy; 0 0 1], P = [fx 0 cx 0; 0 fy cy 0; 0 0 1 0], row-major as ROS has them.
+  EXPECT_NEAR(info->k()[0], fx, 1e-6);
+  EXPECT_NEAR(info->k()[4], fx, 1e-6);
+  EXPECT_DOUBLE_EQ(info->k()[2], 319.5);
+  EXPECT_DOUBLE_EQ(info->k()[5], 239.5);
+  EXPECT_DOUBLE_EQ(info->k()[8], 1.0);
+  EXPECT_NEAR(info->p()[0], fx, 1e-6);
+  EXPECT_DOUBLE_EQ(info->p()[2], 319.5);
+  EXPECT_DOUBLE_EQ(info->p()[10], 1.0);
+}
+
+TEST_F(HalServiceTest, PublishesSimulationTimeOnTheClockAndStampsJointStatesWithIt) {
+  std::mutex mutex;
+  std::vector<double> clock_s;
+  common::Reader<rosgraph_msgs::msg::Clock, rosgraph_msgs::msg::ClockPubSubType> reader(
+      *node_, "rt/clock", "sensor_data", [&](const rosgraph_msgs::msg::Clock& msg) {
+        std::lock_guard lock(mutex);
+        clock_s.push_back(common::to_seconds(msg.clock()));
+      });
+  client_->sleep(500ms);
+  std::lock_guard lock(mutex);
+  ASSERT_GT(clock_s.size(), 10u);
+  EXPECT_TRUE(std::is_sorted(clock_s.begin(), clock_s.end())) << "rt/clock went backwards";
+  const double joint_states_s = common::to_seconds(client_->joint_state()->header().stamp());
+  EXPECT_NEAR(joint_states_s, clock_s.back(), 1.0) << "joint_states are not stamped in simulation time";
 }
 
 TEST_F(HalServiceTest, SimControlResetsTheRobotToItsInitialPose) {

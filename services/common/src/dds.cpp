@@ -74,7 +74,12 @@ DdsNode::DdsNode(const std::string& name, std::uint32_t domain_id, const std::fi
   if (!participant_) throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain_id));
   publisher_ = participant_->create_publisher(eprosima::fastdds::dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(eprosima::fastdds::dds::SUBSCRIBER_QOS_DEFAULT);
-  if (!publisher_ || !subscriber_) throw DdsError("cannot create a DDS publisher/subscriber");
+  if (!publisher_ || !subscriber_) {
+    participant_->delete_contained_entities();
+    factory->delete_participant(participant_);
+    participant_ = nullptr;
+    throw DdsError("cannot create a DDS publisher/subscriber");
+  }
 }
 
 DdsNode::~DdsNode() {

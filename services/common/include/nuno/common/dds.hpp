@@ -119,7 +119,11 @@ class Reader {
       throw DdsError("cannot create a reader on " + topic_name + " with QoS profile '" + qos_profile +
                      "' (fix: check the profile exists in the QoS XML)");
   }
-  ~Reader() { node_.subscriber().delete_datareader(reader_); }
+  ~Reader() {
+    // Detach the listener first: if the reader outlived this object, it must not call into it.
+    reader_->set_listener(nullptr);
+    node_.subscriber().delete_datareader(reader_);
+  }
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
 

@@ -3,13 +3,19 @@
 
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 
 #include "builtin_interfaces/msg/Duration.h"
 #include "builtin_interfaces/msg/Time.h"
 
 namespace nuno::common {
 
+/// t_s must be finite and within Time's range (int32 seconds); otherwise this is a bug of
+/// the caller, and it fails loudly rather than wrapping.
 inline builtin_interfaces::msg::Time to_time_msg(double t_s) {
+  if (!std::isfinite(t_s) || t_s < -2147483648.0 || t_s >= 2147483647.0)
+    throw std::out_of_range("to_time_msg: " + std::to_string(t_s) + " s does not fit builtin_interfaces/Time");
   builtin_interfaces::msg::Time msg;
   const double whole = std::floor(t_s);
   auto nanosec = static_cast<std::int64_t>(std::llround((t_s - whole) * 1e9));
