@@ -10,6 +10,7 @@ add_executable(nuno
   raw_type.cpp
   discovery.cpp
   robot_command.cpp
+  image_file.cpp
   demo_command.cpp)
 target_link_libraries(nuno PRIVATE nuno_robot_client nuno_common CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(nuno PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")

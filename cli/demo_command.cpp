@@ -12,10 +12,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include "cli.hpp"
+#include "image_file.hpp"
 #include "nuno/common/paths.hpp"
 #include "robot_client.hpp"
 
@@ -107,15 +105,6 @@ class LiveJointPrinter {
   std::thread thread_;
 };
 
-bool save_image(const sensor_msgs::msg::Image& image, const std::string& path) {
-  if (image.encoding() != "rgb8" || image.data().size() != std::size_t(image.step()) * image.height()) return false;
-  cv::Mat rgb(static_cast<int>(image.height()), static_cast<int>(image.width()), CV_8UC3,
-              const_cast<std::uint8_t*>(image.data().data()), image.step());
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  return cv::imwrite(path, bgr);
-}
-
 void run_demo(Context& context, const DemoOptions& options) {
   const auto timeout = std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000));
   common::DdsNode node("nuno-demo", context.domain_id);
@@ -200,11 +189,13 @@ void run_demo(Context& context, const DemoOptions& options) {
     if (run_steps(steps)) {
       const auto& camera = client.model().cameras().front().name;
       const auto image = client.wait_for_image(camera, client.image_count(camera), timeout);
-      if (image && save_image(*image, options.out)) {
+      const std::string error = image ? save_image(*image, options.out) : "no image arrived";
+      if (error.empty()) {
         std::printf("- saved the %s frame (%ux%u, arms reaching out) to %s\n", camera.c_str(), image->width(),
                     image->height(), options.out.c_str());
       } else {
-        std::fprintf(stderr, "  no %s image could be saved to %s\n", camera.c_str(), options.out.c_str());
+        std::fprintf(stderr, "  no %s image could be saved to %s: %s\n", camera.c_str(), options.out.c_str(),
+                     error.c_str());
         ++failures;
       }
       run_steps(homing);

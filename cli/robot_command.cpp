@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "cli.hpp"
+#include "image_file.hpp"
 #include "robot_client.hpp"
 
 namespace nuno::cli {
@@ -22,6 +23,9 @@ struct RobotOptions {
   // gripper
   std::string hand;
   std::string action;
+  // snapshot
+  std::string camera = "head_camera";
+  std::string out = "frame.png";
 };
 
 /// Connects a client or prints why not; nullptr on failure (exit code set).
@@ -111,6 +115,34 @@ void run_state(Context& context, const RobotOptions& options) {
   }
 }
 
+void run_snapshot(Context& context, const RobotOptions& options) {
+  common::DdsNode node("nuno-cli", context.domain_id);
+  auto client = connect(context, node, options.timeout_s);
+  if (!client) return;
+  if (!client->model().camera(options.camera)) {
+    std::string known;
+    for (const auto& c : client->model().cameras()) known += (known.empty() ? "" : ", ") + c.name;
+    std::fprintf(stderr, "nuno robot snapshot: no camera '%s' (fix: one of %s)\n", options.camera.c_str(), known.c_str());
+    context.exit_code = 2;
+    return;
+  }
+  const auto timeout = std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000));
+  const auto image = client->wait_for_image(options.camera, client->image_count(options.camera), timeout);
+  if (!image) {
+    std::fprintf(stderr, "nuno robot snapshot: no image on the %s topic within %.1f s (is camera_rate_hz > 0?)\n",
+                 options.camera.c_str(), options.timeout_s);
+    context.exit_code = 1;
+    return;
+  }
+  if (const std::string error = save_image(*image, options.out); !error.empty()) {
+    std::fprintf(stderr, "nuno robot snapshot: %s\n", error.c_str());
+    context.exit_code = 1;
+    return;
+  }
+  std::printf("saved %s %ux%u (t=%d.%03u s) to %s\n", options.camera.c_str(), image->width(), image->height(),
+              image->header().stamp().sec(), image->header().stamp().nanosec() / 1000000, options.out.c_str());
+}
+
 void run_lifecycle(Context& context, const RobotOptions& options, bool active) {
   common::DdsNode node("nuno-cli", context.domain_id);
   auto client = connect(context, node, options.timeout_s);
@@ -142,6 +174,11 @@ void add_robot_commands(CLI::App& app, Context& context) {
 
   auto* state = robot->add_subcommand("state", "print joint positions, velocities, efforts and gripper states");
   state->callback([&context, options] { run_state(context, *options); });
+
+  auto* snapshot = robot->add_subcommand("snapshot", "save the next camera image: nuno robot snapshot --out frame.png");
+  snapshot->add_option("--camera", options->camera, "camera name")->capture_default_str();
+  snapshot->add_option("--out", options->out, "image file to write (PNG)")->capture_default_str();
+  snapshot->callback([&context, options] { run_snapshot(context, *options); });
 
   auto* activate = robot->add_subcommand("activate", "activate the driver: commands are accepted");
   activate->callback([&context, options] { run_lifecycle(context, *options, true); });

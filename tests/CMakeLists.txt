@@ -18,6 +18,7 @@ nuno_service_test(hal_service_test service/hal_service_test.cpp)
 add_dependencies(hal_service_test nuno-hal)
 
 nuno_service_test(cli_test service/cli_test.cpp)
+target_link_libraries(cli_test PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
 add_dependencies(cli_test nuno-hal nuno)
 
 nuno_service_test(demo_test service/demo_test.cpp)

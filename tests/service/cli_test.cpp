@@ -1,7 +1,13 @@
 // The `nuno` command's output against a real nuno-hal on a private DDS domain, as a user
 // would type it.
 
+#include <filesystem>
+
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <unistd.h>
 
 #include "child_process.hpp"
 
@@ -111,6 +117,34 @@ TEST_F(CliTest, RobotMoveWithAMalformedTargetSaysHowToWriteIt) {
   const auto result = nuno({"robot", "move", "larm", "LARM_JOINT0:0.3"});
   EXPECT_EQ(result.exit_code, 2);
   EXPECT_NE(result.err.find("JOINT=VALUE"), std::string::npos) << result.err;
+}
+
+TEST_F(CliTest, RobotSnapshotSavesTheCameraImageAndItShowsTheArmMove) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const auto before = dir / ("nuno-cli-test-before-" + std::to_string(getpid()) + ".png");
+  const auto after = dir / ("nuno-cli-test-after-" + std::to_string(getpid()) + ".png");
+  ASSERT_EQ(nuno({"robot", "move", "larm", "LARM_JOINT0=0", "LARM_JOINT1=0"}).exit_code, 0);
+  const auto first = nuno({"robot", "snapshot", "--out", before.string()});
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  EXPECT_NE(first.out.find("640x480"), std::string::npos) << first.out;
+  ASSERT_EQ(nuno({"robot", "move", "larm", "LARM_JOINT0=0.5", "LARM_JOINT1=-0.8"}).exit_code, 0);
+  ASSERT_EQ(nuno({"robot", "snapshot", "--out", after.string()}).exit_code, 0);
+  const cv::Mat a = cv::imread(before.string()), b = cv::imread(after.string());
+  ASSERT_FALSE(a.empty());
+  ASSERT_FALSE(b.empty());
+  cv::Mat diff;
+  cv::absdiff(a, b, diff);
+  cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+  EXPECT_GT(cv::countNonZero(diff > 30), 1000) << "the arm moved but the saved frames are alike";
+  std::filesystem::remove(before);
+  std::filesystem::remove(after);
+  EXPECT_EQ(nuno({"robot", "move", "larm", "LARM_JOINT0=0.6deg", "LARM_JOINT1=0"}).exit_code, 0);
+}
+
+TEST_F(CliTest, RobotSnapshotOfAnUnknownCameraNamesTheKnownOnes) {
+  const auto result = nuno({"robot", "snapshot", "--camera", "chest_camera"});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_NE(result.err.find("head_camera"), std::string::npos) << result.err;
 }
 
 TEST_F(CliTest, RobotGripperClosesAndOpens) {
