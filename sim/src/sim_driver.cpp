@@ -153,6 +153,7 @@ void SimDriver::run_physics() {
   std::unique_lock lock(mutex_);
   WallClock::time_point anchor_wall = WallClock::now();
   double anchor_sim = state_.getTime();
+  WallClock::time_point last_sleep_wall = anchor_wall;
   while (!stop_) {
     if (reset_requested_) {
       apply_reset_locked();
@@ -202,10 +203,19 @@ void SimDriver::run_physics() {
       anchor_wall = now;
       continue;
     }
-    if (t + step_s_ <= target) continue;
+    if (t + step_s_ <= target) {
+      // Catching up. At SCHED_FIFO a thread that never sleeps starves the core: when steps
+      // cost more than real time (a heavy scene), give the core away now and then.
+      if (now - last_sleep_wall > std::chrono::milliseconds(20)) {
+        wake_.wait_for(lock, std::chrono::milliseconds(1), [this] { return stop_ || reset_requested_; });
+        last_sleep_wall = WallClock::now();
+      }
+      continue;
+    }
     const auto due = anchor_wall + std::chrono::duration_cast<WallClock::duration>(
                                        std::chrono::duration<double>(t + step_s_ - anchor_sim));
     wake_.wait_until(lock, due, [this] { return stop_ || reset_requested_ || wake_requested_; });
+    last_sleep_wall = WallClock::now();
   }
 }
 
