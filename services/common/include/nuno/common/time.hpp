@@ -37,10 +37,6 @@ inline builtin_interfaces::msg::Duration to_duration_msg(double d_s) {
   return msg;
 }
 
-inline bool operator==(const builtin_interfaces::msg::Time& a, const builtin_interfaces::msg::Time& b) {
-  return a.sec() == b.sec() && a.nanosec() == b.nanosec();
-}
-
 /// Seconds on the wall clock (system_clock), for stamping commands a person sends.
 double wall_time_s();
 
