@@ -4,7 +4,8 @@ add_library(nuno_sim STATIC
   src/sim_settings.cpp
   src/urdf_multibody.cpp
   src/inverse_dynamics.cpp
-  src/renderer.cpp)
+  src/renderer.cpp
+  src/cloth.cpp)
 target_include_directories(nuno_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(nuno_sim
   PUBLIC nuno_hal Eigen3::Eigen

@@ -1,0 +1,177 @@
+#pragma once
+// The handkerchief: a square cloth simulated with extended position-based dynamics (XPBD,
+// small-steps variant: many substeps, one constraint sweep each). Stretch, shear and bending
+// are distance constraints with compliances; the table top, its sides and the floor are
+// contacts with Coulomb-like friction; self-collision keeps a folded cloth layered. The
+// solver is deterministic for the same settings, seed and inputs, and step() never
+// allocates. It knows nothing about the robot: grasping is by particle index.
+
+#include <algorithm>
+#include <array>
+#include <cstdlib>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace nuno::sim {
+
+/// Everything that defines a cloth and its world. Units in the names; defaults are the
+/// paper's handkerchief (about 0.35 m, light cotton) on the table of deploy/urdf/nextage.urdf.
+struct ClothSettings {
+  int particles_per_side = 25;  // n: the cloth is an n x n grid of particles (n >= 3)
+  double side_m = 0.35;         // edge length of the square at rest
+  double mass_kg = 0.05;        // whole cloth, shared equally by the particles
+  double thickness_m = 0.004;   // layers stay this far apart; particles rest half of it above a surface
+
+  // XPBD compliances (inverse stiffness, m/N): 0 is rigid. Bending is across two cells.
+  double stretch_compliance = 1e-8;  // structural edges (grid rows and columns)
+  double shear_compliance = 1e-6;    // cell diagonals
+  double bend_compliance = 2e-2;     // edges skipping one particle
+
+  Eigen::Vector3d gravity_mps2{0.0, 0.0, -9.81};
+  int substeps = 20;            // per step(): each substep is one prediction and one constraint sweep
+  double damping_per_s = 1.0;   // velocity decays by this fraction per second
+  double max_speed_mps = 5.0;   // a particle faster than this is slowed, which keeps a bad input from exploding
+
+  // The table: a box whose top at table_height_m spans [table_min_xy, table_max_xy]; the
+  // defaults are the URDF's table (world frame). Coupling to the robot will read them from it.
+  double table_height_m = 0.80;
+  Eigen::Vector2d table_min_xy_m{0.25, -0.60};
+  Eigen::Vector2d table_max_xy_m{0.85, 0.60};
+  double friction = 0.6;  // Coulomb coefficient for the table, the floor (z = 0) and the cloth on itself
+
+  bool self_collision = true;  // particles kept thickness_m from other triangles, found through a spatial hash grid
+  int max_grasped = 64;        // capacity of the grasp: more particles than this are refused
+
+  std::uint64_t random_seed = 1;  // for crumple() when no seed is given
+};
+
+/// A square cloth of particles on a table. Construction allocates everything; step() and
+/// move_grasped() then run without allocating, throwing or blocking. Not thread-safe.
+///
+/// Particle (i, j) — column i along the cloth's local x, row j along its local y — has index
+/// j * n + i. Triangles are wound so that the front faces +z when the cloth lies flat
+/// front-up (reset_flat with front_up = true).
+///
+/// Known limits: self-collision is discrete (particle against triangle, once per substep),
+/// so a layer moving more than thickness_m per substep can pass through another; and in
+/// some piles (1 of 12 crumple seeds tried) layers in contact keep creeping at a few cm/s
+/// instead of coming to rest.
+class Cloth {
+ public:
+  /// Builds the cloth lying flat, front up, centred on the table. Throws
+  /// std::invalid_argument naming the setting and its valid range when settings are bad.
+  explicit Cloth(ClothSettings settings = {});
+
+  /// Advances by `dt_s` seconds (0 < dt_s <= 0.1; other values are ignored and return
+  /// false) in settings().substeps substeps. Grasped particles move linearly during the
+  /// step from where they were to their latest targets.
+  bool step(double dt_s);
+
+  /// Holds `particles` (indices, no duplicates) and sends them to `targets_m` (world,
+  /// metres, same length) over the next step. Replaces any previous grasp. Returns false and
+  /// changes nothing when an index is out of range or repeated, the lengths differ, a target
+  /// is not finite, or there are more than settings().max_grasped particles.
+  bool grasp(std::span<const std::uint32_t> particles, std::span<const Eigen::Vector3d> targets_m);
+
+  /// New targets for the grasped particles, in the order given to grasp(). Returns false and
+  /// changes nothing when the length differs from the grasp's or a target is not finite.
+  bool move_grasped(std::span<const Eigen::Vector3d> targets_m);
+
+  /// Lets the grasped particles go; they keep their velocity.
+  void release();
+
+  /// Indices of the particles within `radius_m` of `point_m` (world), nearest first (ties by
+  /// index). Allocates the result: not for the real-time path.
+  std::vector<std::uint32_t> nearest_particles(const Eigen::Vector3d& point_m, double radius_m) const;
+
+  /// Lays the cloth flat, at rest, its centre at `center_xy_m`, its local x turned by
+  /// `yaw_rad` about world z, just above the table top (or the floor outside the table).
+  /// front_up = false turns it over (the back faces +z). `drop_height_m` raises it that much
+  /// higher, to be dropped. Releases any grasp.
+  void reset_flat(const Eigen::Vector2d& center_xy_m, double yaw_rad, bool front_up, double drop_height_m = 0.0);
+
+  /// Crumples the cloth by `n_actions` random pick-lift-drop-settle actions through the
+  /// grasp API, like the paper's episode reset: a random particle is lifted 0.15-0.25 m,
+  /// carried to a random point of the table near its centre, dropped, and left to settle
+  /// until max_speed_mps() < 1 mm/s (at most 5 s). Deterministic for the seed. Advances the
+  /// simulation by 2.3-6.3 s per action.
+  void crumple(std::uint64_t seed, int n_actions);
+  void crumple(int n_actions) { crumple(settings_.random_seed, n_actions); }
+
+  const ClothSettings& settings() const { return settings_; }
+  int particles_per_side() const { return settings_.particles_per_side; }
+  /// Particle positions, world frame, metres (n*n).
+  std::span<const Eigen::Vector3d> positions() const { return x_; }
+  /// Particle velocities, world frame, m/s (n*n).
+  std::span<const Eigen::Vector3d> velocities() const { return v_; }
+  /// Triangles as particle index triples (2 (n-1)^2), counter-clockwise seen from the front.
+  std::span<const std::array<std::uint32_t, 3>> triangles() const { return triangles_; }
+  /// The fastest particle's speed, m/s: below about 1e-3 the cloth is at rest.
+  double max_speed_mps() const;
+  /// Rest length of a grid edge, metres.
+  double spacing_m() const { return spacing_m_; }
+  /// Simulated time since construction, seconds.
+  double time_s() const { return time_s_; }
+  /// Particles currently grasped, in the order given to grasp().
+  std::span<const std::uint32_t> grasped() const { return {grasped_.data(), grasp_count_}; }
+
+ private:
+  struct DistanceConstraint {
+    std::uint32_t a, b;
+    double rest_m;
+    double compliance;
+  };
+
+  void do_substep(double h_s, double grasp_blend);
+  void solve_distances(double h_s);
+  void solve_self_collisions();
+  void build_hash();
+  Eigen::Vector3i cell_of(const Eigen::Vector3d& p) const;
+  std::uint32_t cell_hash(const Eigen::Vector3i& cell) const;
+  // Chebyshev distance between two particles in the grid, in cells.
+  int grid_distance(std::uint32_t p, std::uint32_t q) const {
+    const auto n = static_cast<std::uint32_t>(settings_.particles_per_side);
+    const int di = static_cast<int>(p % n) - static_cast<int>(q % n);
+    const int dj = static_cast<int>(p / n) - static_cast<int>(q / n);
+    return std::max(std::abs(di), std::abs(dj));
+  }
+  void solve_surface_contacts();
+
+  ClothSettings settings_;
+  std::size_t count_ = 0;  // particles, n*n
+  double spacing_m_ = 0;
+  double time_s_ = 0;
+
+  std::vector<Eigen::Vector3d> x_;       // positions, world, metres (count)
+  std::vector<Eigen::Vector3d> x_prev_;  // positions at the start of the substep (count)
+  std::vector<Eigen::Vector3d> v_;       // velocities, world, m/s (count)
+  std::vector<double> w_;                // inverse masses, 1/kg; 0 while grasped (count)
+  double particle_w_ = 0;                // inverse mass of a free particle
+
+  std::vector<DistanceConstraint> constraints_;
+  std::vector<std::array<std::uint32_t, 3>> triangles_;
+  std::vector<std::array<std::uint32_t, 6>> vertex_triangles_;  // triangles around each particle (count)
+  std::vector<std::uint8_t> vertex_triangle_count_;            // (count)
+
+  // Grasp: preallocated to max_grasped.
+  std::vector<std::uint32_t> grasped_;
+  std::vector<Eigen::Vector3d> grasp_from_m_;  // target at the start of the current step
+  std::vector<Eigen::Vector3d> grasp_to_m_;    // latest target
+  std::size_t grasp_count_ = 0;
+
+  // Spatial hash: particles sorted by cell bucket (counting sort, index order within a bucket).
+  double cell_m_ = 0;
+  std::uint32_t bucket_mask_ = 0;             // buckets - 1, buckets a power of two
+  std::vector<Eigen::Vector3i> cell_;         // each particle's cell when the hash was built (count)
+  std::vector<std::uint32_t> bucket_start_;   // (buckets + 1)
+  std::vector<std::uint32_t> bucket_fill_;    // scratch (buckets)
+  std::vector<std::uint32_t> sorted_;         // particle indices by bucket (count)
+  std::vector<std::uint32_t> particle_mark_;  // last query that visited a particle (count)
+  std::vector<std::uint32_t> triangle_mark_;  // last query that visited a triangle (triangles)
+  std::uint32_t query_ = 0;
+};
+
+}  // namespace nuno::sim

@@ -1,0 +1,439 @@
+#include "nuno/sim/cloth.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <Eigen/Geometry>
+
+namespace nuno::sim {
+namespace {
+
+[[noreturn]] void bad_setting(const std::string& name, double value, const std::string& fix) {
+  std::ostringstream message;
+  message << "ClothSettings." << name << " = " << value << ": " << fix;
+  throw std::invalid_argument(message.str());
+}
+
+bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
+
+// Uniform in [0, 1) from the generator's raw bits: std's distributions differ between
+// standard libraries, this does not.
+double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+void validate(const ClothSettings& s) {
+  if (s.particles_per_side < 3 || s.particles_per_side > 200)
+    bad_setting("particles_per_side", s.particles_per_side, "must be between 3 and 200");
+  if (!(s.side_m > 0) || !std::isfinite(s.side_m)) bad_setting("side_m", s.side_m, "must be a positive length");
+  if (!(s.mass_kg > 0) || !std::isfinite(s.mass_kg)) bad_setting("mass_kg", s.mass_kg, "must be a positive mass");
+  const double spacing = s.side_m / (s.particles_per_side - 1);
+  if (!(s.thickness_m > 0) || !(s.thickness_m < 0.5 * spacing))
+    bad_setting("thickness_m", s.thickness_m, "must be positive and less than half the particle spacing");
+  for (auto [name, value] : {std::pair{"stretch_compliance", s.stretch_compliance},
+                             std::pair{"shear_compliance", s.shear_compliance},
+                             std::pair{"bend_compliance", s.bend_compliance},
+                             std::pair{"damping_per_s", s.damping_per_s}, std::pair{"friction", s.friction}})
+    if (!(value >= 0) || !std::isfinite(value)) bad_setting(name, value, "must be zero or positive");
+  if (s.substeps < 1 || s.substeps > 1000) bad_setting("substeps", s.substeps, "must be between 1 and 1000");
+  if (!(s.max_speed_mps > 0)) bad_setting("max_speed_mps", s.max_speed_mps, "must be positive");
+  if (!s.gravity_mps2.allFinite()) bad_setting("gravity_mps2", s.gravity_mps2.norm(), "must be finite");
+  if (!std::isfinite(s.table_height_m) || s.table_height_m < 0)
+    bad_setting("table_height_m", s.table_height_m, "must be zero or positive");
+  if (!(s.table_min_xy_m.array() < s.table_max_xy_m.array()).all() || !s.table_min_xy_m.allFinite() ||
+      !s.table_max_xy_m.allFinite())
+    bad_setting("table_min_xy_m.x", s.table_min_xy_m.x(), "table_min_xy_m must be below table_max_xy_m in x and y");
+  if (s.max_grasped < 1 || s.max_grasped > s.particles_per_side * s.particles_per_side)
+    bad_setting("max_grasped", s.max_grasped, "must be between 1 and the number of particles");
+}
+
+}  // namespace
+
+Cloth::Cloth(ClothSettings settings) : settings_(std::move(settings)) {
+  validate(settings_);
+  const int n = settings_.particles_per_side;
+  count_ = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
+  spacing_m_ = settings_.side_m / (n - 1);
+  particle_w_ = static_cast<double>(count_) / settings_.mass_kg;
+
+  x_.assign(count_, Eigen::Vector3d::Zero());
+  x_prev_.assign(count_, Eigen::Vector3d::Zero());
+  v_.assign(count_, Eigen::Vector3d::Zero());
+  w_.assign(count_, particle_w_);
+
+  auto id = [n](int i, int j) { return static_cast<std::uint32_t>(j * n + i); };
+  auto add = [&](std::uint32_t a, std::uint32_t b, double rest, double compliance) {
+    constraints_.push_back({a, b, rest, compliance});
+  };
+  const double diagonal = spacing_m_ * std::sqrt(2.0);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      if (i + 1 < n) add(id(i, j), id(i + 1, j), spacing_m_, settings_.stretch_compliance);
+      if (j + 1 < n) add(id(i, j), id(i, j + 1), spacing_m_, settings_.stretch_compliance);
+    }
+  for (int j = 0; j + 1 < n; ++j)
+    for (int i = 0; i + 1 < n; ++i) {
+      add(id(i, j), id(i + 1, j + 1), diagonal, settings_.shear_compliance);
+      add(id(i + 1, j), id(i, j + 1), diagonal, settings_.shear_compliance);
+    }
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      if (i + 2 < n) add(id(i, j), id(i + 2, j), 2 * spacing_m_, settings_.bend_compliance);
+      if (j + 2 < n) add(id(i, j), id(i, j + 2), 2 * spacing_m_, settings_.bend_compliance);
+    }
+
+  vertex_triangles_.assign(count_, {});
+  vertex_triangle_count_.assign(count_, 0);
+  for (int j = 0; j + 1 < n; ++j)
+    for (int i = 0; i + 1 < n; ++i) {
+      triangles_.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      triangles_.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  for (std::size_t t = 0; t < triangles_.size(); ++t)
+    for (std::uint32_t p : triangles_[t]) {
+      auto& k = vertex_triangle_count_[p];
+      if (k >= 6) throw std::logic_error("Cloth: a grid particle touches more than 6 triangles");
+      vertex_triangles_[p][k++] = static_cast<std::uint32_t>(t);
+    }
+
+  const auto grasp_capacity = static_cast<std::size_t>(settings_.max_grasped);
+  grasped_.assign(grasp_capacity, 0);
+  grasp_from_m_.assign(grasp_capacity, Eigen::Vector3d::Zero());
+  grasp_to_m_.assign(grasp_capacity, Eigen::Vector3d::Zero());
+
+  // A particle within thickness of a triangle is within this distance of one of its
+  // corners, with 15% stretch allowed: half the diagonal reaches the farthest point.
+  cell_m_ = settings_.thickness_m + 0.5 * diagonal * 1.15;
+  std::size_t buckets = 1;
+  while (buckets < 4 * count_) buckets *= 2;
+  bucket_mask_ = static_cast<std::uint32_t>(buckets - 1);
+  cell_.assign(count_, Eigen::Vector3i::Zero());
+  bucket_start_.assign(buckets + 1, 0);
+  bucket_fill_.assign(buckets, 0);
+  sorted_.assign(count_, 0);
+  particle_mark_.assign(count_, 0);
+  triangle_mark_.assign(triangles_.size(), 0);
+
+  const Eigen::Vector2d table_center = 0.5 * (settings_.table_min_xy_m + settings_.table_max_xy_m);
+  reset_flat(table_center, 0.0, true);
+}
+
+bool Cloth::step(double dt_s) {
+  if (!(dt_s > 0) || !(dt_s <= 0.1)) return false;
+  const int substeps = settings_.substeps;
+  const double h = dt_s / substeps;
+  for (int k = 0; k < substeps; ++k) do_substep(h, static_cast<double>(k + 1) / substeps);
+  for (std::size_t g = 0; g < grasp_count_; ++g) grasp_from_m_[g] = grasp_to_m_[g];
+  time_s_ += dt_s;
+  return true;
+}
+
+void Cloth::do_substep(double h, double grasp_blend) {
+  const Eigen::Vector3d dv = settings_.gravity_mps2 * h;
+  for (std::size_t p = 0; p < count_; ++p) {
+    x_prev_[p] = x_[p];
+    if (w_[p] > 0) {
+      v_[p] += dv;
+      x_[p] += v_[p] * h;
+    }
+  }
+  for (std::size_t g = 0; g < grasp_count_; ++g)
+    x_[grasped_[g]] = grasp_from_m_[g] + (grasp_to_m_[g] - grasp_from_m_[g]) * grasp_blend;
+
+  solve_distances(h);
+  if (settings_.self_collision) {
+    build_hash();
+    solve_self_collisions();
+  }
+  // Last, so that nothing ends a substep inside the table or the floor.
+  solve_surface_contacts();
+
+  const double keep = std::max(0.0, 1.0 - settings_.damping_per_s * h);
+  const double max_speed = settings_.max_speed_mps;
+  for (std::size_t p = 0; p < count_; ++p) {
+    Eigen::Vector3d v = (x_[p] - x_prev_[p]) / h;
+    if (w_[p] > 0) v *= keep;
+    const double speed = v.norm();
+    if (speed > max_speed) v *= max_speed / speed;
+    v_[p] = v;
+  }
+}
+
+void Cloth::solve_distances(double h) {
+  const double inv_h2 = 1.0 / (h * h);
+  for (const DistanceConstraint& c : constraints_) {
+    const double wa = w_[c.a], wb = w_[c.b];
+    const double w = wa + wb;
+    if (w == 0) continue;
+    const Eigen::Vector3d d = x_[c.a] - x_[c.b];
+    const double length = d.norm();
+    if (length < 1e-12) continue;
+    // XPBD with one sweep per substep: the multiplier starts at zero every substep.
+    const double dlambda = -(length - c.rest_m) / (w + c.compliance * inv_h2);
+    const Eigen::Vector3d correction = (dlambda / length) * d;
+    x_[c.a] += wa * correction;
+    x_[c.b] -= wb * correction;
+  }
+}
+
+Eigen::Vector3i Cloth::cell_of(const Eigen::Vector3d& p) const {
+  return (p / cell_m_).array().floor().cast<int>();
+}
+
+std::uint32_t Cloth::cell_hash(const Eigen::Vector3i& cell) const {
+  const std::uint32_t h = (static_cast<std::uint32_t>(cell.x()) * 73856093u) ^
+                          (static_cast<std::uint32_t>(cell.y()) * 19349663u) ^
+                          (static_cast<std::uint32_t>(cell.z()) * 83492791u);
+  return h & bucket_mask_;
+}
+
+void Cloth::build_hash() {
+  std::fill(bucket_start_.begin(), bucket_start_.end(), 0u);
+  for (std::size_t p = 0; p < count_; ++p) {
+    cell_[p] = cell_of(x_[p]);
+    ++bucket_start_[cell_hash(cell_[p]) + 1];
+  }
+  for (std::size_t b = 1; b < bucket_start_.size(); ++b) bucket_start_[b] += bucket_start_[b - 1];
+  std::copy(bucket_start_.begin(), bucket_start_.end() - 1, bucket_fill_.begin());
+  // In index order within a bucket, so the sweep below is the same every run.
+  for (std::size_t p = 0; p < count_; ++p) sorted_[bucket_fill_[cell_hash(cell_[p])]++] = static_cast<std::uint32_t>(p);
+}
+
+void Cloth::solve_self_collisions() {
+  const double thickness = settings_.thickness_m;
+  const double reach2 = cell_m_ * cell_m_;
+  const double mu = settings_.friction;
+  for (std::size_t pi = 0; pi < count_; ++pi) {
+    const auto p = static_cast<std::uint32_t>(pi);
+    if (++query_ == 0) {  // marks wrapped around: forget them all
+      std::fill(particle_mark_.begin(), particle_mark_.end(), 0u);
+      std::fill(triangle_mark_.begin(), triangle_mark_.end(), 0u);
+      query_ = 1;
+    }
+    for (std::uint32_t t = 0; t < vertex_triangle_count_[p]; ++t) triangle_mark_[vertex_triangles_[p][t]] = query_;
+    particle_mark_[p] = query_;
+    const Eigen::Vector3i cell = cell_[p];  // where the hash put p, even if it moved since
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const std::uint32_t b = cell_hash(cell + Eigen::Vector3i(dx, dy, dz));
+          for (std::uint32_t k = bucket_start_[b]; k < bucket_start_[b + 1]; ++k) {
+            const std::uint32_t q = sorted_[k];
+            if (particle_mark_[q] == query_) continue;
+            particle_mark_[q] = query_;
+            const Eigen::Vector3d d = x_[q] - x_[p];
+            const double dist2 = d.squaredNorm();
+            if (dist2 > reach2) continue;
+            // Neighbours in the grid are kept apart by the stretch and bending constraints.
+            if (grid_distance(p, q) <= 1) continue;
+
+            // Particle-triangle: p is kept `thickness` away on the side it came from, so
+            // it cannot slip between the particles of another layer. (A particle-particle
+            // minimum distance was tried as well: pushing along the line between two
+            // particles sometimes drove one through the other layer, and it is redundant.)
+            for (std::uint32_t ti = 0; ti < vertex_triangle_count_[q]; ++ti) {
+              const std::uint32_t t = vertex_triangles_[q][ti];
+              if (triangle_mark_[t] == query_) continue;
+              triangle_mark_[t] = query_;
+              const auto [ia, ib, ic] = triangles_[t];
+              if (grid_distance(p, ia) <= 1 || grid_distance(p, ib) <= 1 || grid_distance(p, ic) <= 1) continue;
+              const Eigen::Vector3d& a = x_[ia];
+              const Eigen::Vector3d e1 = x_[ib] - a, e2 = x_[ic] - a;
+              Eigen::Vector3d normal = e1.cross(e2);
+              const double area2 = normal.norm();
+              if (area2 < 1e-14) continue;
+              normal /= area2;
+              const Eigen::Vector3d r = x_[p] - a;
+              const double distance = r.dot(normal);
+              if (std::abs(distance) >= thickness) continue;
+              // Barycentric coordinates of p's projection.
+              const double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2);
+              const double r1 = r.dot(e1), r2 = r.dot(e2);
+              const double denom = d11 * d22 - d12 * d12;
+              const double bv = (d22 * r1 - d12 * r2) / denom;
+              const double bw = (d11 * r2 - d12 * r1) / denom;
+              const double bu = 1.0 - bv - bw;
+              if (bu < 0 || bv < 0 || bw < 0) continue;
+              const Eigen::Vector3d prev_normal =
+                  (x_prev_[ib] - x_prev_[ia]).cross(x_prev_[ic] - x_prev_[ia]);
+              const double side = (x_prev_[p] - x_prev_[ia]).dot(prev_normal) >= 0 ? 1.0 : -1.0;
+              const double violation = side * distance - thickness;  // < 0
+              const double wsum = w_[p] + w_[ia] * bu * bu + w_[ib] * bv * bv + w_[ic] * bw * bw;
+              if (wsum == 0) continue;
+              const Eigen::Vector3d n = side * normal;
+              const double dlambda = -violation / wsum;
+              // Friction: relative sliding cancelled up to mu times the normal correction.
+              const Eigen::Vector3d rel = (x_[p] - x_prev_[p]) - bu * (x_[ia] - x_prev_[ia]) -
+                                          bv * (x_[ib] - x_prev_[ib]) - bw * (x_[ic] - x_prev_[ic]);
+              Eigen::Vector3d slide = rel - rel.dot(n) * n;
+              const double slide_norm = slide.norm();
+              const double limit = mu * -violation;  // the normal correction of p relative to the face
+              if (slide_norm > limit && slide_norm > 0) slide *= limit / slide_norm;
+              const Eigen::Vector3d move = dlambda * n - slide / wsum;
+              x_[p] += w_[p] * move;
+              x_[ia] -= (w_[ia] * bu) * move;
+              x_[ib] -= (w_[ib] * bv) * move;
+              x_[ic] -= (w_[ic] * bw) * move;
+            }
+          }
+        }
+  }
+}
+
+void Cloth::solve_surface_contacts() {
+  const double r = 0.5 * settings_.thickness_m;
+  const double mu = settings_.friction;
+  const double top = settings_.table_height_m;
+  const Eigen::Vector2d lo = settings_.table_min_xy_m, hi = settings_.table_max_xy_m;
+  // Moves p by `correction` along the surface's outward `normal`, and
+  // cancels its sliding since the substep began up to mu times that correction.
+  auto push_out = [&](Eigen::Vector3d& p, const Eigen::Vector3d& before, const Eigen::Vector3d& normal,
+                      double correction) {
+    p += correction * normal;
+    const Eigen::Vector3d moved = p - before;
+    Eigen::Vector3d slide = moved - moved.dot(normal) * normal;
+    const double slide_norm = slide.norm();
+    const double limit = mu * correction;
+    if (slide_norm > limit) slide *= limit / slide_norm;
+    p -= slide;
+  };
+  for (std::size_t i = 0; i < count_; ++i) {
+    if (w_[i] == 0) continue;
+    Eigen::Vector3d& p = x_[i];
+    const Eigen::Vector3d& before = x_prev_[i];
+    // The table is a box from the floor to its top; particles keep r away from it, so its
+    // edges are rounded by r and a cloth slides over them without jumps.
+    const Eigen::Vector3d closest(std::clamp(p.x(), lo.x(), hi.x()), std::clamp(p.y(), lo.y(), hi.y()),
+                                  std::min(p.z(), top));
+    const Eigen::Vector3d outside = p - closest;
+    const double distance = outside.norm();
+    if (distance > 0) {
+      if (distance < r) push_out(p, before, outside / distance, r - distance);
+    } else if (before.z() >= top) {  // went in through the top
+      push_out(p, before, Eigen::Vector3d::UnitZ(), top + r - p.z());
+    } else {  // went in through a side: out through the nearest one
+      const double depths[4] = {p.x() - lo.x(), hi.x() - p.x(), p.y() - lo.y(), hi.y() - p.y()};
+      const int side = static_cast<int>(std::min_element(depths, depths + 4) - depths);
+      static constexpr double kNormals[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+      push_out(p, before, Eigen::Vector3d(kNormals[side][0], kNormals[side][1], 0), depths[side] + r);
+    }
+    if (p.z() < r) push_out(p, before, Eigen::Vector3d::UnitZ(), r - p.z());
+  }
+}
+
+double Cloth::max_speed_mps() const {
+  double fastest = 0;
+  for (const auto& v : v_) fastest = std::max(fastest, v.norm());
+  return fastest;
+}
+
+bool Cloth::grasp(std::span<const std::uint32_t> particles, std::span<const Eigen::Vector3d> targets_m) {
+  if (particles.size() != targets_m.size() || particles.size() > grasped_.size()) return false;
+  for (std::size_t k = 0; k < particles.size(); ++k) {
+    if (particles[k] >= count_ || !finite(targets_m[k])) return false;
+    for (std::size_t m = 0; m < k; ++m)
+      if (particles[m] == particles[k]) return false;
+  }
+  release();
+  for (std::size_t k = 0; k < particles.size(); ++k) {
+    grasped_[k] = particles[k];
+    grasp_from_m_[k] = x_[particles[k]];
+    grasp_to_m_[k] = targets_m[k];
+    w_[particles[k]] = 0;
+  }
+  grasp_count_ = particles.size();
+  return true;
+}
+
+bool Cloth::move_grasped(std::span<const Eigen::Vector3d> targets_m) {
+  if (targets_m.size() != grasp_count_) return false;
+  for (const auto& t : targets_m)
+    if (!finite(t)) return false;
+  for (std::size_t k = 0; k < grasp_count_; ++k) {
+    grasp_from_m_[k] = x_[grasped_[k]];
+    grasp_to_m_[k] = targets_m[k];
+  }
+  return true;
+}
+
+void Cloth::release() {
+  for (std::size_t k = 0; k < grasp_count_; ++k) w_[grasped_[k]] = particle_w_;
+  grasp_count_ = 0;
+}
+
+std::vector<std::uint32_t> Cloth::nearest_particles(const Eigen::Vector3d& point_m, double radius_m) const {
+  std::vector<std::pair<double, std::uint32_t>> found;
+  const double r2 = radius_m * radius_m;
+  for (std::size_t p = 0; p < count_; ++p) {
+    const double d2 = (x_[p] - point_m).squaredNorm();
+    if (d2 <= r2) found.emplace_back(d2, static_cast<std::uint32_t>(p));
+  }
+  std::sort(found.begin(), found.end());
+  std::vector<std::uint32_t> result;
+  result.reserve(found.size());
+  for (const auto& f : found) result.push_back(f.second);
+  return result;
+}
+
+void Cloth::reset_flat(const Eigen::Vector2d& center_xy_m, double yaw_rad, bool front_up, double drop_height_m) {
+  release();
+  const int n = settings_.particles_per_side;
+  const double half = 0.5 * (n - 1);
+  const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
+  const Eigen::Vector2d lo = settings_.table_min_xy_m, hi = settings_.table_max_xy_m;
+  const double lift = 0.5 * settings_.thickness_m + 0.001 + drop_height_m;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const double u = (i - half) * spacing_m_;
+      // Turned over by mirroring local y: the winding, hence the front, then faces -z.
+      const double v = (front_up ? 1.0 : -1.0) * (j - half) * spacing_m_;
+      const Eigen::Vector2d xy = center_xy_m + Eigen::Vector2d(c * u - s * v, s * u + c * v);
+      const bool on_table = xy.x() >= lo.x() && xy.x() <= hi.x() && xy.y() >= lo.y() && xy.y() <= hi.y();
+      const auto p = static_cast<std::size_t>(j * n + i);
+      x_[p] = Eigen::Vector3d(xy.x(), xy.y(), (on_table ? settings_.table_height_m : 0.0) + lift);
+      x_prev_[p] = x_[p];
+      v_[p].setZero();
+    }
+}
+
+void Cloth::crumple(std::uint64_t seed, int n_actions) {
+  std::mt19937_64 rng(seed);
+  constexpr double kDt = 1.0 / 60.0;
+  const Eigen::Vector2d lo = settings_.table_min_xy_m, hi = settings_.table_max_xy_m;
+  const Eigen::Vector2d center = 0.5 * (lo + hi);
+  const double top = settings_.table_height_m;
+  auto run = [&](double seconds) {
+    for (int k = 0, steps = static_cast<int>(std::lround(seconds / kDt)); k < steps; ++k) step(kDt);
+  };
+  for (int action = 0; action < n_actions; ++action) {
+    const auto particle = static_cast<std::uint32_t>(rng() % count_);
+    const double lift_m = 0.15 + 0.10 * uniform01(rng);
+    Eigen::Vector2d drop = center + 0.1 * Eigen::Vector2d(uniform01(rng) - 0.5, uniform01(rng) - 0.5);
+    drop = drop.cwiseMax(lo).cwiseMin(hi);
+
+    const Eigen::Vector3d start = x_[particle];
+    const Eigen::Vector3d up(start.x(), start.y(), std::max(start.z(), top) + lift_m);
+    const Eigen::Vector3d over(drop.x(), drop.y(), top + lift_m);
+    Eigen::Vector3d target = start;
+    grasp({&particle, 1}, {&target, 1});
+    // Lift, then carry, each in 0.5 s at constant speed.
+    for (const auto& [from, to] : {std::pair{start, up}, std::pair{up, over}}) {
+      constexpr int kSteps = 30;
+      for (int k = 1; k <= kSteps; ++k) {
+        target = from + (to - from) * (static_cast<double>(k) / kSteps);
+        move_grasped({&target, 1});
+        step(kDt);
+      }
+    }
+    run(0.3);  // let the swing die down a little before dropping
+    release();
+    // Settle: until every particle is slower than 1 mm/s, within 5 s.
+    run(1.0);
+    for (int k = 0; k < 240 && max_speed_mps() >= 1e-3; ++k) step(kDt);
+  }
+}
+
+}  // namespace nuno::sim
