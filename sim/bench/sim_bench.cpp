@@ -1,7 +1,8 @@
 // nuno_sim_bench: how fast the simulated NEXTAGE runs.
 //   1. real-time factor of the full robot (15 joints + 4 fingers) at the physics rate, fast
 //      clock, while both arms move through a long trajectory and both grippers cycle;
-//   2. the head camera renderer's time per 640x480 frame.
+//   2. the head camera renderer's time per 640x480 frame;
+//   3. the cloth solver's time per step.
 // Usage: nuno_sim_bench [URDF] [--rate HZ] [--seconds SIM_S] [--frames N] [--save IMAGE.png] (--help)
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "nuno/hal/robot_model.hpp"
+#include "nuno/sim/cloth.hpp"
 #include "sim_driver_impl.hpp"
 
 namespace {
@@ -154,5 +156,22 @@ int main(int argc, char** argv) {
     std::printf("%s %s\n", cv::imwrite(save_path, bgr) ? "saved" : "could not save", save_path.c_str());
   }
   driver.shutdown();
+
+  // 3. The cloth: a 25x25 handkerchief dropped from 0.3 m onto the table, 1/60 s steps
+  //    (20 substeps each), timed after the first second, with and without self-collision.
+  for (const bool self_collision : {true, false}) {
+    nuno::sim::ClothSettings cloth_settings;
+    cloth_settings.self_collision = self_collision;
+    nuno::sim::Cloth cloth(cloth_settings);
+    cloth.reset_flat({0.5, 0.0}, 0.0, false, 0.3);
+    for (int i = 0; i < 60; ++i) cloth.step(1.0 / 60);
+    const int steps = 300;
+    const auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < steps; ++i) cloth.step(1.0 / 60);
+    const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count() / steps;
+    std::printf("cloth (%dx%d particles, %d substeps, self-collision %s): %.0f us per 1/60 s step, %.1f%% of real time\n",
+                cloth_settings.particles_per_side, cloth_settings.particles_per_side, cloth_settings.substeps,
+                self_collision ? "on" : "off", us, 100 * us / (1e6 / 60));
+  }
   return 0;
 }
