@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <functional>
 #include <mutex>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -25,6 +27,35 @@ namespace {
 using namespace std::chrono_literals;
 using cli::CommandResult;
 using cli::RobotClient;
+
+/// True once `condition` holds, polling every 10 ms for at most `timeout`.
+bool eventually(const std::function<bool()>& condition, std::chrono::milliseconds timeout = 5s) {
+  for (auto deadline = std::chrono::steady_clock::now() + timeout; !condition();) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(10ms);
+  }
+  return true;
+}
+
+/// The newest sample of a topic, read straight from DDS (not through RobotClient).
+template <typename Msg, typename MsgPubSubType>
+class Latest {
+ public:
+  Latest(common::DdsNode& node, const std::string& topic, const std::string& qos_profile)
+      : reader_(node, topic, qos_profile, [this](const Msg& msg) {
+          std::lock_guard lock(mutex_);
+          latest_ = msg;
+        }) {}
+  std::optional<Msg> get() const {
+    std::lock_guard lock(mutex_);
+    return latest_;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::optional<Msg> latest_;
+  common::Reader<Msg, MsgPubSubType> reader_;  // last: its callback uses the members above
+};
 
 constexpr const char* kHalBinary = NUNO_BIN_DIR "/nuno-hal";
 
@@ -173,8 +204,7 @@ TEST_F(HalServiceTest, ReportsAReplacedTrajectoryAsPreempted) {
         std::lock_guard lock(mutex);
         statuses.push_back(msg);
       });
-  for (int i = 0; i < 500 && (writer.matched_readers() == 0 || reader.matched_writers() == 0); ++i) client_->sleep(10ms);
-  ASSERT_GT(writer.matched_readers() * reader.matched_writers(), 0);
+  ASSERT_TRUE(eventually([&] { return writer.matched_readers() > 0 && reader.matched_writers() > 0; }));
   client_->sleep(100ms);
   auto first = one_point({"LARM_JOINT0"}, {0.4}, 2.0);
   first.header().stamp(common::to_time_msg(1.0));
@@ -189,7 +219,7 @@ TEST_F(HalServiceTest, ReportsAReplacedTrajectoryAsPreempted) {
         return s.status();
     return -1;
   };
-  for (int i = 0; i < 1000 && (final_status_of(1.0) < 0 || final_status_of(2.0) < 0); ++i) client_->sleep(10ms);
+  eventually([&] { return final_status_of(1.0) >= 0 && final_status_of(2.0) >= 0; }, 10s);
   EXPECT_EQ(final_status_of(1.0), nuno_msgs::msg::TrajectoryStatus_Constants::PREEMPTED);
   EXPECT_EQ(final_status_of(2.0), nuno_msgs::msg::TrajectoryStatus_Constants::SUCCEEDED);
   EXPECT_NEAR(position_of("LARM_JOINT0"), 0.2, 0.02);
@@ -210,18 +240,13 @@ TEST_F(HalServiceTest, RejectsUnknownGripperActions) {
   ASSERT_TRUE(before);
   nuno_msgs::msg::GripperCommand bad;
   bad.action(7);
-  for (int i = 0; i < 500 && writer.matched_readers() == 0; ++i) client_->sleep(10ms);
-  ASSERT_GT(writer.matched_readers(), 0) << "nuno-hal does not read rt/nextage/lhand/gripper/command";
+  ASSERT_TRUE(eventually([&] { return writer.matched_readers() > 0; }))
+      << "nuno-hal does not read rt/nextage/lhand/gripper/command";
   writer.write(bad);
-  for (int i = 0; i < 200; ++i) {
-    const auto state = client_->gripper_state("lhand");
-    if (state->rejected_commands() > before->rejected_commands()) {
-      EXPECT_NE(state->last_rejection().find("unknown gripper action"), std::string::npos) << state->last_rejection();
-      return;
-    }
-    client_->sleep(10ms);
-  }
-  FAIL() << "the bad gripper command was not reported as rejected";
+  ASSERT_TRUE(eventually([&] { return client_->gripper_state("lhand")->rejected_commands() > before->rejected_commands(); }, 2s))
+      << "the bad gripper command was not reported as rejected";
+  const auto state = client_->gripper_state("lhand");
+  EXPECT_NE(state->last_rejection().find("unknown gripper action"), std::string::npos) << state->last_rejection();
 }
 
 TEST_F(HalServiceTest, RefusesCommandsWhileInactiveAndAcceptsThemAgainWhenActive) {
@@ -254,16 +279,11 @@ TEST_F(HalServiceTest, CameraImagesHaveTheirSizeAndShowTheArmMoving) {
 }
 
 TEST_F(HalServiceTest, PublishesTheCameraPoseOfTheImageItComesWith) {
-  std::mutex mutex;
-  std::optional<geometry_msgs::msg::PoseStamped> pose;
-  common::Reader<geometry_msgs::msg::PoseStamped, geometry_msgs::msg::PoseStampedPubSubType> reader(
-      *node_, "rt/nextage/head_camera/pose", "sensor_data", [&](const geometry_msgs::msg::PoseStamped& msg) {
-        std::lock_guard lock(mutex);
-        pose = msg;
-      });
+  Latest<geometry_msgs::msg::PoseStamped, geometry_msgs::msg::PoseStampedPubSubType> latest(
+      *node_, "rt/nextage/head_camera/pose", "sensor_data");
   ASSERT_TRUE(client_->move("head", {"HEAD_JOINT0", "HEAD_JOINT1"}, {0.3, 0.2}, 1.0, 10s).ok);
   client_->sleep(500ms);
-  std::lock_guard lock(mutex);
+  const auto pose = latest.get();
   ASSERT_TRUE(pose) << "no pose on rt/nextage/head_camera/pose";
   EXPECT_EQ(pose->header().frame_id(), "world");
   // Independently: forward kinematics of the URDF at the published joint positions.
@@ -280,22 +300,10 @@ TEST_F(HalServiceTest, PublishesTheCameraPoseOfTheImageItComesWith) {
 
 TEST_F(HalServiceTest, CameraInfoIsLatchedAndDescribesThePinholeOfTheImages) {
   // Created long after nuno-hal published it: transient local delivers it anyway.
-  std::mutex mutex;
-  std::optional<sensor_msgs::msg::CameraInfo> info;
-  common::Reader<sensor_msgs::msg::CameraInfo, sensor_msgs::msg::CameraInfoPubSubType> reader(
-      *node_, "rt/nextage/head_camera/camera_info", "latched", [&](const sensor_msgs::msg::CameraInfo& msg) {
-        std::lock_guard lock(mutex);
-        info = msg;
-      });
-  for (int i = 0; i < 500; ++i) {
-    {
-      std::lock_guard lock(mutex);
-      if (info) break;
-    }
-    client_->sleep(10ms);
-  }
-  std::lock_guard lock(mutex);
-  ASSERT_TRUE(info) << "no camera_info";
+  Latest<sensor_msgs::msg::CameraInfo, sensor_msgs::msg::CameraInfoPubSubType> latest(
+      *node_, "rt/nextage/head_camera/camera_info", "latched");
+  ASSERT_TRUE(eventually([&] { return latest.get().has_value(); })) << "no camera_info";
+  const auto info = latest.get();
   const auto* camera = client_->model().camera("head_camera");
   ASSERT_NE(camera, nullptr);
   EXPECT_EQ(info->width(), 640u);
@@ -334,12 +342,11 @@ TEST_F(HalServiceTest, SimControlResetsTheRobotToItsInitialPose) {
   ASSERT_TRUE(client_->move("rarm", {"RARM_JOINT0"}, {-0.5}, 1.0, 10s).ok);
   common::Writer<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType> writer(
       *node_, "rt/nextage/sim/control", "command");
-  for (int i = 0; i < 500 && writer.matched_readers() == 0; ++i) client_->sleep(10ms);
-  ASSERT_GT(writer.matched_readers(), 0) << "nuno-hal does not read rt/nextage/sim/control";
+  ASSERT_TRUE(eventually([&] { return writer.matched_readers() > 0; })) << "nuno-hal does not read rt/nextage/sim/control";
   nuno_msgs::msg::SimControl reset;
   reset.command(nuno_msgs::msg::SimControl_Constants::RESET_ROBOT);
   writer.write(reset);
-  for (int i = 0; i < 300 && std::abs(position_of("RARM_JOINT0") - (-0.010472)) > 1e-3; ++i) client_->sleep(10ms);
+  eventually([&] { return std::abs(position_of("RARM_JOINT0") - (-0.010472)) <= 1e-3; }, 3s);
   EXPECT_NEAR(position_of("RARM_JOINT0"), -0.010472, 1e-3);
 }
 
@@ -348,9 +355,7 @@ TEST_F(HalServiceTest, IgnoresUnknownLifecycleAndSimCommandsAndKeepsServing) {
       *node_, "rt/nextage/hal/command", "command");
   common::Writer<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType> sim_writer(
       *node_, "rt/nextage/sim/control", "command");
-  for (int i = 0; i < 500 && (hal_writer.matched_readers() == 0 || sim_writer.matched_readers() == 0); ++i)
-    client_->sleep(10ms);
-  ASSERT_GT(hal_writer.matched_readers() * sim_writer.matched_readers(), 0);
+  ASSERT_TRUE(eventually([&] { return hal_writer.matched_readers() > 0 && sim_writer.matched_readers() > 0; }));
   nuno_msgs::msg::HalCommand bad_lifecycle;
   bad_lifecycle.command(42);
   hal_writer.write(bad_lifecycle);
