@@ -4,9 +4,11 @@
 #include <charconv>
 #include <cmath>
 #include <numbers>
+#include <ranges>
 
 #include "nuno/common/time.hpp"
 #include "nuno/common/topics.hpp"
+#include "nuno/hal/text.hpp"
 
 namespace nuno::cli {
 
@@ -201,9 +203,7 @@ CommandResult RobotClient::execute(const std::string& group, trajectory_msgs::ms
                                    Duration timeout) {
   const auto it = groups_.find(group);
   if (it == groups_.end()) {
-    std::string known;
-    for (const auto& [name, g] : groups_) known += (known.empty() ? "" : ", ") + name;
-    return {false, "REJECTED", "unknown group '" + group + "' (fix: one of " + known + ")"};
+    return {false, "REJECTED", "unknown group '" + group + "' (fix: one of " + hal::text::join(std::views::keys(groups_)) + ")"};
   }
   Group& g = *it->second;
   // A volatile reliable sample reaches only readers matched when it is written.
@@ -261,9 +261,7 @@ CommandResult RobotClient::move(const std::string& group, const std::vector<std:
 CommandResult RobotClient::gripper(const std::string& hand, bool close, Duration timeout) {
   const auto it = hands_.find(hand);
   if (it == hands_.end()) {
-    std::string known;
-    for (const auto& [name, h] : hands_) known += (known.empty() ? "" : ", ") + name;
-    return {false, "REJECTED", "unknown hand '" + hand + "' (fix: one of " + known + ")"};
+    return {false, "REJECTED", "unknown hand '" + hand + "' (fix: one of " + hal::text::join(std::views::keys(hands_)) + ")"};
   }
   Hand& h = *it->second;
   if (!wait_until([&] { return h.commands->matched_readers() > 0 && h.state_reader->matched_writers() > 0; }, timeout))

@@ -8,6 +8,7 @@
 #include "cli.hpp"
 #include "image_file.hpp"
 #include "robot_client.hpp"
+#include "nuno/hal/text.hpp"
 
 namespace nuno::cli {
 namespace {
@@ -120,8 +121,7 @@ void run_snapshot(Context& context, const RobotOptions& options) {
   auto client = connect(context, node, options.timeout_s);
   if (!client) return;
   if (!client->model().camera(options.camera)) {
-    std::string known;
-    for (const auto& c : client->model().cameras()) known += (known.empty() ? "" : ", ") + c.name;
+    const std::string known = hal::text::join(client->model().cameras(), &hal::CameraSpec::name);
     std::fprintf(stderr, "nuno robot snapshot: no camera '%s' (fix: one of %s)\n", options.camera.c_str(), known.c_str());
     context.exit_code = 2;
     return;

@@ -21,6 +21,7 @@
 #include "nuno/common/topics.hpp"
 #include "raw_type.hpp"
 #include "topic_printers.hpp"
+#include "nuno/hal/text.hpp"
 
 namespace nuno::cli {
 namespace {
@@ -213,8 +214,7 @@ int run_info(Context& context, const InfoOptions& options) {
   const auto endpoints = session.discovery.endpoints_on(*topic);
   std::set<std::string> types;
   for (const auto& endpoint : endpoints) types.insert(ros_type_name(endpoint.type_name));
-  std::string type_list;
-  for (const auto& type : types) type_list += (type_list.empty() ? "" : ", ") + type;
+  const std::string type_list = hal::text::join(types);
 
   const auto count = [&](bool writers) {
     return std::count_if(endpoints.begin(), endpoints.end(), [&](const auto& e) { return e.is_writer == writers; });
@@ -258,8 +258,7 @@ int run_echo(Context& context, const EchoOptions& options) {
   const std::string type = writers_type(writers, *topic);
   const Decoder decoder = find_decoder(type);
   if (!decoder) {
-    std::string known;
-    for (const auto& name : decodable_types()) known += (known.empty() ? "" : ", ") + ros_type_name(name);
+    const std::string known = hal::text::join(decodable_types(), [](const auto& name) { return ros_type_name(name); });
     std::fprintf(stderr,
                  "nuno: no decoder for type %s (%s) on %s: printing each sample's size only.\n"
                  "  nuno decodes: %s\n",

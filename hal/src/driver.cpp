@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "text.hpp"
+#include "nuno/hal/text.hpp"
 
 namespace nuno::hal {
 namespace {

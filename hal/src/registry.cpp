@@ -3,6 +3,7 @@
 #include "nuno/hal/registry.hpp"
 
 #include "nuno/hal/fake_driver.hpp"
+#include "nuno/hal/text.hpp"
 
 namespace nuno::hal {
 
@@ -20,9 +21,7 @@ std::unique_ptr<Driver> DriverRegistry::create(const std::string& name, std::sha
                                                const DriverConfig& config) const {
   const auto it = factories_.find(name);
   if (it == factories_.end()) {
-    std::string known;
-    for (const auto& n : names()) known += (known.empty() ? "" : ", ") + n;
-    throw DriverConfigError("unknown driver '" + name + "'; known drivers: " + known +
+    throw DriverConfigError("unknown driver '" + name + "'; known drivers: " + text::join(names()) +
                             " (set driver = <one of them> in the service config)");
   }
   if (!model) throw std::invalid_argument("DriverRegistry::create: the robot model must not be null");

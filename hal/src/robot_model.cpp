@@ -16,7 +16,7 @@
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 
-#include "text.hpp"
+#include "nuno/hal/text.hpp"
 
 namespace nuno::hal {
 namespace {

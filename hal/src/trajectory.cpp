@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <tuple>
 
-#include "text.hpp"
+#include "nuno/hal/text.hpp"
 
 namespace nuno::hal {
 namespace {

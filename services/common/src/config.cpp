@@ -1,4 +1,5 @@
 #include "nuno/common/config.hpp"
+#include "nuno/hal/text.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -18,11 +19,7 @@ std::string trim(const std::string& s) {
   return s.substr(begin, end - begin + 1);
 }
 
-std::string join(const std::vector<std::string>& items) {
-  std::string out;
-  for (const auto& item : items) out += (out.empty() ? "" : ", ") + item;
-  return out;
-}
+using hal::text::join;
 
 }  // namespace
 
