@@ -5,7 +5,8 @@ add_library(nuno_sim STATIC
   src/urdf_multibody.cpp
   src/inverse_dynamics.cpp
   src/renderer.cpp
-  src/cloth.cpp)
+  src/cloth.cpp
+  src/cloth_view.cpp)
 target_include_directories(nuno_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(nuno_sim
   PUBLIC nuno_hal Eigen3::Eigen
@@ -17,3 +18,4 @@ set_target_properties(nuno_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_subdirectory(tests)
 add_subdirectory(bench)
+add_subdirectory(tasks)

@@ -11,6 +11,7 @@
 
 #include "builtin_interfaces/msg/TimePubSubTypes.h"
 #include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
+#include "nuno_msgs/msg/ClothStatePubSubTypes.h"
 #include "nuno_msgs/msg/GripperCommandPubSubTypes.h"
 #include "nuno_msgs/msg/GripperStatePubSubTypes.h"
 #include "nuno_msgs/msg/HalCommandPubSubTypes.h"
@@ -31,6 +32,7 @@
 #include "nuno/common/time.hpp"
 #include "nuno/common/topics.hpp"
 #include "nuno/hal/simulation_control.hpp"
+#include "nuno/hal/text.hpp"
 
 namespace nuno::services {
 
@@ -43,10 +45,7 @@ namespace TS = nuno_msgs::msg::TrajectoryStatus_Constants;
 HalSettings parse_hal_settings(common::ConfigFile& file) {
   auto& section = file.section("hal");
   HalSettings s;
-  s.robot = section.take_string("robot", s.robot);
-  if (s.robot.empty() || s.robot.find_first_of("/ \t") != std::string::npos)
-    throw common::ConfigError(section.source() + ": [hal] robot = '" + s.robot +
-                              "' must be one name without '/' or spaces (fix: e.g. robot = nextage)");
+  s.robot = section.take_name("robot", s.robot);
   s.driver = section.take_string("driver", s.driver);
   s.urdf = section.take_string("urdf", "urdf/nextage.urdf");
   if (s.urdf.is_relative()) s.urdf = common::deploy_path(s.urdf.string());
@@ -56,6 +55,7 @@ HalSettings parse_hal_settings(common::ConfigFile& file) {
   s.gripper_state_rate_hz = section.take_double("gripper_state_rate_hz", s.gripper_state_rate_hz, 1, 100);
   s.activate_at_start = section.take_bool("activate_at_start", s.activate_at_start);
   s.realtime_priority = static_cast<int>(section.take_int("realtime_priority", s.realtime_priority, 0, 99));
+  s.sim_state_rate_hz = section.take_double("sim_state_rate_hz", s.sim_state_rate_hz, 0, 100);
   section.finish();
   file.check_sections({"hal", s.driver});
   return s;
@@ -102,6 +102,7 @@ struct HalService::Writers {
   std::unique_ptr<Writer<rosgraph_msgs::msg::Clock, rosgraph_msgs::msg::ClockPubSubType>> clock;
   std::unique_ptr<Writer<nuno_msgs::msg::HalState, nuno_msgs::msg::HalStatePubSubType>> hal_state;
   std::mutex hal_state_mutex;
+  std::unique_ptr<Writer<nuno_msgs::msg::ClothState, nuno_msgs::msg::ClothStatePubSubType>> cloth_state;  // sim only
 };
 
 struct HalService::Readers {
@@ -125,9 +126,13 @@ HalService::HalService(const HalSettings& settings, std::unique_ptr<hal::Driver>
       *node_, topics::robot_description(robot), topics::kLatched);
   writers_->hal_state = std::make_unique<decltype(writers_->hal_state)::element_type>(
       *node_, topics::hal_state(robot), topics::kLatched);
-  if (dynamic_cast<hal::SimulationControl*>(driver_.get()))
+  if (dynamic_cast<hal::SimulationControl*>(driver_.get())) {
     writers_->clock = std::make_unique<decltype(writers_->clock)::element_type>(*node_, topics::clock(),
                                                                                topics::kSensorData);
+    if (settings_.sim_state_rate_hz > 0)
+      writers_->cloth_state = std::make_unique<decltype(writers_->cloth_state)::element_type>(
+          *node_, topics::sim_cloth_state(robot), topics::kLatest);
+  }
 
   for (const auto& group : model.groups()) {
     auto channel = std::make_unique<GroupChannel>();
@@ -221,6 +226,7 @@ void HalService::run() {
   threads_.emplace_back([this] { joint_states_loop(); });
   threads_.emplace_back([this] { status_loop(); });
   if (!cameras_.empty()) threads_.emplace_back([this] { camera_loop(); });
+  if (writers_->cloth_state) threads_.emplace_back([this] { sim_state_loop(); });
 }
 
 void HalService::stop() {
@@ -346,6 +352,28 @@ void HalService::status_loop() {
       if (const auto status = dynamic_cast<hal::SimulationControl&>(*driver_).reset_robot(); !status.ok)
         common::logger("svc.hal")->warn("sim reset failed: {}", status.reason);
     }
+    std::optional<hal::SceneReset> scene;
+    {
+      std::lock_guard lock(scene_mutex_);
+      scene.swap(scene_requested_);
+    }
+    if (scene) {
+      // A crumple blocks this loop for about a second per action; the reset aborts the
+      // trajectories whose status it would report anyway.
+      auto log = common::logger("svc.hal");
+      const auto start = Clock::now();
+      if (const auto status = dynamic_cast<hal::SimulationControl&>(*driver_).reset_scene(*scene); !status.ok) {
+        log->warn("sim scene reset failed: {}", status.reason);
+      } else {
+        {
+          std::lock_guard lock(scene_mutex_);
+          scene_name_ = hal::to_string(scene->kind);
+        }
+        scene_resets_.fetch_add(1);  // after the cloth changed: a state carrying the new count shows the new scene
+        log->info("sim scene reset to {} (seed {}, count {}) in {:.0f} ms", hal::to_string(scene->kind), scene->seed,
+                  scene->count, 1e3 * std::chrono::duration<double>(Clock::now() - start).count());
+      }
+    }
     const auto now = Clock::now();
     for (auto& channel : groups_) {
       auto& g = *channel;
@@ -387,6 +415,42 @@ void HalService::status_loop() {
       if (auto* sim = dynamic_cast<hal::SimulationControl*>(driver_.get())) real_time_factor_ = sim->real_time_factor();
       publish_hal_state();
     }
+  }
+}
+
+void HalService::sim_state_loop() {
+  auto& sim = dynamic_cast<hal::SimulationControl&>(*driver_);
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / settings_.sim_state_rate_hz));
+  const std::string frame = driver_->model().urdf().getRoot()->name;
+  hal::ClothStateSample sample;
+  nuno_msgs::msg::ClothState msg;
+  auto next = Clock::now();
+  while (running_) {
+    next += period;
+    std::this_thread::sleep_until(next);
+    if (Clock::now() - next > 3 * period) next = Clock::now();
+    const std::uint32_t resets = scene_resets_.load();  // before the sample, so the sample is at least that new
+    if (!sim.read_cloth_state(sample)) continue;
+    msg.header().stamp(common::to_time_msg(sample.stamp_s));
+    msg.header().frame_id(frame);
+    {
+      std::lock_guard lock(scene_mutex_);
+      msg.scene(scene_name_);
+    }
+    msg.scene_resets(resets);
+    msg.red_share_of_cloth(static_cast<float>(sample.red_share_of_cloth));
+    msg.red_share_of_image(static_cast<float>(sample.red_share_of_image));
+    msg.front_up_share(static_cast<float>(sample.front_up_share));
+    msg.covered_area_m2(static_cast<float>(sample.covered_area_m2));
+    msg.max_speed_mps(static_cast<float>(sample.max_speed_mps));
+    msg.settled(sample.settled);
+    msg.grasped(sample.grasped);
+    msg.particles_per_side(static_cast<std::uint32_t>(sample.particles_per_side));
+    auto& positions = msg.positions_m();
+    positions.resize(sample.positions_m.size());  // same size every cycle: no allocation after the first
+    for (std::size_t k = 0; k < positions.size(); ++k) positions[k] = static_cast<float>(sample.positions_m[k]);
+    writers_->cloth_state->write(msg);
   }
 }
 
@@ -507,6 +571,29 @@ void HalService::on_sim_control(const nuno_msgs::msg::SimControl& msg) {
       return;
     }
     reset_requested_ = true;  // done by the status loop: a reset waits for the physics thread
+  } else if (msg.command() == SC::RESET_SCENE) {
+    auto log = common::logger("svc.hal");
+    const auto kind = hal::scene_kind_from_string(msg.scene());
+    if (!kind) {
+      log->warn("sim scene reset ignored: unknown scene '{}' (fix: one of {})", msg.scene(),
+                hal::text::join(hal::kSceneNames, [](std::string_view name) { return std::string(name); }));
+      return;
+    }
+    if (driver_->state() != hal::LifecycleState::Active) {
+      log->warn("sim scene reset refused: the driver is {}; activate it first", hal::to_string(driver_->state()));
+      return;
+    }
+    if (*kind == hal::SceneKind::Crumpled && msg.count() > static_cast<std::uint32_t>(hal::SceneReset::kMaxCrumpleActions)) {
+      log->warn("sim scene reset ignored: count {} is above {} (fix: ask for fewer pick-and-drops; the paper's reset is 3)",
+                msg.count(), hal::SceneReset::kMaxCrumpleActions);
+      return;
+    }
+    hal::SceneReset reset;
+    reset.kind = *kind;
+    reset.seed = msg.seed();
+    reset.count = static_cast<int>(msg.count());
+    std::lock_guard lock(scene_mutex_);
+    scene_requested_ = reset;  // done by the status loop; a newer request replaces one not yet started
   } else {
     common::logger("svc.hal")->warn("unknown SimControl command {}", msg.command());
   }

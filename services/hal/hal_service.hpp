@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -21,6 +22,7 @@
 #include "nuno/common/dds.hpp"
 #include "nuno/hal/driver.hpp"
 #include "nuno/hal/registry.hpp"
+#include "nuno/hal/simulation_control.hpp"
 
 namespace nuno::services {
 
@@ -35,6 +37,7 @@ struct HalSettings {
   double gripper_state_rate_hz = 10;    // besides every change
   bool activate_at_start = true;        // as ros2_control: configure and activate at start
   int realtime_priority = 50;           // SCHED_FIFO priority of the joint_states thread; 0 = normal
+  double sim_state_rate_hz = 10;        // simulation only: rt/<robot>/sim/cloth_state rate, 0..100 (0 = off)
 };
 
 /// Reads [hal] from `file` and leaves the driver's own section for the driver.
@@ -61,6 +64,7 @@ class HalService {
   void joint_states_loop();
   void camera_loop();
   void status_loop();
+  void sim_state_loop();  // simulation only: ClothState at sim_state_rate_hz
   void on_trajectory(GroupChannel& group, const trajectory_msgs::msg::JointTrajectory& msg);
   void on_gripper_command(HandChannel& hand, const nuno_msgs::msg::GripperCommand& msg);
   void on_hal_command(const nuno_msgs::msg::HalCommand& msg);
@@ -84,8 +88,12 @@ class HalService {
   std::atomic<bool> running_{false};
   std::vector<std::thread> threads_;
   std::atomic<std::uint64_t> next_trajectory_id_{1};
-  std::atomic<bool> reset_requested_{false};
-  std::atomic<double> real_time_factor_{1.0};  // robot s per wall s over the last second  // SimControl RESET_ROBOT, done by the status loop
+  std::atomic<bool> reset_requested_{false};  // SimControl RESET_ROBOT, done by the status loop
+  std::mutex scene_mutex_;
+  std::optional<hal::SceneReset> scene_requested_;  // SimControl RESET_SCENE, done by the status loop
+  std::string scene_name_{hal::to_string(hal::SceneKind::FlatGreen)};  // the last scene laid out (the sim starts flat green-up)
+  std::atomic<std::uint32_t> scene_resets_{0};  // scene resets done, for ClothState
+  std::atomic<double> real_time_factor_{1.0};  // robot s per wall s over the last second
 };
 
 }  // namespace nuno::services

@@ -34,10 +34,10 @@ int main(int argc, char** argv) {
     auto driver = registry.create(settings.driver, model, file.section(settings.driver).take_rest_as_driver_config());
 
     log->info("config {}: robot={} driver={} urdf={} domain_id={} joint_states_rate_hz={} camera_rate_hz={} "
-              "gripper_state_rate_hz={} activate_at_start={} realtime_priority={} clock={}",
+              "gripper_state_rate_hz={} activate_at_start={} realtime_priority={} sim_state_rate_hz={} clock={}",
               config_path, settings.robot, settings.driver, settings.urdf.string(), settings.domain_id,
               settings.joint_states_rate_hz, settings.camera_rate_hz, settings.gripper_state_rate_hz,
-              settings.activate_at_start, settings.realtime_priority, driver->clock_mode());
+              settings.activate_at_start, settings.realtime_priority, settings.sim_state_rate_hz, driver->clock_mode());
     if (print_config) return 0;
 
     nuno::services::HalService service(settings, std::move(driver));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -21,6 +22,10 @@ namespace {
 
 bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
+// Self-collision neighbour lists hold the pairs this much beyond collision reach, and are
+// searched anew once the cloth has moved half of it relative to itself.
+constexpr double kSkin_m = 0.01;
+
 // Uniform in [0, 1) from the generator's raw bits: std's distributions differ between
 // standard libraries, this does not.
 double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
@@ -36,7 +41,9 @@ void validate(const ClothSettings& s) {
   for (auto [name, value] : {std::pair{"stretch_compliance", s.stretch_compliance},
                              std::pair{"shear_compliance", s.shear_compliance},
                              std::pair{"bend_compliance", s.bend_compliance},
-                             std::pair{"damping_per_s", s.damping_per_s}, std::pair{"friction", s.friction}})
+                             std::pair{"damping_per_s", s.damping_per_s}, std::pair{"friction", s.friction},
+                             std::pair{"max_separation_mps", s.max_separation_mps},
+                             std::pair{"sleep_speed_mps", s.sleep_speed_mps}, std::pair{"sleep_after_s", s.sleep_after_s}})
     if (!(value >= 0) || !std::isfinite(value)) bad_setting(name, value, "must be zero or positive");
   if (s.substeps < 1 || s.substeps > 1000) bad_setting("substeps", s.substeps, "must be between 1 and 1000");
   if (!(s.max_speed_mps > 0)) bad_setting("max_speed_mps", s.max_speed_mps, "must be positive");
@@ -62,11 +69,18 @@ Cloth::Cloth(ClothSettings settings) : settings_(std::move(settings)) {
   x_.assign(count_, Eigen::Vector3d::Zero());
   x_prev_.assign(count_, Eigen::Vector3d::Zero());
   v_.assign(count_, Eigen::Vector3d::Zero());
+  pushed_m_.assign(count_, Eigen::Vector3d::Zero());
+  column_.resize(count_);
+  row_.resize(count_);
+  for (std::size_t p = 0; p < count_; ++p) {
+    column_[p] = static_cast<int>(p % static_cast<std::size_t>(n));
+    row_[p] = static_cast<int>(p / static_cast<std::size_t>(n));
+  }
   w_.assign(count_, particle_w_);
 
   auto id = [n](int i, int j) { return static_cast<std::uint32_t>(j * n + i); };
   auto add = [&](std::uint32_t a, std::uint32_t b, double rest, double compliance) {
-    constraints_.push_back({a, b, rest, compliance});
+    constraints_.push_back({a, b, rest, compliance, 0.0, 0.0});
   };
   const double diagonal = spacing_m_ * std::sqrt(2.0);
   for (int j = 0; j < n; ++j)
@@ -84,6 +98,29 @@ Cloth::Cloth(ClothSettings settings) : settings_(std::move(settings)) {
       if (i + 2 < n) add(id(i, j), id(i + 2, j), 2 * spacing_m_, settings_.bend_compliance);
       if (j + 2 < n) add(id(i, j), id(i, j + 2), 2 * spacing_m_, settings_.bend_compliance);
     }
+
+  // Sweep order: constraints grouped by a greedy colouring, so that consecutive constraints
+  // share no particle and the processor overlaps their square roots and divisions (a
+  // sweep in grid order is one long dependency chain). Stable, hence deterministic.
+  {
+    std::vector<std::uint64_t> used(count_, 0);  // colours taken at each particle
+    std::vector<int> colour(constraints_.size(), 0);
+    for (std::size_t c = 0; c < constraints_.size(); ++c) {
+      const std::uint64_t taken = used[constraints_[c].a] | used[constraints_[c].b];
+      int k = 0;
+      while (k < 63 && (taken >> k & 1u)) ++k;
+      colour[c] = k;
+      used[constraints_[c].a] |= std::uint64_t{1} << k;
+      used[constraints_[c].b] |= std::uint64_t{1} << k;
+    }
+    std::vector<std::size_t> order(constraints_.size());
+    for (std::size_t c = 0; c < order.size(); ++c) order[c] = c;
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t l, std::size_t r) { return colour[l] < colour[r]; });
+    std::vector<DistanceConstraint> sorted;
+    sorted.reserve(constraints_.size());
+    for (std::size_t c : order) sorted.push_back(constraints_[c]);
+    constraints_ = std::move(sorted);
+  }
 
   vertex_triangles_.assign(count_, {});
   vertex_triangle_count_.assign(count_, 0);
@@ -116,6 +153,10 @@ Cloth::Cloth(ClothSettings settings) : settings_(std::move(settings)) {
   sorted_.assign(count_, 0);
   particle_mark_.assign(count_, 0);
   triangle_mark_.assign(triangles_.size(), 0);
+  near_layer_.assign(count_, 0);
+  candidate_start_.assign(count_ + 1, 0);
+  candidate_q_.assign(48 * count_, 0);
+  x_search_.assign(count_, Eigen::Vector3d::Zero());
 
   const Eigen::Vector2d table_center = 0.5 * (settings_.table_min_xy_m + settings_.table_max_xy_m);
   reset_flat(table_center, 0.0, true);
@@ -123,11 +164,25 @@ Cloth::Cloth(ClothSettings settings) : settings_(std::move(settings)) {
 
 bool Cloth::step(double dt_s) {
   if (!(dt_s > 0) || !(dt_s <= 0.1)) return false;
+  if (asleep_) {
+    time_s_ += dt_s;
+    return true;
+  }
   const int substeps = settings_.substeps;
   const double h = dt_s / substeps;
+  update_denominators(h);
   for (int k = 0; k < substeps; ++k) do_substep(h, static_cast<double>(k + 1) / substeps);
   for (std::size_t g = 0; g < grasp_count_; ++g) grasp_from_m_[g] = grasp_to_m_[g];
   time_s_ += dt_s;
+  if (settings_.sleep_speed_mps > 0 && grasp_count_ == 0 && max_speed_mps() < settings_.sleep_speed_mps) {
+    slow_s_ += dt_s;
+    if (slow_s_ >= settings_.sleep_after_s) {
+      asleep_ = true;
+      for (auto& v : v_) v.setZero();
+    }
+  } else {
+    slow_s_ = 0;
+  }
   return true;
 }
 
@@ -143,9 +198,10 @@ void Cloth::do_substep(double h, double grasp_blend) {
   for (std::size_t g = 0; g < grasp_count_; ++g)
     x_[grasped_[g]] = grasp_from_m_[g] + (grasp_to_m_[g] - grasp_from_m_[g]) * grasp_blend;
 
-  solve_distances(h);
-  if (settings_.self_collision) {
-    build_hash();
+  solve_distances();
+  if (settings_.self_collision && (!search_valid_ || moved_beyond_skin())) flag_near_other_layers();
+  if (settings_.self_collision && near_layer_count_ > 0) {
+    if (!candidates_valid_) build_hash(cell_m_);
     solve_self_collisions();
   }
   // Last, so that nothing ends a substep inside the table or the floor.
@@ -153,34 +209,124 @@ void Cloth::do_substep(double h, double grasp_blend) {
 
   const double keep = std::max(0.0, 1.0 - settings_.damping_per_s * h);
   const double max_speed = settings_.max_speed_mps;
+  const double max_separation = settings_.max_separation_mps;
   for (std::size_t p = 0; p < count_; ++p) {
     Eigen::Vector3d v = (x_[p] - x_prev_[p]) / h;
+    if (any_pushed_) {
+      // Pushed out of another layer: the push stops the approach, and separates no faster
+      // than max_separation_mps (a full push as velocity makes layers at rest jitter).
+      const double pushed = pushed_m_[p].norm();
+      if (pushed > 0) {
+        const Eigen::Vector3d along = pushed_m_[p] / pushed;
+        const double separating = v.dot(along);
+        if (separating > max_separation) v -= (separating - max_separation) * along;
+        pushed_m_[p].setZero();
+      }
+    }
     if (w_[p] > 0) v *= keep;
-    const double speed = v.norm();
-    if (speed > max_speed) v *= max_speed / speed;
+    const double speed2 = v.squaredNorm();
+    if (speed2 > max_speed * max_speed) v *= max_speed / std::sqrt(speed2);
     v_[p] = v;
   }
+  any_pushed_ = false;
 }
 
-void Cloth::solve_distances(double h) {
+void Cloth::update_denominators(double h) {
+  if (h == denominator_h_s_) return;
   const double inv_h2 = 1.0 / (h * h);
+  for (DistanceConstraint& c : constraints_) {
+    const double w = w_[c.a] + w_[c.b];
+    const double inv_denominator = w == 0 ? 0.0 : 1.0 / (w + c.compliance * inv_h2);
+    c.gain_a = w_[c.a] * inv_denominator;
+    c.gain_b = w_[c.b] * inv_denominator;
+  }
+  denominator_h_s_ = h;
+}
+
+void Cloth::solve_distances() {
   for (const DistanceConstraint& c : constraints_) {
-    const double wa = w_[c.a], wb = w_[c.b];
-    const double w = wa + wb;
-    if (w == 0) continue;
-    const Eigen::Vector3d d = x_[c.a] - x_[c.b];
-    const double length = d.norm();
-    if (length < 1e-12) continue;
+    Eigen::Vector3d& a = x_[c.a];
+    Eigen::Vector3d& b = x_[c.b];
+    const Eigen::Vector3d d = a - b;
+    const double length2 = d.squaredNorm();
+    if (length2 < 1e-24) continue;
     // XPBD with one sweep per substep: the multiplier starts at zero every substep.
-    const double dlambda = -(length - c.rest_m) / (w + c.compliance * inv_h2);
-    const Eigen::Vector3d correction = (dlambda / length) * d;
-    x_[c.a] += wa * correction;
-    x_[c.b] -= wb * correction;
+    const double length = std::sqrt(length2);
+    const double stretch = (c.rest_m - length) / length;
+    a += (c.gain_a * stretch) * d;
+    b -= (c.gain_b * stretch) * d;
   }
 }
 
-Eigen::Vector3i Cloth::cell_of(const Eigen::Vector3d& p) const {
-  return (p / cell_m_).array().floor().cast<int>();
+bool Cloth::moved_beyond_skin() const {
+  // Two particles have closed on each other by at most twice the largest displacement
+  // from the mean displacement since the search, whatever moved them.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (std::size_t p = 0; p < count_; ++p) mean += x_[p] - x_search_[p];
+  mean /= static_cast<double>(count_);
+  const double limit2 = 0.25 * kSkin_m * kSkin_m;
+  for (std::size_t p = 0; p < count_; ++p)
+    if ((x_[p] - x_search_[p] - mean).squaredNorm() > limit2) return true;
+  return false;
+}
+
+void Cloth::flag_near_other_layers() {
+  // Neighbour lists with a skin (Verlet lists): the pairs that may come within collision
+  // reach (cell_m_) before some particle has moved kSkin_m / 2 relative to the cloth's mean
+  // motion, found now; moved_beyond_skin() says when to search again. Only a particle with
+  // such a neighbour far along the cloth (two or more grid cells), nearer than the cloth
+  // between them would be at rest (less the skin), is near another layer and checked in the
+  // substeps; a flat or hanging cloth thus pays almost nothing, and a resting one nothing.
+  std::copy(x_.begin(), x_.end(), x_search_.begin());
+  search_valid_ = true;
+  near_layer_count_ = 0;
+  candidates_valid_ = false;
+  const double reach = cell_m_ + kSkin_m;
+  const double reach2 = reach * reach;
+  constexpr double kCompressed = 0.8;  // nearer than 80% of the rest distance
+  build_hash(reach);
+  std::uint32_t fill = 0;
+  bool overflow = false;
+  candidate_start_[0] = 0;
+  for (std::size_t pi = 0; pi < count_; ++pi) {
+    const auto p = static_cast<std::uint32_t>(pi);
+    begin_query(p);
+    const std::uint32_t start = fill;
+    bool near = false;
+    const Eigen::Vector3i cell = cell_[p];
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const std::uint32_t b = cell_hash(cell + Eigen::Vector3i(dx, dy, dz));
+          for (std::uint32_t k = bucket_start_[b]; k < bucket_start_[b + 1]; ++k) {
+            const std::uint32_t q = sorted_[k];
+            if (particle_mark_[q] == query_) continue;
+            particle_mark_[q] = query_;
+            if (grid_distance(p, q) <= 1) continue;
+            const double d2 = (x_[q] - x_[p]).squaredNorm();
+            if (d2 >= reach2) continue;
+            if (fill < candidate_q_.size()) {
+              candidate_q_[fill++] = q;
+            } else {
+              overflow = true;
+            }
+            const double di = column_[p] - column_[q], dj = row_[p] - row_[q];
+            const double compressed = kCompressed * spacing_m_ * std::sqrt(di * di + dj * dj) + kSkin_m;
+            if (d2 < compressed * compressed) near = true;
+          }
+        }
+    if (near) {
+      near_layer_[near_layer_count_++] = p;
+      candidate_start_[near_layer_count_] = fill;
+    } else {
+      fill = start;  // same layer only: nothing to check this step
+    }
+  }
+  candidates_valid_ = !overflow;
+}
+
+Eigen::Vector3i Cloth::cell_of(const Eigen::Vector3d& p, double cell_m) const {
+  return (p / cell_m).array().floor().cast<int>();
 }
 
 std::uint32_t Cloth::cell_hash(const Eigen::Vector3i& cell) const {
@@ -190,10 +336,10 @@ std::uint32_t Cloth::cell_hash(const Eigen::Vector3i& cell) const {
   return h & bucket_mask_;
 }
 
-void Cloth::build_hash() {
+void Cloth::build_hash(double cell_m) {
   std::fill(bucket_start_.begin(), bucket_start_.end(), 0u);
   for (std::size_t p = 0; p < count_; ++p) {
-    cell_[p] = cell_of(x_[p]);
+    cell_[p] = cell_of(x_[p], cell_m);
     ++bucket_start_[cell_hash(cell_[p]) + 1];
   }
   for (std::size_t b = 1; b < bucket_start_.size(); ++b) bucket_start_[b] += bucket_start_[b - 1];
@@ -202,19 +348,29 @@ void Cloth::build_hash() {
   for (std::size_t p = 0; p < count_; ++p) sorted_[bucket_fill_[cell_hash(cell_[p])]++] = static_cast<std::uint32_t>(p);
 }
 
+void Cloth::begin_query(std::uint32_t p) {
+  if (++query_ == 0) {  // marks wrapped around: forget them all
+    std::fill(particle_mark_.begin(), particle_mark_.end(), 0u);
+    std::fill(triangle_mark_.begin(), triangle_mark_.end(), 0u);
+    query_ = 1;
+  }
+  for (std::uint32_t t = 0; t < vertex_triangle_count_[p]; ++t) triangle_mark_[vertex_triangles_[p][t]] = query_;
+  particle_mark_[p] = query_;
+}
+
 void Cloth::solve_self_collisions() {
-  const double thickness = settings_.thickness_m;
   const double reach2 = cell_m_ * cell_m_;
-  const double mu = settings_.friction;
-  for (std::size_t pi = 0; pi < count_; ++pi) {
-    const auto p = static_cast<std::uint32_t>(pi);
-    if (++query_ == 0) {  // marks wrapped around: forget them all
-      std::fill(particle_mark_.begin(), particle_mark_.end(), 0u);
-      std::fill(triangle_mark_.begin(), triangle_mark_.end(), 0u);
-      query_ = 1;
+  for (std::size_t li = 0; li < near_layer_count_; ++li) {
+    const std::uint32_t p = near_layer_[li];
+    begin_query(p);
+    if (candidates_valid_) {  // the step's neighbours of p, each once
+      for (std::uint32_t k = candidate_start_[li]; k < candidate_start_[li + 1]; ++k) {
+        const std::uint32_t q = candidate_q_[k];
+        if ((x_[q] - x_[p]).squaredNorm() > reach2) continue;
+        collide_with_triangles_of(p, q);
+      }
+      continue;
     }
-    for (std::uint32_t t = 0; t < vertex_triangle_count_[p]; ++t) triangle_mark_[vertex_triangles_[p][t]] = query_;
-    particle_mark_[p] = query_;
     const Eigen::Vector3i cell = cell_[p];  // where the hash put p, even if it moved since
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
@@ -224,62 +380,74 @@ void Cloth::solve_self_collisions() {
             const std::uint32_t q = sorted_[k];
             if (particle_mark_[q] == query_) continue;
             particle_mark_[q] = query_;
-            const Eigen::Vector3d d = x_[q] - x_[p];
-            const double dist2 = d.squaredNorm();
-            if (dist2 > reach2) continue;
+            if ((x_[q] - x_[p]).squaredNorm() > reach2) continue;
             // Neighbours in the grid are kept apart by the stretch and bending constraints.
             if (grid_distance(p, q) <= 1) continue;
-
-            // Particle-triangle: p is kept `thickness` away on the side it came from, so
-            // it cannot slip between the particles of another layer. (A particle-particle
-            // minimum distance was tried as well: pushing along the line between two
-            // particles sometimes drove one through the other layer, and it is redundant.)
-            for (std::uint32_t ti = 0; ti < vertex_triangle_count_[q]; ++ti) {
-              const std::uint32_t t = vertex_triangles_[q][ti];
-              if (triangle_mark_[t] == query_) continue;
-              triangle_mark_[t] = query_;
-              const auto [ia, ib, ic] = triangles_[t];
-              if (grid_distance(p, ia) <= 1 || grid_distance(p, ib) <= 1 || grid_distance(p, ic) <= 1) continue;
-              const Eigen::Vector3d& a = x_[ia];
-              const Eigen::Vector3d e1 = x_[ib] - a, e2 = x_[ic] - a;
-              Eigen::Vector3d normal = e1.cross(e2);
-              const double area2 = normal.norm();
-              if (area2 < 1e-14) continue;
-              normal /= area2;
-              const Eigen::Vector3d r = x_[p] - a;
-              const double distance = r.dot(normal);
-              if (std::abs(distance) >= thickness) continue;
-              // Barycentric coordinates of p's projection.
-              const double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2);
-              const double r1 = r.dot(e1), r2 = r.dot(e2);
-              const double denom = d11 * d22 - d12 * d12;
-              const double bv = (d22 * r1 - d12 * r2) / denom;
-              const double bw = (d11 * r2 - d12 * r1) / denom;
-              const double bu = 1.0 - bv - bw;
-              if (bu < 0 || bv < 0 || bw < 0) continue;
-              const Eigen::Vector3d prev_normal =
-                  (x_prev_[ib] - x_prev_[ia]).cross(x_prev_[ic] - x_prev_[ia]);
-              const double side = (x_prev_[p] - x_prev_[ia]).dot(prev_normal) >= 0 ? 1.0 : -1.0;
-              const double violation = side * distance - thickness;  // < 0
-              const double wsum = w_[p] + w_[ia] * bu * bu + w_[ib] * bv * bv + w_[ic] * bw * bw;
-              if (wsum == 0) continue;
-              const Eigen::Vector3d n = side * normal;
-              const double dlambda = -violation / wsum;
-              // Friction: relative sliding cancelled up to mu times the normal correction.
-              const Eigen::Vector3d rel = (x_[p] - x_prev_[p]) - bu * (x_[ia] - x_prev_[ia]) -
-                                          bv * (x_[ib] - x_prev_[ib]) - bw * (x_[ic] - x_prev_[ic]);
-              Eigen::Vector3d slide = rel - rel.dot(n) * n;
-              const double slide_norm = slide.norm();
-              const double limit = mu * -violation;  // the normal correction of p relative to the face
-              if (slide_norm > limit && slide_norm > 0) slide *= limit / slide_norm;
-              const Eigen::Vector3d move = dlambda * n - slide / wsum;
-              x_[p] += w_[p] * move;
-              x_[ia] -= (w_[ia] * bu) * move;
-              x_[ib] -= (w_[ib] * bv) * move;
-              x_[ic] -= (w_[ic] * bw) * move;
-            }
+            collide_with_triangles_of(p, q);
           }
         }
+  }
+}
+
+void Cloth::collide_with_triangles_of(std::uint32_t p, std::uint32_t q) {
+  const double thickness = settings_.thickness_m;
+  const double mu = settings_.friction;
+  // Particle-triangle: p is kept `thickness` away on the side it came from, so
+  // it cannot slip between the particles of another layer. (A particle-particle
+  // minimum distance was tried as well: pushing along the line between two
+  // particles sometimes drove one through the other layer, and it is redundant.)
+  for (std::uint32_t ti = 0; ti < vertex_triangle_count_[q]; ++ti) {
+    const std::uint32_t t = vertex_triangles_[q][ti];
+    if (triangle_mark_[t] == query_) continue;
+    triangle_mark_[t] = query_;
+    const auto [ia, ib, ic] = triangles_[t];
+    if (grid_distance(p, ia) <= 1 || grid_distance(p, ib) <= 1 || grid_distance(p, ic) <= 1) continue;
+    const Eigen::Vector3d& a = x_[ia];
+    const Eigen::Vector3d e1 = x_[ib] - a, e2 = x_[ic] - a;
+    Eigen::Vector3d normal = e1.cross(e2);
+    const Eigen::Vector3d r = x_[p] - a;
+    // Most triangles are rejected here, before any square root.
+    const double raw_distance = r.dot(normal), normal2 = normal.squaredNorm();
+    if (normal2 < 1e-28 || raw_distance * raw_distance >= thickness * thickness * normal2) continue;
+    const double area2 = std::sqrt(normal2);
+    normal /= area2;
+    const double distance = raw_distance / area2;
+    if (std::abs(distance) >= thickness) continue;
+    // Barycentric coordinates of p's projection.
+    const double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2);
+    const double r1 = r.dot(e1), r2 = r.dot(e2);
+    const double denom = d11 * d22 - d12 * d12;
+    const double bv = (d22 * r1 - d12 * r2) / denom;
+    const double bw = (d11 * r2 - d12 * r1) / denom;
+    const double bu = 1.0 - bv - bw;
+    if (bu < 0 || bv < 0 || bw < 0) continue;
+    const Eigen::Vector3d prev_normal =
+        (x_prev_[ib] - x_prev_[ia]).cross(x_prev_[ic] - x_prev_[ia]);
+    const double side = (x_prev_[p] - x_prev_[ia]).dot(prev_normal) >= 0 ? 1.0 : -1.0;
+    const double violation = side * distance - thickness;  // < 0
+    const double wsum = w_[p] + w_[ia] * bu * bu + w_[ib] * bv * bv + w_[ic] * bw * bw;
+    if (wsum == 0) continue;
+    const Eigen::Vector3d n = side * normal;
+    const double dlambda = -violation / wsum;
+    // Friction: relative sliding cancelled up to mu times the normal correction.
+    const Eigen::Vector3d rel = (x_[p] - x_prev_[p]) - bu * (x_[ia] - x_prev_[ia]) -
+                                bv * (x_[ib] - x_prev_[ib]) - bw * (x_[ic] - x_prev_[ic]);
+    Eigen::Vector3d slide = rel - rel.dot(n) * n;
+    const double slide_norm = slide.norm();
+    const double limit = mu * -violation;  // the normal correction of p relative to the face
+    if (slide_norm > limit && slide_norm > 0) slide *= limit / slide_norm;
+    const Eigen::Vector3d move = dlambda * n - slide / wsum;
+    x_[p] += w_[p] * move;
+    x_[ia] -= (w_[ia] * bu) * move;
+    x_[ib] -= (w_[ib] * bv) * move;
+    x_[ic] -= (w_[ic] * bw) * move;
+    // Where each was pushed, for the velocity update (which caps the separating speed).
+    const Eigen::Vector3d push = dlambda * n;
+    pushed_m_[p] += w_[p] * push;
+    pushed_m_[ia] -= (w_[ia] * bu) * push;
+    pushed_m_[ib] -= (w_[ib] * bv) * push;
+    pushed_m_[ic] -= (w_[ic] * bw) * push;
+    any_pushed_ = true;
   }
 }
 
@@ -345,6 +513,9 @@ bool Cloth::grasp(std::span<const std::uint32_t> particles, std::span<const Eige
     w_[particles[k]] = 0;
   }
   grasp_count_ = particles.size();
+  denominator_h_s_ = 0;  // the weights changed
+  asleep_ = false;
+  slow_s_ = 0;
   return true;
 }
 
@@ -361,6 +532,7 @@ bool Cloth::move_grasped(std::span<const Eigen::Vector3d> targets_m) {
 
 void Cloth::release() {
   for (std::size_t k = 0; k < grasp_count_; ++k) w_[grasped_[k]] = particle_w_;
+  if (grasp_count_ > 0) denominator_h_s_ = 0;  // the weights changed
   grasp_count_ = 0;
 }
 
@@ -380,6 +552,9 @@ std::vector<std::uint32_t> Cloth::nearest_particles(const Eigen::Vector3d& point
 
 void Cloth::reset_flat(const Eigen::Vector2d& center_xy_m, double yaw_rad, bool front_up, double drop_height_m) {
   release();
+  search_valid_ = false;
+  asleep_ = false;
+  slow_s_ = 0;
   const int n = settings_.particles_per_side;
   const double half = 0.5 * (n - 1);
   const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);

@@ -161,30 +161,42 @@ std::size_t Renderer::rigid_triangle_count() const {
 }
 
 void Renderer::render(const PinholeCamera& camera, std::span<const Eigen::Isometry3d> frame_poses,
-                      std::span<const TriangleMesh* const> world_meshes, std::vector<std::uint8_t>& rgb) {
+                      std::span<const TriangleMesh* const> world_meshes, std::vector<std::uint8_t>& rgb,
+                      std::vector<std::uint8_t>* labels) {
   camera_ = camera;
   const auto pixels = static_cast<std::size_t>(camera.width_px) * static_cast<std::size_t>(camera.height_px);
   rgb.resize(pixels * 3);
   inv_depth_.assign(pixels, 0.0f);
   cv::Mat image(camera.height_px, camera.width_px, CV_8UC3, rgb.data());
   image.setTo(cv::Scalar(options_.background.r, options_.background.g, options_.background.b));
+  rgb_ = rgb.data();
+  labels_ = nullptr;
+  if (labels) {
+    labels->assign(pixels, 0);
+    labels_ = labels->data();
+  }
 
   const Eigen::Isometry3d optical_from_world = camera.world_from_optical.inverse();
   const Eigen::Isometry3f optical_from_world_f = optical_from_world.cast<float>();
-  if (options_.floor) draw_mesh(floor_, optical_from_world_f, Eigen::Matrix3f::Identity(), rgb);
+  if (options_.floor) draw_mesh(floor_, optical_from_world_f, Eigen::Matrix3f::Identity(), 0);
   for (const RigidMesh& m : rigid_) {
     if (m.frame < 0 || static_cast<std::size_t>(m.frame) >= frame_poses.size()) continue;
     const Eigen::Isometry3d& world_from_frame = frame_poses[static_cast<std::size_t>(m.frame)];
     draw_mesh(m.mesh, (optical_from_world * world_from_frame).cast<float>(),
-              world_from_frame.linear().cast<float>(), rgb);
+              world_from_frame.linear().cast<float>(), 0);
   }
-  for (const TriangleMesh* mesh : world_meshes) {
-    if (mesh) draw_mesh(*mesh, optical_from_world_f, Eigen::Matrix3f::Identity(), rgb);
+  for (std::size_t k = 0; k < world_meshes.size(); ++k) {
+    const TriangleMesh* mesh = world_meshes[k];
+    // Labels are bytes: meshes past the 126th are drawn unlabelled.
+    const std::uint8_t label = k < 127 ? world_mesh_label(static_cast<int>(k), true) : 0;
+    if (mesh) draw_mesh(*mesh, optical_from_world_f, Eigen::Matrix3f::Identity(), label);
   }
+  rgb_ = nullptr;
+  labels_ = nullptr;
 }
 
 void Renderer::draw_mesh(const TriangleMesh& mesh, const Eigen::Isometry3f& optical_from_mesh,
-                         const Eigen::Matrix3f& world_from_mesh_rotation, std::vector<std::uint8_t>& rgb) {
+                         const Eigen::Matrix3f& world_from_mesh_rotation, std::uint8_t label_base) {
   const float ambient = static_cast<float>(options_.ambient);
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto& tri = mesh.triangles[t];
@@ -200,15 +212,17 @@ void Renderer::draw_mesh(const TriangleMesh& mesh, const Eigen::Isometry3f& opti
     if (facing_away) normal_world = -normal_world;  // the back of an open surface
     const float lambert = std::max(0.0f, normal_world.dot(light_world_));
     const float shade = ambient + (1.0f - ambient) * lambert;
-    const Rgb base = mesh.colors.empty() ? Rgb{180, 180, 180} : mesh.colors[std::min(t, mesh.colors.size() - 1)];
+    const std::vector<Rgb>& palette = facing_away && !mesh.back_colors.empty() ? mesh.back_colors : mesh.colors;
+    const Rgb base = palette.empty() ? Rgb{180, 180, 180} : palette[std::min(t, palette.size() - 1)];
     auto scale = [shade](std::uint8_t c) {
       return static_cast<std::uint8_t>(std::min(255.0f, static_cast<float>(c) * shade + 0.5f));
     };
-    draw_triangle(optical, {scale(base.r), scale(base.g), scale(base.b)}, rgb);
+    const std::uint8_t label = label_base == 0 ? 0 : static_cast<std::uint8_t>(label_base + (facing_away ? 1 : 0));
+    draw_triangle(optical, {scale(base.r), scale(base.g), scale(base.b)}, label);
   }
 }
 
-void Renderer::draw_triangle(const Eigen::Vector3f* optical, Rgb shaded, std::vector<std::uint8_t>& rgb) {
+void Renderer::draw_triangle(const Eigen::Vector3f* optical, Rgb shaded, std::uint8_t label) {
   // Clip against the near plane (Sutherland–Hodgman on one plane: at most 4 vertices).
   const float near = static_cast<float>(camera_.near_m);
   Eigen::Vector3f poly[4];
@@ -230,12 +244,12 @@ void Renderer::draw_triangle(const Eigen::Vector3f* optical, Rgb shaded, std::ve
     const float inv_z = 1.0f / poly[i].z();
     s[i] = {fx * poly[i].x() * inv_z + cx, fy * poly[i].y() * inv_z + cy, inv_z};
   }
-  fill(s[0], s[1], s[2], shaded, rgb);
-  if (n == 4) fill(s[0], s[2], s[3], shaded, rgb);
+  fill(s[0], s[1], s[2], shaded, label);
+  if (n == 4) fill(s[0], s[2], s[3], shaded, label);
 }
 
 void Renderer::fill(const ScreenVertex& a, const ScreenVertex& b, const ScreenVertex& c, Rgb color,
-                    std::vector<std::uint8_t>& rgb) {
+                    std::uint8_t label) {
   // Edge functions in double: near-clipped triangles project to coordinates far outside
   // the image, where float steps would open cracks along shared edges.
   const double ax = a.x, ay = a.y, bx = b.x, by = b.y, cx = c.x, cy = c.y;
@@ -257,8 +271,9 @@ void Renderer::fill(const ScreenVertex& a, const ScreenVertex& b, const ScreenVe
   constexpr double kEdge = -1e-9;  // shared edges belong to both triangles: no cracks
   for (int y = y0; y <= y1; ++y) {
     double w0 = row_w0, w1 = row_w1;
-    std::uint8_t* out = rgb.data() + (static_cast<std::size_t>(y) * w + x0) * 3;
-    float* depth = inv_depth_.data() + static_cast<std::size_t>(y) * w + x0;
+    const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    std::uint8_t* out = rgb_ + (row + static_cast<std::size_t>(x0)) * 3;
+    float* depth = inv_depth_.data() + row + x0;
     for (int x = x0; x <= x1; ++x, out += 3, ++depth) {
       const double w2 = 1.0 - w0 - w1;
       if (w0 >= kEdge && w1 >= kEdge && w2 >= kEdge) {
@@ -268,6 +283,7 @@ void Renderer::fill(const ScreenVertex& a, const ScreenVertex& b, const ScreenVe
           out[0] = color.r;
           out[1] = color.g;
           out[2] = color.b;
+          if (labels_) labels_[row + static_cast<std::size_t>(x)] = label;
         }
       }
       w0 += w0_dx;

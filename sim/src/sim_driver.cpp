@@ -7,6 +7,10 @@
 #include <pthread.h>
 #include <sched.h>
 
+#include <urdf_model/model.h>
+
+#include "nuno/hal/kinematics.hpp"
+
 namespace nuno::sim {
 namespace {
 
@@ -14,9 +18,92 @@ double seconds(std::chrono::steady_clock::duration d) { return std::chrono::dura
 
 bool is_final(hal::GripperPhase p) { return p == hal::GripperPhase::Open || p == hal::GripperPhase::Closed; }
 
+// 2D cross product of (b - a) and (p - a).
+double cross2(double ax, double ay, double bx, double by, double px, double py) {
+  return (bx - ax) * (py - ay) - (by - ay) * (px - ax);
+}
+
 }  // namespace
 
-SimDriver::SimDriver(std::shared_ptr<const hal::RobotModel> model, SimSettings settings, SimTuning tuning)
+ClothSettings cloth_settings_from_urdf(const hal::RobotModel& model) {
+  ClothSettings settings;
+  const urdf::LinkConstSharedPtr link = model.urdf().getLink("table");
+  if (!link) return settings;
+  urdf::GeometrySharedPtr geometry;
+  urdf::Pose origin;
+  if (link->collision && link->collision->geometry) {
+    geometry = link->collision->geometry;
+    origin = link->collision->origin;
+  } else if (link->visual && link->visual->geometry) {
+    geometry = link->visual->geometry;
+    origin = link->visual->origin;
+  }
+  if (!geometry || geometry->type != urdf::Geometry::BOX) return settings;
+  const auto& box = static_cast<const urdf::Box&>(*geometry);
+  Eigen::Isometry3d link_from_box = Eigen::Isometry3d::Identity();
+  link_from_box.translation() = Eigen::Vector3d(origin.position.x, origin.position.y, origin.position.z);
+  link_from_box.linear() =
+      Eigen::Quaterniond(origin.rotation.w, origin.rotation.x, origin.rotation.y, origin.rotation.z).toRotationMatrix();
+  // The table is fixed to the root: any joint positions give its pose.
+  const Eigen::Isometry3d world_from_box =
+      hal::link_pose(model, "table", model.initial_positions_rad()) * link_from_box;
+  const Eigen::Matrix3d r = world_from_box.linear();
+  if (std::abs(r(2, 2) - 1.0) > 1e-6) return settings;  // tilted: not a table top
+  // Axis-aligned extent: exact when the box is turned about z by a multiple of 90 degrees.
+  const Eigen::Vector3d half = r.cwiseAbs() * Eigen::Vector3d(box.dim.x, box.dim.y, box.dim.z) * 0.5;
+  const Eigen::Vector3d center = world_from_box.translation();
+  settings.table_height_m = center.z() + half.z();
+  settings.table_min_xy_m = center.head<2>() - half.head<2>();
+  settings.table_max_xy_m = center.head<2>() + half.head<2>();
+  return settings;
+}
+
+double covered_area_m2(std::span<const double> xyz, std::span<const std::array<std::uint32_t, 3>> triangles,
+                       const ClothSettings& table, double cell_m, std::vector<std::uint8_t>& grid) {
+  const std::size_t n = xyz.size() / 3;
+  if (n == 0 || !(cell_m > 0)) return 0.0;
+  Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
+  for (std::size_t p = 0; p < n; ++p) {
+    lo = lo.cwiseMin(Eigen::Vector2d(xyz[3 * p], xyz[3 * p + 1]));
+    hi = hi.cwiseMax(Eigen::Vector2d(xyz[3 * p], xyz[3 * p + 1]));
+  }
+  lo = lo.cwiseMax(table.table_min_xy_m);
+  hi = hi.cwiseMin(table.table_max_xy_m);
+  if (!(lo.x() < hi.x() && lo.y() < hi.y())) return 0.0;
+  const auto nx = static_cast<long>(std::ceil((hi.x() - lo.x()) / cell_m));
+  const auto ny = static_cast<long>(std::ceil((hi.y() - lo.y()) / cell_m));
+  grid.assign(static_cast<std::size_t>(nx * ny), 0);
+  std::size_t covered = 0;
+  for (const auto& t : triangles) {
+    const double ax = xyz[3 * t[0]], ay = xyz[3 * t[0] + 1];
+    const double bx = xyz[3 * t[1]], by = xyz[3 * t[1] + 1];
+    const double cx = xyz[3 * t[2]], cy = xyz[3 * t[2] + 1];
+    const double area = cross2(ax, ay, bx, by, cx, cy);
+    if (area == 0) continue;  // seen edge-on from above
+    const double sign = area > 0 ? 1.0 : -1.0;
+    // Cells whose centre lies inside the projected triangle (either winding).
+    const long i0 = std::max(0L, static_cast<long>(std::floor((std::min({ax, bx, cx}) - lo.x()) / cell_m)));
+    const long i1 = std::min(nx - 1, static_cast<long>(std::floor((std::max({ax, bx, cx}) - lo.x()) / cell_m)));
+    const long j0 = std::max(0L, static_cast<long>(std::floor((std::min({ay, by, cy}) - lo.y()) / cell_m)));
+    const long j1 = std::min(ny - 1, static_cast<long>(std::floor((std::max({ay, by, cy}) - lo.y()) / cell_m)));
+    for (long j = j0; j <= j1; ++j) {
+      const double py = lo.y() + (static_cast<double>(j) + 0.5) * cell_m;
+      for (long i = i0; i <= i1; ++i) {
+        const double px = lo.x() + (static_cast<double>(i) + 0.5) * cell_m;
+        if (sign * cross2(ax, ay, bx, by, px, py) < 0 || sign * cross2(bx, by, cx, cy, px, py) < 0 ||
+            sign * cross2(cx, cy, ax, ay, px, py) < 0)
+          continue;
+        std::uint8_t& cell = grid[static_cast<std::size_t>(j * nx + i)];
+        covered += cell == 0;
+        cell = 1;
+      }
+    }
+  }
+  return static_cast<double>(covered) * cell_m * cell_m;
+}
+
+SimDriver::SimDriver(std::shared_ptr<const hal::RobotModel> model, SimSettings settings, SimTuning tuning,
+                     std::optional<ClothSettings> cloth)
     : hal::Driver(model),
       settings_(std::move(settings)),
       tuning_(tuning),
@@ -24,7 +111,9 @@ SimDriver::SimDriver(std::shared_ptr<const hal::RobotModel> model, SimSettings s
       kp_(0),
       kd_(0),
       mb_(*model),
-      inverse_dynamics_(mb_) {
+      inverse_dynamics_(mb_),
+      cloth_settings_(cloth ? *cloth : cloth_settings_from_urdf(*model)),
+      cloth_(cloth_settings_) {
   // Keep the servo well inside what an explicit step can follow at low physics rates.
   const double wn = std::min(tuning_.natural_frequency_rad_s, 0.2 * settings_.physics_rate_hz);
   kp_ = wn * wn;
@@ -60,6 +149,8 @@ SimDriver::SimDriver(std::shared_ptr<const hal::RobotModel> model, SimSettings s
   for (const hal::Gripper& gripper : this->model().grippers()) {
     GripperSlot slot;
     slot.gripper = &gripper;
+    slot.tool_link = mb_.link_index(gripper.link);
+    if (slot.tool_link < 0) throw hal::ModelError("gripper '" + gripper.hand + "': link '" + gripper.link + "' not found");
     for (const std::string& name : gripper.finger_joints) {
       const int index = mb_.joint_index(name);
       if (index < 0) throw hal::ModelError("gripper '" + gripper.hand + "': finger joint '" + name + "' not found");
@@ -76,6 +167,30 @@ SimDriver::SimDriver(std::shared_ptr<const hal::RobotModel> model, SimSettings s
   std::vector<std::string> link_names;
   for (const LinkBody& link : mb_.links()) link_names.push_back(link.name);
   renderer_.add_urdf_visuals(this->model().urdf(), link_names);
+
+  // The cloth: stepped every cloth_every_ physics steps, starting flat green-up where the
+  // flat scenes put it. Everything its coupling needs is allocated here, once.
+  cloth_every_ = std::max(1, static_cast<int>(std::lround(settings_.physics_rate_hz / tuning_.cloth_rate_hz)));
+  cloth_every_ = std::min(cloth_every_, std::max(1, static_cast<int>(0.1 / step_s_)));  // Cloth::step takes dt <= 0.1 s
+  cloth_dt_s_ = cloth_every_ * step_s_;
+  cloth_.reset_flat(tuning_.flat_scene_center_m, 0.0, false);
+  const auto capacity = static_cast<std::size_t>(cloth_settings_.max_grasped);
+  hand_grasps_.resize(grippers_.size());
+  for (HandGrasp& hand : hand_grasps_) {
+    hand.particles.reserve(capacity);
+    hand.offsets_tool_m.reserve(capacity);
+  }
+  grasp_particles_.reserve(capacity);
+  grasp_targets_m_.reserve(capacity);
+  nearest_.reserve(cloth_.positions().size());
+  tool_poses_.assign(grippers_.size(), Eigen::Isometry3d::Identity());
+  cloth_snapshot_.positions.assign(cloth_.positions().begin(), cloth_.positions().end());
+  cloth_rest_x_ = cloth_snapshot_.positions;
+  cloth_snapshot_.held.resize(grippers_.size());
+  for (auto& held : cloth_snapshot_.held) held.reserve(capacity);
+  update_cloth_mesh(cloth_, cloth_mesh_);
+  cloth_triangles_.assign(cloth_.triangles().begin(), cloth_.triangles().end());
+  if (!this->model().cameras().empty()) truth_camera_ = &this->model().cameras().front();
 
   std::lock_guard lock(mutex_);
   apply_reset_locked();
@@ -155,16 +270,17 @@ void SimDriver::run_physics() {
   double anchor_sim = state_.getTime();
   WallClock::time_point last_sleep_wall = anchor_wall;
   while (!stop_) {
-    if (reset_requested_) {
-      apply_reset_locked();
+    if (reset_requested_ || pending_cloth_) {
+      if (reset_requested_) apply_reset_locked();
+      install_pending_cloth_locked();
       reset_requested_ = false;
       ++reset_generation_;
       reset_done_.notify_all();
     }
     if (resting_) {
-      wake_.wait(lock, [this] { return stop_ || wake_requested_ || reset_requested_; });
+      wake_.wait(lock, [this] { return stop_ || wake_requested_ || reset_requested_ || pending_cloth_; });
       if (stop_) break;
-      // The robot stood still meanwhile; its time went on with the wall clock.
+      // The robot stood still meanwhile; its time went on at rest_time_scale x the wall clock.
       state_.updTime() = now_locked();
       snapshot_.time_s = state_.getTime();
       resting_ = false;
@@ -184,7 +300,7 @@ void SimDriver::run_physics() {
       anchor_sim = state_.getTime();
     }
     if (fast) {
-      if (!moving && !wake_requested_ && !reset_requested_) {
+      if (!moving && !wake_requested_ && !reset_requested_ && !pending_cloth_) {
         // Nothing moves: stop integrating. Zero the residual speeds so the pose is exact.
         for (int i = 0; i < state_.getNU(); ++i) state_.updU()[i] = 0;
         std::fill(snapshot_.velocity.begin(), snapshot_.velocity.end(), 0.0);
@@ -225,10 +341,172 @@ bool SimDriver::step() {
   {
     std::lock_guard lock(mutex_);
     moving = control_locked();
+    for (std::size_t k = 0; k < grippers_.size(); ++k)
+      tool_poses_[k] = snapshot_.link_pose[static_cast<std::size_t>(grippers_[k].tool_link)];
+    // Grasps and releases in the same step as the gripper's phase change, so that whoever
+    // sees a hand Closed also sees what it holds.
+    cloth_changed_ = grasp_and_release_locked();
+    if (moving) ++scene_version_;
   }
   integrate();
   step_count_.fetch_add(1, std::memory_order_relaxed);
-  return moving;
+  const bool cloth_moving = step_cloth(moving);
+  return moving || cloth_moving;
+}
+
+// --- the cloth ------------------------------------------------------------------------------
+
+bool SimDriver::grasp_and_release_locked() {
+  bool changed = false;  // a hand let go or took hold
+  for (std::size_t k = 0; k < grippers_.size(); ++k) {
+    GripperSlot& slot = grippers_[k];
+    if (slot.release_due && !hand_grasps_[k].particles.empty()) {
+      hand_grasps_[k].particles.clear();
+      hand_grasps_[k].offsets_tool_m.clear();
+      changed = true;
+    }
+    slot.release_due = false;
+  }
+  for (std::size_t k = 0; k < grippers_.size(); ++k) {
+    GripperSlot& slot = grippers_[k];
+    if (slot.grasp_due && hand_grasps_[k].particles.empty()) {
+      grasp_with(k, tool_poses_[k]);
+      changed = changed || !hand_grasps_[k].particles.empty();
+    }
+    slot.grasp_due = false;
+  }
+  if (changed) {
+    regrasp();
+    write_cloth_snapshot_locked();
+  }
+  return changed;
+}
+
+bool SimDriver::step_cloth(bool robot_moving) {
+  const bool changed = cloth_changed_;
+  bool grasped = false;
+  for (const HandGrasp& hand : hand_grasps_) grasped = grasped || !hand.particles.empty();
+  if (changed || (grasped && robot_moving)) {
+    // A hand holding the cloth may have moved it: wake it and let it settle anew.
+    cloth_awake_ = true;
+    cloth_rest_s_ = -1;
+    cloth_free_s_ = 0;
+  }
+  if (!cloth_awake_) return false;
+  if (--steps_to_cloth_ > 0) return true;
+  steps_to_cloth_ = cloth_every_;
+  if (grasped) {
+    // The held particles follow their hands rigidly: targets at the tools' latest poses.
+    grasp_targets_m_.clear();
+    for (std::size_t k = 0; k < hand_grasps_.size(); ++k)
+      for (const Eigen::Vector3d& offset : hand_grasps_[k].offsets_tool_m) grasp_targets_m_.push_back(tool_poses_[k] * offset);
+    cloth_.move_grasped(grasp_targets_m_);
+  }
+  cloth_.step(cloth_dt_s_);
+  cloth_step_count_.fetch_add(1, std::memory_order_relaxed);
+  // Asleep once nothing moved for a while, or some time after the last disturbance (a pile
+  // can keep creeping: see Cloth's known limits).
+  const auto x = cloth_.positions();
+  const double limit2 = tuning_.cloth_rest_motion_m * tuning_.cloth_rest_motion_m;
+  bool moved = cloth_rest_s_ < 0;  // no window yet: one starts here
+  for (std::size_t p = 0; p < x.size() && !moved; ++p) moved = (x[p] - cloth_rest_x_[p]).squaredNorm() > limit2;
+  if (moved) {
+    std::copy(x.begin(), x.end(), cloth_rest_x_.begin());
+    cloth_rest_s_ = 0;
+  } else {
+    cloth_rest_s_ += cloth_dt_s_;
+  }
+  cloth_free_s_ += cloth_dt_s_;
+  if (cloth_rest_s_ >= tuning_.cloth_rest_time_s || cloth_free_s_ >= tuning_.cloth_settle_timeout_s) {
+    cloth_awake_ = false;
+    steps_to_cloth_ = 0;  // step at once when woken
+  }
+  std::lock_guard lock(mutex_);
+  write_cloth_snapshot_locked();
+  return cloth_awake_;
+}
+
+void SimDriver::grasp_with(std::size_t hand, const Eigen::Isometry3d& world_from_tool) {
+  // The particles within the grasp radius of the point between the fingertips (the tool
+  // frame), nearest first (ties by index), that no other hand holds, up to the capacity left.
+  const Eigen::Vector3d point = world_from_tool.translation();
+  const double r2 = tuning_.grasp_radius_m * tuning_.grasp_radius_m;
+  const auto x = cloth_.positions();
+  nearest_.clear();
+  for (std::size_t p = 0; p < x.size(); ++p) {
+    const double d2 = (x[p] - point).squaredNorm();
+    if (d2 > r2) continue;
+    bool taken = false;
+    for (const HandGrasp& other : hand_grasps_)
+      taken = taken || std::find(other.particles.begin(), other.particles.end(), p) != other.particles.end();
+    if (!taken) nearest_.emplace_back(d2, static_cast<std::uint32_t>(p));
+  }
+  std::sort(nearest_.begin(), nearest_.end());
+  std::size_t held = 0;
+  for (const HandGrasp& other : hand_grasps_) held += other.particles.size();
+  const std::size_t room = static_cast<std::size_t>(cloth_settings_.max_grasped) - held;
+  HandGrasp& grasp = hand_grasps_[hand];
+  const Eigen::Isometry3d tool_from_world = world_from_tool.inverse();
+  for (std::size_t m = 0; m < nearest_.size() && m < room; ++m) {
+    grasp.particles.push_back(nearest_[m].second);
+    grasp.offsets_tool_m.push_back(tool_from_world * x[nearest_[m].second]);
+  }
+}
+
+void SimDriver::regrasp() {
+  grasp_particles_.clear();
+  grasp_targets_m_.clear();
+  const auto x = cloth_.positions();
+  for (const HandGrasp& hand : hand_grasps_)
+    for (std::uint32_t p : hand.particles) {
+      grasp_particles_.push_back(p);
+      grasp_targets_m_.push_back(x[p]);
+    }
+  if (grasp_particles_.empty()) {
+    cloth_.release();
+  } else if (!cloth_.grasp(grasp_particles_, grasp_targets_m_)) {
+    // Cannot happen: the particles are distinct, in range and within capacity by construction.
+    std::abort();
+  }
+}
+
+void SimDriver::release_cloth_locked() {
+  for (HandGrasp& hand : hand_grasps_) {
+    hand.particles.clear();
+    hand.offsets_tool_m.clear();
+  }
+  cloth_.release();
+  cloth_awake_ = true;
+  cloth_rest_s_ = -1;
+  cloth_free_s_ = 0;
+  steps_to_cloth_ = 0;
+  write_cloth_snapshot_locked();
+}
+
+void SimDriver::install_pending_cloth_locked() {
+  if (!pending_cloth_) return;
+  cloth_ = std::move(*pending_cloth_);
+  pending_cloth_.reset();
+  release_cloth_locked();  // a placed cloth is held by nobody, and wakes to settle ...
+  if (pending_cloth_asleep_) {  // ... unless it already has
+    cloth_awake_ = false;
+    write_cloth_snapshot_locked();
+  }
+}
+
+void SimDriver::write_cloth_snapshot_locked() {
+  const auto x = cloth_.positions();
+  std::copy(x.begin(), x.end(), cloth_snapshot_.positions.begin());
+  bool grasped = false;
+  for (std::size_t k = 0; k < hand_grasps_.size(); ++k) {
+    cloth_snapshot_.held[k].assign(hand_grasps_[k].particles.begin(), hand_grasps_[k].particles.end());
+    grasped = grasped || !hand_grasps_[k].particles.empty();
+  }
+  cloth_snapshot_.max_speed_mps = cloth_.max_speed_mps();
+  cloth_snapshot_.front_up_share = front_up_share(cloth_);
+  cloth_snapshot_.asleep = !cloth_awake_;
+  cloth_snapshot_.grasped = grasped;
+  ++scene_version_;
 }
 
 bool SimDriver::control_locked() {
@@ -312,6 +590,7 @@ bool SimDriver::control_locked() {
         // The real hand reports only open/closed (DIO), so a blocked finger ends the motion too.
         slot.phase = slot.target_width_m >= slot.gripper->open_width_m - 1e-9 ? hal::GripperPhase::Open
                                                                               : hal::GripperPhase::Closed;
+        slot.grasp_due = slot.phase == hal::GripperPhase::Closed;  // the fingers met: pinch what is between them
       }
     }
   }
@@ -421,6 +700,8 @@ void SimDriver::apply_reset_locked() {
   mb_.system().realize(state_, SimTK::Stage::Velocity);
   write_snapshot_locked();
   std::fill(snapshot_.velocity.begin(), snapshot_.velocity.end(), 0.0);
+  for (GripperSlot& slot : grippers_) slot.grasp_due = slot.release_due = false;
+  release_cloth_locked();  // the hands opened: the cloth falls where it is
 }
 
 void SimDriver::abort_all_locked(const std::string& reason) {
@@ -436,7 +717,7 @@ void SimDriver::abort_all_locked(const std::string& reason) {
 }
 
 double SimDriver::now_locked() const {
-  if (resting_) return rest_sim_s_ + seconds(WallClock::now() - rest_wall_);
+  if (resting_) return rest_sim_s_ + settings_.rest_time_scale * seconds(WallClock::now() - rest_wall_);
   return snapshot_.time_s;
 }
 
@@ -463,6 +744,109 @@ hal::Status SimDriver::reset_robot() {
     return hal::Status::failure("reset: the physics thread did not answer within 5 s");
   }
   return hal::Status::success();
+}
+
+hal::Status SimDriver::install_cloth(Cloth cloth, bool reset_robot, bool asleep) {
+  std::unique_lock lock(mutex_);
+  pending_cloth_ = std::move(cloth);
+  pending_cloth_asleep_ = asleep;
+  if (!running_) {
+    if (reset_robot) apply_reset_locked();
+    install_pending_cloth_locked();
+    return hal::Status::success();
+  }
+  const std::uint64_t generation = reset_generation_;
+  reset_requested_ = reset_requested_ || reset_robot;
+  wake_requested_ = true;
+  wake_.notify_all();
+  if (!reset_done_.wait_for(lock, std::chrono::seconds(5), [&] { return reset_generation_ != generation; })) {
+    return hal::Status::failure("scene reset: the physics thread did not answer within 5 s");
+  }
+  return hal::Status::success();
+}
+
+hal::Status SimDriver::reset_scene(const hal::SceneReset& reset) {
+  if (state() == hal::LifecycleState::Finalized) return hal::Status::failure("the sim driver is shut down");
+  if (reset.count < 0 || reset.count > hal::SceneReset::kMaxCrumpleActions) {
+    return hal::Status::failure("scene reset: count " + std::to_string(reset.count) + " is outside 0.." +
+                                std::to_string(hal::SceneReset::kMaxCrumpleActions) +
+                                " (fix: ask for at most that many pick-and-drops; the paper's reset is 3)");
+  }
+  // Computed here, on the caller's thread, so that the physics thread and the readers never
+  // wait for a crumple (about a second of wall time per action).
+  Cloth cloth(cloth_settings_);
+  cloth.reset_flat(tuning_.flat_scene_center_m, 0.0, reset.kind == hal::SceneKind::FlatRed);
+  if (reset.kind == hal::SceneKind::Crumpled) cloth.crumple(reset.seed, reset.count);
+  // Settled here by the driver's own rest rule, so that it arrives asleep: the fast clock
+  // rests at once and the first image shows the final scene.
+  std::vector<Eigen::Vector3d> window(cloth.positions().begin(), cloth.positions().end());
+  const double limit2 = tuning_.cloth_rest_motion_m * tuning_.cloth_rest_motion_m;
+  for (double rest_s = 0, t = 0; rest_s < tuning_.cloth_rest_time_s && t < tuning_.cloth_settle_timeout_s;
+       t += cloth_dt_s_) {
+    cloth.step(cloth_dt_s_);
+    const auto x = cloth.positions();
+    bool moved = false;
+    for (std::size_t p = 0; p < x.size() && !moved; ++p) moved = (x[p] - window[p]).squaredNorm() > limit2;
+    if (moved) {
+      window.assign(x.begin(), x.end());
+      rest_s = 0;
+    } else {
+      rest_s += cloth_dt_s_;
+    }
+  }
+  return install_cloth(std::move(cloth), true, true);
+}
+
+hal::Status SimDriver::place_cloth_flat(const Eigen::Vector2d& center_xy_m, double yaw_rad, bool front_up,
+                                        double drop_height_m) {
+  if (state() == hal::LifecycleState::Finalized) return hal::Status::failure("the sim driver is shut down");
+  Cloth cloth(cloth_settings_);
+  cloth.reset_flat(center_xy_m, yaw_rad, front_up, drop_height_m);
+  return install_cloth(std::move(cloth), false, false);
+}
+
+std::vector<std::uint32_t> SimDriver::grasped_particles(const std::string& hand) const {
+  std::lock_guard lock(mutex_);
+  for (std::size_t k = 0; k < grippers_.size(); ++k)
+    if (grippers_[k].gripper->hand == hand) return cloth_snapshot_.held[k];
+  return {};
+}
+
+bool SimDriver::read_cloth_state(hal::ClothStateSample& out) {
+  std::lock_guard state_lock(cloth_state_mutex_);
+  if (truth_camera_) {
+    // The red shares come from the latest labelled render of the truth camera; when the
+    // scene moved since, render it anew.
+    bool stale = false;
+    {
+      std::lock_guard render_lock(render_mutex_);
+      std::lock_guard lock(mutex_);
+      stale = red_share_version_ != scene_version_;
+    }
+    if (stale) do_capture_image(*truth_camera_, truth_image_);
+  }
+  std::lock_guard render_lock(render_mutex_);
+  std::lock_guard lock(mutex_);
+  const ClothSnapshot& c = cloth_snapshot_;
+  out.stamp_s = now_locked();
+  out.red_share_of_cloth = red_share_.of_cloth();
+  out.red_share_of_image = red_share_.of_image();
+  out.front_up_share = c.front_up_share;
+  out.max_speed_mps = c.max_speed_mps;
+  out.grasped = c.grasped;
+  out.settled = c.asleep && !c.grasped;
+  out.grasped_by.clear();
+  for (std::size_t k = 0; k < grippers_.size(); ++k)
+    if (!c.held[k].empty()) out.grasped_by.push_back(grippers_[k].gripper->hand);
+  out.particles_per_side = cloth_settings_.particles_per_side;
+  out.positions_m.resize(3 * c.positions.size());
+  for (std::size_t p = 0; p < c.positions.size(); ++p) {
+    out.positions_m[3 * p] = c.positions[p].x();
+    out.positions_m[3 * p + 1] = c.positions[p].y();
+    out.positions_m[3 * p + 2] = c.positions[p].z();
+  }
+  out.covered_area_m2 = covered_area_m2(out.positions_m, cloth_triangles_, cloth_settings_, 0.0025, area_grid_);
+  return true;
 }
 
 double SimDriver::real_time_factor() {
@@ -535,10 +919,14 @@ hal::Status SimDriver::do_capture_image(const hal::CameraSpec& camera, hal::Came
     return hal::Status::failure("camera '" + camera.name + "': frame '" + camera.optical_frame + "' is not a link");
   }
   std::lock_guard render_lock(render_mutex_);
+  std::uint64_t version = 0;
   {
     std::lock_guard lock(mutex_);
     std::copy(snapshot_.link_pose.begin(), snapshot_.link_pose.end(), render_poses_.begin());
+    const auto& x = cloth_snapshot_.positions;
+    for (std::size_t p = 0; p < x.size(); ++p) cloth_mesh_.vertices[p] = x[p].cast<float>();
     out.stamp_s = now_locked();
+    version = scene_version_;
   }
   const hal::CameraIntrinsics intrinsics = hal::intrinsics_of(camera);
   PinholeCamera pinhole;
@@ -549,7 +937,14 @@ hal::Status SimDriver::do_capture_image(const hal::CameraSpec& camera, hal::Came
   pinhole.fy_px = intrinsics.fy_px;
   pinhole.cx_px = intrinsics.cx_px;
   pinhole.cy_px = intrinsics.cy_px;
-  renderer_.render(pinhole, render_poses_, {}, out.rgb);
+  // The cloth is world mesh 0: its label image gives the red shares (docs/simulation.md).
+  const TriangleMesh* const world_meshes[] = {&cloth_mesh_};
+  const bool truth = truth_camera_ && camera.name == truth_camera_->name;
+  renderer_.render(pinhole, render_poses_, world_meshes, out.rgb, truth ? &labels_ : nullptr);
+  if (truth) {
+    red_share_ = red_share(labels_, 0);
+    red_share_version_ = version;
+  }
   out.width_px = pinhole.width_px;
   out.height_px = pinhole.height_px;
   out.world_from_optical = pinhole.world_from_optical;
@@ -605,8 +1000,12 @@ hal::Status SimDriver::do_command_gripper(const hal::Gripper& gripper, hal::Grip
     const bool there = slot.duration_s <= 0;
     if (action == hal::GripperAction::Open) {
       slot.phase = there ? hal::GripperPhase::Open : hal::GripperPhase::Opening;
+      slot.release_due = true;  // the fingers part at once: the cloth is let go now
+      slot.grasp_due = false;
     } else {
       slot.phase = there ? hal::GripperPhase::Closed : hal::GripperPhase::Closing;
+      slot.grasp_due = there;   // otherwise when the fingers have closed
+      slot.release_due = false;
     }
     wake_requested_ = true;
     wake_.notify_all();

@@ -51,9 +51,17 @@ SimSettings parse_sim_settings(const hal::DriverConfig& config) {
         fail(entry, key, "'" + value + "' is not a priority in 0..99", "write e.g. realtime_priority = 49, or 0 for none");
       }
       settings.realtime_priority = priority;
+    } else if (key == "rest_time_scale") {
+      double scale = 0;
+      const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), scale);
+      if (ec != std::errc() || end != value.data() + value.size() || !std::isfinite(scale) || scale < 1 || scale > 1000) {
+        fail(entry, key, "'" + value + "' is not a number in 1..1000",
+             "write e.g. rest_time_scale = 20, or 1 for a clock that runs with the wall clock at rest");
+      }
+      settings.rest_time_scale = scale;
     } else {
       fail(entry, key, "unknown setting of the sim driver",
-           "remove it, or use one of clock, physics_rate_hz, random_seed, realtime_priority");
+           "remove it, or use one of clock, physics_rate_hz, random_seed, realtime_priority, rest_time_scale");
     }
   }
   return settings;

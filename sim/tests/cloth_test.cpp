@@ -1,5 +1,6 @@
 // The cloth solver: stability at rest and after drops, settling, stretch, table friction,
-// determinism, grasping, layering of a fold, and a step() that never allocates.
+// determinism, grasping, layering of a fold, a fold that stays, sleep, and a step() that
+// never allocates.
 
 #include <algorithm>
 #include <atomic>
@@ -15,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "nuno/sim/cloth.hpp"
+#include "nuno/sim/cloth_view.hpp"
 
 // Counts heap allocations through operator new, to pin "step() never allocates".
 namespace {
@@ -250,6 +252,53 @@ TEST(ClothTest, FoldedClothStaysLayeredAndOutOfTheTable) {
   EXPECT_GT(covered, n * 3) << "the fold does not cover the other half";
 }
 
+// Thin cotton: folded in half on the table (one edge laid on the opposite edge), the cloth
+// stays folded. Too stiff a bending springs the fold open (measured with the former
+// bend_compliance 2e-2: in these 5 s the footprint grew 1.6 cm and the folded edge slid
+// back 3.2 cm, and it kept opening).
+TEST(ClothTest, FoldedInHalfStaysFoldedFor5s) {
+  Cloth cloth;
+  const int n = cloth.particles_per_side();
+  const auto& s = cloth.settings();
+  std::vector<std::uint32_t> edge;
+  std::vector<Eigen::Vector3d> start, target;
+  for (int j = 0; j < n; ++j) {
+    edge.push_back(static_cast<std::uint32_t>(j * n));
+    start.push_back(cloth.positions()[edge.back()]);
+  }
+  target = start;
+  ASSERT_TRUE(cloth.grasp(edge, target));
+  const double travel = s.side_m - cloth.spacing_m();  // onto the opposite edge's row of cells
+  constexpr int kSteps = 120;
+  for (int k = 1; k <= kSteps; ++k) {
+    const double u = static_cast<double>(k) / kSteps;
+    for (int j = 0; j < n; ++j)
+      target[j] = start[j] + Eigen::Vector3d(travel * u, 0, 0.12 * std::sin(M_PI * u) + 0.006 * u);
+    ASSERT_TRUE(cloth.move_grasped(target));
+    ASSERT_TRUE(cloth.step(kDt));
+  }
+  cloth.release();
+  run(cloth, 0.5);
+  auto extent_x = [&] {
+    double lo = 1e9, hi = -1e9;
+    for (const auto& p : cloth.positions()) lo = std::min(lo, p.x()), hi = std::max(hi, p.x());
+    return hi - lo;
+  };
+  auto fold_edge_x = [&] {  // where the grasped edge lies, mean over its particles
+    double x = 0;
+    for (std::uint32_t p : edge) x += cloth.positions()[p].x();
+    return x / n;
+  };
+  const double extent_before = extent_x(), edge_before = fold_edge_x();
+  EXPECT_LT(extent_before, 0.6 * s.side_m) << "not folded in half";
+  run(cloth, 5.0);
+  ASSERT_TRUE(finite_and_bounded(cloth));
+  EXPECT_TRUE(above_table(cloth));
+  EXPECT_LT(extent_x(), extent_before + 0.01) << "the fold sprang open";
+  EXPECT_GT(fold_edge_x(), edge_before - 0.02) << "the folded edge slid back";
+  EXPECT_LT(extent_x(), 0.6 * s.side_m);
+}
+
 TEST(ClothTest, TrianglesFaceUpWhenFrontUpAndDownWhenTurnedOver) {
   Cloth cloth;
   for (const bool front_up : {true, false}) {
@@ -319,6 +368,58 @@ TEST(ClothTest, StepAndMoveGraspedDoNotAllocate) {
   cloth.release();
   cloth.step(kDt);
   EXPECT_EQ(g_allocations.load(), before);
+}
+
+TEST(ClothTest, SleepsAtRestUntilAGraspOrResetWakesIt) {
+  Cloth cloth;
+  run(cloth, 1.0);
+  ASSERT_TRUE(cloth.asleep()) << "flat and still for 1 s";
+  const std::vector<Eigen::Vector3d> before(cloth.positions().begin(), cloth.positions().end());
+  const double t = cloth.time_s();
+  run(cloth, 1.0);
+  EXPECT_NEAR(cloth.time_s(), t + 1.0, 1e-9);
+  EXPECT_EQ(0, std::memcmp(before.data(), cloth.positions().data(), before.size() * sizeof(Eigen::Vector3d)));
+  EXPECT_EQ(max_speed(cloth), 0.0);
+
+  const std::uint32_t corner = 0;
+  Eigen::Vector3d target = cloth.positions()[corner] + Eigen::Vector3d(0, 0, 0.05);
+  ASSERT_TRUE(cloth.grasp({&corner, 1}, {&target, 1}));
+  EXPECT_FALSE(cloth.asleep());
+  run(cloth, 2.0);
+  EXPECT_FALSE(cloth.asleep()) << "never asleep while grasped";
+  EXPECT_LT((cloth.positions()[corner] - target).norm(), 1e-12);
+  cloth.release();
+  run(cloth, 3.0);
+  EXPECT_TRUE(cloth.asleep());
+  cloth.reset_flat(table_center(cloth.settings()), 0.0, true, 0.1);
+  EXPECT_FALSE(cloth.asleep());
+  run(cloth, 0.2);
+  EXPECT_LT(centroid(cloth).z(), cloth.settings().table_height_m + 0.1) << "a reset cloth falls";
+
+  ClothSettings insomniac;
+  insomniac.sleep_speed_mps = 0;
+  Cloth awake(insomniac);
+  run(awake, 1.0);
+  EXPECT_FALSE(awake.asleep());
+}
+
+TEST(ClothTest, UpdatingTheClothMeshAllocatesOnlyTheFirstTime) {
+  Cloth cloth;
+  TriangleMesh mesh;
+  update_cloth_mesh(cloth, mesh);
+  ASSERT_EQ(mesh.vertices.size(), cloth.positions().size());
+  ASSERT_EQ(mesh.triangles.size(), cloth.triangles().size());
+  ASSERT_EQ(mesh.colors.size(), mesh.triangles.size());
+  ASSERT_EQ(mesh.back_colors.size(), mesh.triangles.size());
+  EXPECT_TRUE(mesh.two_sided);
+  cloth.reset_flat(table_center(cloth.settings()), 0.0, true, 0.2);
+  run(cloth, 0.1);
+  const long before = g_allocations.load();
+  update_cloth_mesh(cloth, mesh);
+  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_LT((mesh.vertices[7].cast<double>() - cloth.positions()[7]).norm(), 1e-6);
+  EXPECT_EQ(mesh.colors[3].r, kClothFrontColor.r);
+  EXPECT_EQ(mesh.back_colors[3].g, kClothBackColor.g);
 }
 
 }  // namespace

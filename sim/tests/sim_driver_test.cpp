@@ -1,10 +1,14 @@
 // The sim driver on the real NEXTAGE model: settings, trajectory tracking, holding under
-// gravity, the two clocks, grippers, reset and the head camera. Time is compared as
-// ratios and step counts only; no test asserts a wall-clock duration.
+// gravity, the two clocks, grippers, reset, the head camera, and the cloth coupled to the
+// robot (grasping, releasing, scene resets, ground truth). Time is compared as ratios and
+// step counts only; no test asserts a wall-clock duration.
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <thread>
+
+#include <Eigen/Dense>
 
 #include <gtest/gtest.h>
 
@@ -89,6 +93,7 @@ TEST_F(SimDriverTest, ParsesItsSettings) {
   EXPECT_EQ(s.clock, "fast");
   EXPECT_DOUBLE_EQ(s.physics_rate_hz, 2000);
   EXPECT_EQ(s.random_seed, 42u);
+  EXPECT_DOUBLE_EQ(parse_sim_settings(config_of({{"rest_time_scale", "1"}})).rest_time_scale, 1.0);
   const SimSettings defaults = parse_sim_settings({});
   EXPECT_EQ(defaults.clock, "realtime");
   EXPECT_DOUBLE_EQ(defaults.physics_rate_hz, 1000);
@@ -103,6 +108,7 @@ TEST_F(SimDriverTest, BadSettingsNameFileLineKeyAndFix) {
                         {"physics_rate_hz", "1e5", "outside 100..10000"},
                         {"physics_rate_hz", "fast", "not a number"},
                         {"random_seed", "-3", "not a non-negative integer"},
+                        {"rest_time_scale", "0.5", "not a number in 1..1000"},
                         {"gravity", "9.81", "unknown setting"}};
   for (const Case& c : cases) {
     try {
@@ -196,9 +202,15 @@ TEST_F(SimDriverTest, FastClockRestsWhenNothingMoves) {
   ASSERT_TRUE(wait_for([&] { return driver->resting(); }));
   const std::uint64_t steps = driver->step_count();
   const double t0 = driver->now_s();
+  const auto wall_after_t0 = std::chrono::steady_clock::now();
   std::this_thread::sleep_for(150ms);
+  const auto wall_before_t1 = std::chrono::steady_clock::now();
+  const double t1 = driver->now_s();
   EXPECT_EQ(driver->step_count(), steps);  // nothing integrated, no CPU spent
-  EXPECT_GT(driver->now_s(), t0);           // yet robot time goes on
+  // Yet robot time goes on, rest_time_scale times faster than the wall clock (the wall
+  // interval measured lies inside the one between the two readings: a lower bound).
+  const double wall_s = std::chrono::duration<double>(wall_before_t1 - wall_after_t0).count();
+  EXPECT_GE((t1 - t0) / wall_s, 0.999 * SimSettings{}.rest_time_scale);
   // A command wakes it, and it rests again once the motion is over.
   ASSERT_TRUE(driver->command_gripper("rhand", hal::GripperAction::Close).ok);
   ASSERT_TRUE(wait_for([&] { return driver->step_count() > steps; }));
@@ -343,6 +355,326 @@ TEST_F(SimDriverTest, HeadCameraSeesTheTableAndTheArmMove) {
     }
   }
   EXPECT_EQ(changed_right, 0);
+}
+
+}  // namespace
+}  // namespace nuno::sim
+
+// --- the cloth on the robot ------------------------------------------------------------------
+
+namespace nuno::sim {
+namespace {
+
+// Joint positions (every model joint) that put `tool_link` at `target_m` with orientation
+// `world_from_tool_rotation`, moving only `group`'s joints from `q`: damped least squares on
+// the URDF forward kinematics with a numerical Jacobian (a test's search, not the skills' IK).
+std::vector<double> solve_tool_pose(const hal::RobotModel& model, const hal::JointGroup& group,
+                                    const std::string& tool_link, const Eigen::Vector3d& target_m,
+                                    const Eigen::Matrix3d& world_from_tool_rotation, std::vector<double> q) {
+  const double finger_m = 0.04;
+  auto error_of = [&](const std::vector<double>& joints) {
+    const Eigen::Isometry3d pose = hal::link_pose(model, tool_link, joints, finger_m);
+    const Eigen::AngleAxisd turn(world_from_tool_rotation * pose.linear().transpose());
+    Eigen::Matrix<double, 6, 1> e;
+    e.head<3>() = target_m - pose.translation();
+    e.tail<3>() = turn.angle() * turn.axis();
+    return e;
+  };
+  const std::size_t n = group.joint_indices.size();
+  for (int iteration = 0; iteration < 200; ++iteration) {
+    const Eigen::Matrix<double, 6, 1> e = error_of(q);
+    if (e.norm() < 1e-7) break;
+    Eigen::MatrixXd jacobian(6, static_cast<Eigen::Index>(n));
+    for (std::size_t k = 0; k < n; ++k) {
+      std::vector<double> moved = q;
+      constexpr double kStep = 1e-6;
+      moved[group.joint_indices[k]] += kStep;
+      jacobian.col(static_cast<Eigen::Index>(k)) = (e - error_of(moved)) / kStep;  // d(pose)/dq
+    }
+    const Eigen::MatrixXd jjt = jacobian * jacobian.transpose() + 1e-6 * Eigen::MatrixXd::Identity(6, 6);
+    const Eigen::VectorXd dq = jacobian.transpose() * jjt.ldlt().solve(e);
+    for (std::size_t k = 0; k < n; ++k) {
+      const hal::Joint& joint = model.joints()[group.joint_indices[k]];
+      double& value = q[group.joint_indices[k]];
+      value = std::clamp(value + dq[static_cast<Eigen::Index>(k)], joint.limits.lower_rad, joint.limits.upper_rad);
+    }
+  }
+  return q;
+}
+
+std::vector<double> group_values(const hal::JointGroup& group, const std::vector<double>& q) {
+  std::vector<double> values;
+  for (std::size_t index : group.joint_indices) values.push_back(q[index]);
+  return values;
+}
+
+class SimClothTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    model_ = hal::RobotModel::from_urdf_file(NUNO_URDF_PATH);
+    SimSettings settings;
+    settings.clock = "fast";
+    driver_ = std::make_unique<SimDriver>(model_, settings);
+    ASSERT_TRUE(driver_->configure().ok);
+    ASSERT_TRUE(driver_->activate().ok);
+  }
+
+  hal::ClothStateSample cloth_state() {
+    hal::ClothStateSample sample;
+    EXPECT_TRUE(driver_->read_cloth_state(sample));
+    return sample;
+  }
+
+  bool wait_until_settled() {
+    return wait_for([&] { return driver_->resting() && cloth_state().settled; }, 60s);
+  }
+
+  // Moves `group` to joint positions `q` (every model joint) in `duration_s`; true on success.
+  bool move_to(const std::string& group_name, const std::vector<double>& q, double duration_s) {
+    const hal::JointGroup& group = *model_->group(group_name);
+    hal::TrajectoryRequest request;
+    request.joint_names = group.joint_names;
+    hal::TrajectoryRequest::Point point;
+    point.positions = group_values(group, q);
+    point.time_from_start_s = duration_s;
+    request.points.push_back(point);
+    if (!driver_->execute_trajectory(group_name, request, ++trajectory_id_).ok) return false;
+    if (!wait_for([&] {
+          const auto phase = driver_->trajectory_progress(group_name).phase;
+          return phase != hal::TrajectoryPhase::Executing && phase != hal::TrajectoryPhase::Idle;
+        }))
+      return false;
+    return driver_->trajectory_progress(group_name).phase == hal::TrajectoryPhase::Succeeded;
+  }
+
+  bool gripper(const std::string& hand, hal::GripperAction action) {
+    if (!driver_->command_gripper(hand, action).ok) return false;
+    const auto final_phase = action == hal::GripperAction::Open ? hal::GripperPhase::Open : hal::GripperPhase::Closed;
+    return wait_for([&] {
+      hal::GripperStateSample sample;
+      driver_->read_gripper(hand, sample);
+      return sample.phase == final_phase;
+    });
+  }
+
+  // The left tool pointing straight down (fingers along -z), as in the URDF's reach example
+  // (larm 0.02 -0.56 -0.82 -0.27 -0.18 -0.06 rad puts it at 0.45 0.15 0.80).
+  std::vector<double> larm_tool_at(const Eigen::Vector3d& target_m) {
+    const hal::JointGroup& larm = *model_->group("larm");
+    std::vector<double> q = model_->initial_positions_rad();
+    const std::vector<double> example = {0.02, -0.56, -0.82, -0.27, -0.18, -0.06};
+    for (std::size_t k = 0; k < larm.joint_indices.size(); ++k) q[larm.joint_indices[k]] = example[k];
+    const Eigen::Matrix3d down = hal::link_pose(*model_, "LHAND_TOOL_FRAME", q, 0.04).linear();
+    q = solve_tool_pose(*model_, larm, "LHAND_TOOL_FRAME", target_m, down, q);
+    const Eigen::Vector3d reached = hal::link_pose(*model_, "LHAND_TOOL_FRAME", q, 0.04).translation();
+    EXPECT_LT((reached - target_m).norm(), 1e-4) << "no joint solution for " << target_m.transpose();
+    return q;
+  }
+
+  static ::testing::AssertionResult finite_and_on_the_table(const hal::ClothStateSample& s, const ClothSettings& c) {
+    for (std::size_t p = 0; p * 3 < s.positions_m.size(); ++p) {
+      const Eigen::Vector3d x(s.positions_m[3 * p], s.positions_m[3 * p + 1], s.positions_m[3 * p + 2]);
+      if (!x.allFinite()) return ::testing::AssertionFailure() << "particle " << p << " is not finite";
+      const bool on_table = x.x() >= c.table_min_xy_m.x() && x.x() <= c.table_max_xy_m.x() &&
+                            x.y() >= c.table_min_xy_m.y() && x.y() <= c.table_max_xy_m.y();
+      if (!on_table || x.z() < c.table_height_m || x.z() > c.table_height_m + 0.1)
+        return ::testing::AssertionFailure() << "particle " << p << " is off the table top at " << x.transpose();
+    }
+    return ::testing::AssertionSuccess();
+  }
+
+  std::shared_ptr<const hal::RobotModel> model_;
+  std::unique_ptr<SimDriver> driver_;
+  std::uint64_t trajectory_id_ = 0;
+};
+
+TEST_F(SimClothTest, ReadsTheTableFromTheUrdf) {
+  const ClothSettings& c = driver_->cloth_settings();
+  EXPECT_NEAR(c.table_height_m, 0.80, 1e-9);
+  EXPECT_NEAR(c.table_min_xy_m.x(), 0.25, 1e-9);
+  EXPECT_NEAR(c.table_max_xy_m.x(), 0.85, 1e-9);
+  EXPECT_NEAR(c.table_min_xy_m.y(), -0.60, 1e-9);
+  EXPECT_NEAR(c.table_max_xy_m.y(), 0.60, 1e-9);
+}
+
+TEST_F(SimClothTest, ClosingAtTheClothsEdgeGraspsItAndLiftingLiftsIt) {
+  ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::FlatGreen, 0, 0}).ok);
+  ASSERT_TRUE(wait_until_settled());
+  // 1 cm inside the cloth's left edge (y = +0.175), 2 mm above it.
+  const Eigen::Vector3d edge(0.45, 0.165, driver_->cloth_settings().table_height_m + 0.005);
+  const std::vector<double> at_edge = larm_tool_at(edge);
+  const std::vector<double> lifted = larm_tool_at(edge + Eigen::Vector3d(0, 0, 0.15));
+  ASSERT_TRUE(move_to("larm", at_edge, 2.0));
+  EXPECT_FALSE(cloth_state().grasped);  // an open hand at the cloth holds nothing
+  ASSERT_TRUE(gripper("lhand", hal::GripperAction::Close));
+  const std::vector<std::uint32_t> held = driver_->grasped_particles("lhand");
+  ASSERT_FALSE(held.empty());
+  hal::ClothStateSample s = cloth_state();
+  EXPECT_TRUE(s.grasped);
+  EXPECT_FALSE(s.settled);
+  EXPECT_EQ(s.grasped_by, std::vector<std::string>{"lhand"});
+  const Eigen::Vector3d tool = driver_->link_pose("LHAND_TOOL_FRAME")->translation();
+  for (std::uint32_t p : held) {
+    const Eigen::Vector3d x(s.positions_m[3 * p], s.positions_m[3 * p + 1], s.positions_m[3 * p + 2]);
+    EXPECT_LE((x - tool).norm(), 0.02 + 1e-9) << "particle " << p;
+  }
+
+  ASSERT_TRUE(move_to("larm", lifted, 2.0));
+  const Eigen::Isometry3d lifted_tool = *driver_->link_pose("LHAND_TOOL_FRAME");
+  s = cloth_state();
+  EXPECT_TRUE(s.grasped);
+  for (std::uint32_t p : held) {
+    const Eigen::Vector3d x(s.positions_m[3 * p], s.positions_m[3 * p + 1], s.positions_m[3 * p + 2]);
+    EXPECT_LE((x - lifted_tool.translation()).norm(), 0.021) << "particle " << p << " did not follow the hand";
+    EXPECT_GT(x.z(), edge.z() + 0.12) << "particle " << p;
+  }
+  // The rest hangs below the hand, and part of it still lies on the table.
+  double highest = 0, lowest = 1e9;
+  for (std::size_t p = 0; p * 3 < s.positions_m.size(); ++p) {
+    highest = std::max(highest, s.positions_m[3 * p + 2]);
+    lowest = std::min(lowest, s.positions_m[3 * p + 2]);
+  }
+  EXPECT_GT(highest, edge.z() + 0.12);
+  EXPECT_LT(lowest, driver_->cloth_settings().table_height_m + 0.01);
+
+  ASSERT_TRUE(gripper("lhand", hal::GripperAction::Open));
+  EXPECT_TRUE(driver_->grasped_particles("lhand").empty());
+  EXPECT_FALSE(cloth_state().grasped);
+  ASSERT_TRUE(wait_until_settled());
+  s = cloth_state();
+  EXPECT_FALSE(s.grasped);
+  EXPECT_LT(s.max_speed_mps, 0.05);
+  EXPECT_TRUE(finite_and_on_the_table(s, driver_->cloth_settings()));
+}
+
+TEST_F(SimClothTest, ClosingAwayFromTheClothGraspsNothing) {
+  ASSERT_TRUE(driver_->place_cloth_flat({0.65, -0.35}, 0.0, false).ok);
+  ASSERT_TRUE(wait_until_settled());
+  const Eigen::Vector3d away(0.40, 0.20, driver_->cloth_settings().table_height_m + 0.005);
+  ASSERT_TRUE(move_to("larm", larm_tool_at(away), 2.0));
+  ASSERT_TRUE(gripper("lhand", hal::GripperAction::Close));
+  EXPECT_TRUE(driver_->grasped_particles("lhand").empty());
+  const hal::ClothStateSample s = cloth_state();
+  EXPECT_FALSE(s.grasped);
+  EXPECT_TRUE(s.grasped_by.empty());
+  hal::GripperStateSample hand;
+  ASSERT_TRUE(driver_->read_gripper("lhand", hand).ok);
+  EXPECT_NEAR(hand.width_m, model_->gripper("lhand")->closed_width_m, 0.001);  // closed on nothing
+}
+
+TEST_F(SimClothTest, FlatResetsShowTheBackOrTheFrontAndLieInView) {
+  ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::FlatGreen, 0, 0}).ok);
+  ASSERT_TRUE(wait_until_settled());
+  hal::ClothStateSample green = cloth_state();
+  EXPECT_LT(green.red_share_of_cloth, 0.01);
+  EXPECT_LT(green.red_share_of_image, 0.001);
+  EXPECT_LT(green.front_up_share, 0.01);
+  EXPECT_NEAR(green.covered_area_m2, 0.35 * 0.35, 0.03 * 0.35 * 0.35);
+  EXPECT_TRUE(finite_and_on_the_table(green, driver_->cloth_settings()));
+  EXPECT_EQ(green.particles_per_side, 25);
+  EXPECT_EQ(green.positions_m.size(), 25u * 25u * 3u);
+
+  ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::FlatRed, 0, 0}).ok);
+  ASSERT_TRUE(wait_until_settled());
+  const hal::ClothStateSample red = cloth_state();
+  EXPECT_GT(red.red_share_of_cloth, 0.99);
+  EXPECT_GT(red.front_up_share, 0.99);
+  EXPECT_GT(red.red_share_of_image, 0.05);
+  EXPECT_LT(red.red_share_of_image, 0.5);
+  EXPECT_TRUE(finite_and_on_the_table(red, driver_->cloth_settings()));
+
+  // Every particle projects into the head camera's image, away from its border.
+  hal::CameraIntrinsics k;
+  ASSERT_TRUE(driver_->camera_intrinsics("head_camera", k).ok);
+  hal::CameraImage image;
+  ASSERT_TRUE(driver_->capture_image("head_camera", image).ok);
+  for (std::size_t p = 0; p * 3 < red.positions_m.size(); ++p) {
+    int x = 0, y = 0;
+    const Eigen::Vector3d world(red.positions_m[3 * p], red.positions_m[3 * p + 1], red.positions_m[3 * p + 2]);
+    ASSERT_TRUE(project(k, image, world, x, y)) << "particle " << p << " is out of view";
+    EXPECT_TRUE(x >= 5 && y >= 5 && x < k.width_px - 5 && y < k.height_px - 5) << "particle " << p << " at " << x << "," << y;
+  }
+  // And the image shows it red where it is not hidden by a hand.
+  int x = 0, y = 0;
+  const Eigen::Vector3d centre(0.43, 0.0, 0.803);
+  ASSERT_TRUE(project(k, image, centre, x, y));
+  const std::uint8_t* rgb = &image.rgb[(static_cast<std::size_t>(y) * k.width_px + x) * 3];
+  EXPECT_GT(static_cast<int>(rgb[0]), 2 * static_cast<int>(rgb[1]));
+}
+
+TEST_F(SimClothTest, TheRobotInFrontHidesTheCloth) {
+  // A hand over the cloth, between it and the camera, takes cloth pixels away.
+  ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::FlatRed, 0, 0}).ok);
+  ASSERT_TRUE(wait_until_settled());
+  const double before = cloth_state().red_share_of_image;
+  ASSERT_TRUE(move_to("larm", larm_tool_at({0.45, 0.05, 0.85}), 2.0));
+  const hal::ClothStateSample after = cloth_state();
+  EXPECT_LT(after.red_share_of_image, before - 0.002);
+  EXPECT_GT(after.red_share_of_cloth, 0.99);  // what shows is still all front
+}
+
+TEST_F(SimClothTest, CrumpledSceneIsDeterministicForASeed) {
+  // Compared once at rest: the driver lets a placed cloth settle (deterministically too).
+  ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::Crumpled, 7, 2}).ok);
+  ASSERT_TRUE(wait_until_settled());
+  const hal::ClothStateSample first = cloth_state();
+  ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::FlatRed, 0, 0}).ok);
+  ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::Crumpled, 7, 2}).ok);
+  ASSERT_TRUE(wait_until_settled());
+  const hal::ClothStateSample again = cloth_state();
+  EXPECT_EQ(first.positions_m, again.positions_m);
+  ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::Crumpled, 8, 2}).ok);
+  ASSERT_TRUE(wait_until_settled());
+  EXPECT_NE(cloth_state().positions_m, first.positions_m);
+  // Crumpled: neither flat side up, and smaller than flat.
+  EXPECT_GT(first.front_up_share, 0.05);
+  EXPECT_LT(first.front_up_share, 0.95);
+  EXPECT_LT(first.covered_area_m2, 0.9 * 0.35 * 0.35);
+  EXPECT_TRUE(finite_and_on_the_table(first, driver_->cloth_settings()));
+}
+
+TEST_F(SimClothTest, RefusesACrumpleCountOutOfRange) {
+  const std::vector<double> before = cloth_state().positions_m;
+  const hal::Status status = driver_->reset_scene({hal::SceneKind::Crumpled, 1, 51});
+  EXPECT_FALSE(status.ok);
+  EXPECT_NE(status.reason.find("count 51"), std::string::npos) << status.reason;
+  EXPECT_EQ(cloth_state().positions_m, before);
+}
+
+TEST_F(SimClothTest, SceneResetAlsoResetsTheRobotAndLetsGo) {
+  ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::FlatGreen, 0, 0}).ok);
+  const Eigen::Vector3d edge(0.45, 0.165, driver_->cloth_settings().table_height_m + 0.005);
+  ASSERT_TRUE(move_to("larm", larm_tool_at(edge), 2.0));
+  ASSERT_TRUE(gripper("lhand", hal::GripperAction::Close));
+  ASSERT_TRUE(cloth_state().grasped);
+  ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::FlatRed, 0, 0}).ok);
+  EXPECT_FALSE(cloth_state().grasped);
+  EXPECT_TRUE(driver_->grasped_particles("lhand").empty());
+  hal::GripperStateSample hand;
+  ASSERT_TRUE(driver_->read_gripper("lhand", hand).ok);
+  EXPECT_EQ(hand.phase, hal::GripperPhase::Open);
+  hal::JointStateSample joints;
+  ASSERT_TRUE(driver_->read_joint_states(joints).ok);
+  const std::vector<double> initial = model_->initial_positions_rad();
+  for (std::size_t j = 0; j < initial.size(); ++j) EXPECT_NEAR(joints.position_rad[j], initial[j], 1e-9);
+}
+
+TEST_F(SimClothTest, FastClockRunsUntilTheDroppedClothSettlesThenRests) {
+  ASSERT_TRUE(wait_for([&] { return driver_->resting(); }));
+  const double t0 = driver_->now_s();
+  // Dropped from 10 cm: it falls for about 0.14 s and then settles; the robot stands still.
+  ASSERT_TRUE(driver_->place_cloth_flat({0.5, 0.0}, 0.3, true, 0.10).ok);
+  EXPECT_FALSE(cloth_state().settled);
+  ASSERT_TRUE(wait_for([&] { return driver_->resting(); }));
+  const hal::ClothStateSample s = cloth_state();
+  EXPECT_TRUE(s.settled);
+  EXPECT_LT(s.max_speed_mps, 0.05);
+  EXPECT_GT(driver_->now_s() - t0, 0.3);  // it did not rest while the cloth fell
+  EXPECT_TRUE(finite_and_on_the_table(s, driver_->cloth_settings()));
+  const std::uint64_t steps = driver_->step_count(), cloth_steps = driver_->cloth_step_count();
+  std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(driver_->step_count(), steps);
+  EXPECT_EQ(driver_->cloth_step_count(), cloth_steps);
 }
 
 }  // namespace

@@ -44,6 +44,16 @@ std::string ConfigSection::take_string(const std::string& key, const std::string
   return take(key).value_or(fallback);
 }
 
+std::string ConfigSection::take_name(const std::string& key, const std::string& fallback) {
+  Entry* entry = find(key);
+  if (!entry) return fallback;
+  entry->taken = true;
+  if (entry->value.empty() || entry->value.find_first_of("/ \t") != std::string::npos)
+    fail(*entry, "'" + entry->value + "' must be one name without '/' or spaces (fix: e.g. " + key + " = " + fallback +
+                     ")");
+  return entry->value;
+}
+
 double ConfigSection::take_double(const std::string& key, double fallback, double min, double max) {
   Entry* entry = find(key);
   if (!entry) return fallback;

@@ -28,7 +28,7 @@ struct ClothSettings {
   // XPBD compliances (inverse stiffness, m/N): 0 is rigid. Bending is across two cells.
   double stretch_compliance = 1e-8;  // structural edges (grid rows and columns)
   double shear_compliance = 1e-6;    // cell diagonals
-  double bend_compliance = 2e-2;     // edges skipping one particle
+  double bend_compliance = 0.05;     // edges skipping one particle; thin cotton: a fold on the table stays (2e-2 sprang open)
 
   Eigen::Vector3d gravity_mps2{0.0, 0.0, -9.81};
   int substeps = 20;            // per step(): each substep is one prediction and one constraint sweep
@@ -43,6 +43,15 @@ struct ClothSettings {
   double friction = 0.6;  // Coulomb coefficient for the table, the floor (z = 0) and the cloth on itself
 
   bool self_collision = true;  // particles kept thickness_m from other triangles, found through a spatial hash grid
+  // A particle pushed out of another layer leaves it at most this fast: the push becomes
+  // velocity otherwise, and layers at rest on each other jitter.
+  double max_separation_mps = 0.01;
+
+  // Sleep: once every particle has been slower than sleep_speed_mps for sleep_after_s and
+  // nothing is grasped, the cloth stops (velocities zero) and step() only advances time
+  // until grasp() or reset_flat() wakes it. sleep_speed_mps = 0 never sleeps.
+  double sleep_speed_mps = 1e-3;
+  double sleep_after_s = 0.25;
   int max_grasped = 64;        // capacity of the grasp: more particles than this are refused
 
   std::uint64_t random_seed = 1;  // for crumple() when no seed is given
@@ -54,6 +63,11 @@ struct ClothSettings {
 /// Particle (i, j) — column i along the cloth's local x, row j along its local y — has index
 /// j * n + i. Triangles are wound so that the front faces +z when the cloth lies flat
 /// front-up (reset_flat with front_up = true).
+///
+/// Self-collision cost: the particles near another layer (a particle far along the cloth
+/// within reach) are listed with their neighbours, with a skin, and searched anew only once
+/// the cloth has moved half the skin relative to its own mean motion; only those are checked
+/// in the substeps, so a flat or hanging cloth pays little for it and one at rest nothing.
 ///
 /// Known limits: self-collision is discrete (particle against triangle, once per substep),
 /// so a layer moving more than thickness_m per substep can pass through another; and in
@@ -67,11 +81,15 @@ class Cloth {
 
   /// Advances by `dt_s` seconds (0 < dt_s <= 0.1; other values are ignored and return
   /// false) in settings().substeps substeps. Grasped particles move linearly during the
-  /// step from where they were to their latest targets.
+  /// step from where they were to their latest targets. Asleep (see ClothSettings), it only
+  /// advances time_s().
   bool step(double dt_s);
 
+  /// True while the cloth sleeps: at rest, nothing grasped, step() costs nothing.
+  bool asleep() const { return asleep_; }
+
   /// Holds `particles` (indices, no duplicates) and sends them to `targets_m` (world,
-  /// metres, same length) over the next step. Replaces any previous grasp. Returns false and
+  /// metres, same length) over the next step, waking the cloth. Replaces any previous grasp. Returns false and
   /// changes nothing when an index is out of range or repeated, the lengths differ, a target
   /// is not finite, or there are more than settings().max_grasped particles.
   bool grasp(std::span<const std::uint32_t> particles, std::span<const Eigen::Vector3d> targets_m);
@@ -90,7 +108,7 @@ class Cloth {
   /// Lays the cloth flat, at rest, its centre at `center_xy_m`, its local x turned by
   /// `yaw_rad` about world z, just above the table top (or the floor outside the table).
   /// front_up = false turns it over (the back faces +z). `drop_height_m` raises it that much
-  /// higher, to be dropped. Releases any grasp.
+  /// higher, to be dropped. Releases any grasp and wakes the cloth.
   void reset_flat(const Eigen::Vector2d& center_xy_m, double yaw_rad, bool front_up, double drop_height_m = 0.0);
 
   /// Crumples the cloth by `n_actions` random pick-lift-drop-settle actions through the
@@ -123,20 +141,25 @@ class Cloth {
     std::uint32_t a, b;
     double rest_m;
     double compliance;
+    // w_a and w_b over (w_a + w_b + compliance / h^2), for h = denominator_h_s_ (0: both grasped)
+    double gain_a, gain_b;
   };
 
   void do_substep(double h_s, double grasp_blend);
-  void solve_distances(double h_s);
+  void update_denominators(double h_s);
+  void solve_distances();
+  void flag_near_other_layers();
+  bool moved_beyond_skin() const;
   void solve_self_collisions();
-  void build_hash();
-  Eigen::Vector3i cell_of(const Eigen::Vector3d& p) const;
+  void begin_query(std::uint32_t p);  // new marks; p and its own triangles marked
+  void collide_with_triangles_of(std::uint32_t p, std::uint32_t q);
+  void build_hash(double cell_m);
+  Eigen::Vector3i cell_of(const Eigen::Vector3d& p, double cell_m) const;
   std::uint32_t cell_hash(const Eigen::Vector3i& cell) const;
   // Chebyshev distance between two particles in the grid, in cells.
+  // (From tables: integer divisions in the collision loops cost more than the tests.)
   int grid_distance(std::uint32_t p, std::uint32_t q) const {
-    const auto n = static_cast<std::uint32_t>(settings_.particles_per_side);
-    const int di = static_cast<int>(p % n) - static_cast<int>(q % n);
-    const int dj = static_cast<int>(p / n) - static_cast<int>(q / n);
-    return std::max(std::abs(di), std::abs(dj));
+    return std::max(std::abs(column_[p] - column_[q]), std::abs(row_[p] - row_[q]));
   }
   void solve_surface_contacts();
 
@@ -148,10 +171,16 @@ class Cloth {
   std::vector<Eigen::Vector3d> x_;       // positions, world, metres (count)
   std::vector<Eigen::Vector3d> x_prev_;  // positions at the start of the substep (count)
   std::vector<Eigen::Vector3d> v_;       // velocities, world, m/s (count)
+  std::vector<Eigen::Vector3d> pushed_m_;  // self-collision pushes in the current substep (count)
+  bool any_pushed_ = false;
+  std::vector<int> column_, row_;        // each particle's grid column i and row j (count)
   std::vector<double> w_;                // inverse masses, 1/kg; 0 while grasped (count)
   double particle_w_ = 0;                // inverse mass of a free particle
 
   std::vector<DistanceConstraint> constraints_;
+  double denominator_h_s_ = 0;  // substep the denominators are for; 0 = recompute (weights changed)
+  bool asleep_ = false;
+  double slow_s_ = 0;  // how long every particle has been slower than sleep_speed_mps
   std::vector<std::array<std::uint32_t, 3>> triangles_;
   std::vector<std::array<std::uint32_t, 6>> vertex_triangles_;  // triangles around each particle (count)
   std::vector<std::uint8_t> vertex_triangle_count_;            // (count)
@@ -172,6 +201,17 @@ class Cloth {
   std::vector<std::uint32_t> particle_mark_;  // last query that visited a particle (count)
   std::vector<std::uint32_t> triangle_mark_;  // last query that visited a triangle (triangles)
   std::uint32_t query_ = 0;
+  // Self-collision candidates for the current step: particles within reach of another
+  // layer (a particle far along the cloth, nearer than the cloth between them would allow).
+  std::vector<std::uint32_t> near_layer_;  // (count), first near_layer_count_ used
+  std::size_t near_layer_count_ = 0;
+  // Their neighbours: near_layer_[i]'s are candidate_q_[candidate_start_[i] .. candidate_start_[i + 1]),
+  // valid unless they did not fit (then the substeps hash as before).
+  std::vector<std::uint32_t> candidate_start_;  // (count + 1)
+  std::vector<std::uint32_t> candidate_q_;      // (48 count)
+  bool candidates_valid_ = false;
+  std::vector<Eigen::Vector3d> x_search_;  // positions when the lists were made (count)
+  bool search_valid_ = false;              // false: search before the next self-collision pass
 };
 
 }  // namespace nuno::sim

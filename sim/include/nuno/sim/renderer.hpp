@@ -23,13 +23,16 @@ struct Rgb {
 };
 
 /// Triangles with one colour each. Vertices are in the mesh's own frame (a link frame for
-/// rigid meshes, the world for extra meshes), metres. Closed meshes are wound
-/// counter-clockwise seen from outside, so their back faces can be skipped.
+/// rigid meshes, the world for extra meshes), metres. A triangle's front is the side from
+/// which its corners run counter-clockwise; closed meshes are wound so that their front
+/// faces outward, and their back faces are skipped. Which side the camera sees is decided
+/// per triangle against the ray from the camera centre.
 struct TriangleMesh {
   std::vector<Eigen::Vector3f> vertices;
   std::vector<std::array<std::uint32_t, 3>> triangles;
-  std::vector<Rgb> colors;  // one per triangle
-  bool two_sided = false;   // true for open surfaces (cloth): draw both faces
+  std::vector<Rgb> colors;       // one per triangle, seen from the front
+  std::vector<Rgb> back_colors;  // two-sided meshes: colour of each triangle seen from behind; empty = colors
+  bool two_sided = false;        // true for open surfaces (cloth): draw both faces
 };
 
 /// An ideal pinhole camera looking along +z of its optical frame, +x right, +y down.
@@ -74,9 +77,15 @@ class Renderer {
 
   /// Draws everything into `rgb` (rgb8, row-major, width*height*3; resized when needed).
   /// `frame_poses` are world poses of the frames (metres); `world_meshes` are drawn as
-  /// given, in the world frame.
+  /// given, in the world frame (labels tell apart the first 127; later ones get 0).
+  ///
+  /// With `labels`, also says which surface is nearest in each pixel: `labels` is resized to
+  /// width*height (row-major) and each pixel gets 0 when no world mesh is the nearest surface
+  /// there (background, floor, robot), 2k+1 when world mesh k (index into `world_meshes`)
+  /// shows its front, 2k+2 when it shows its back. See world_mesh_label().
   void render(const PinholeCamera& camera, std::span<const Eigen::Isometry3d> frame_poses,
-              std::span<const TriangleMesh* const> world_meshes, std::vector<std::uint8_t>& rgb);
+              std::span<const TriangleMesh* const> world_meshes, std::vector<std::uint8_t>& rgb,
+              std::vector<std::uint8_t>* labels = nullptr);
 
   std::size_t rigid_triangle_count() const;
   const RenderOptions& options() const { return options_; }
@@ -90,18 +99,26 @@ class Renderer {
     float x, y, inv_z;  // pixels, and 1/depth for the z-buffer
   };
 
+  // label_base: 0 for unlabelled meshes, else 2k+1 (front; the back is label_base + 1).
   void draw_mesh(const TriangleMesh& mesh, const Eigen::Isometry3f& optical_from_mesh,
-                 const Eigen::Matrix3f& world_from_mesh_rotation, std::vector<std::uint8_t>& rgb);
-  void draw_triangle(const Eigen::Vector3f* optical, Rgb shaded, std::vector<std::uint8_t>& rgb);
-  void fill(const ScreenVertex& a, const ScreenVertex& b, const ScreenVertex& c, Rgb color,
-            std::vector<std::uint8_t>& rgb);
+                 const Eigen::Matrix3f& world_from_mesh_rotation, std::uint8_t label_base);
+  void draw_triangle(const Eigen::Vector3f* optical, Rgb shaded, std::uint8_t label);
+  void fill(const ScreenVertex& a, const ScreenVertex& b, const ScreenVertex& c, Rgb color, std::uint8_t label);
 
   RenderOptions options_;
   std::vector<RigidMesh> rigid_;
   TriangleMesh floor_;
   std::vector<float> inv_depth_;  // z-buffer of 1/depth (0 = nothing drawn), width*height
   PinholeCamera camera_;          // of the frame being drawn
+  std::uint8_t* rgb_ = nullptr;     // of the frame being drawn
+  std::uint8_t* labels_ = nullptr;  // of the frame being drawn, or null
   Eigen::Vector3f light_world_;
 };
+
+/// What Renderer::render() writes in the label image where world mesh `mesh_index` shows
+/// its front (`front` = true) or its back: 2k+1 or 2k+2. 0 means no world mesh.
+constexpr std::uint8_t world_mesh_label(int mesh_index, bool front) {
+  return static_cast<std::uint8_t>(2 * mesh_index + (front ? 1 : 2));
+}
 
 }  // namespace nuno::sim

@@ -21,6 +21,10 @@ struct SimSettings {
   /// physics thread paces joint_states, so it gets real-time scheduling like the HAL's own
   /// thread; never with the fast clock, whose busy loop would starve everything else.
   int realtime_priority = 49;
+  /// Fast clock only: simulation seconds per wall second while nothing moves. At rest no
+  /// step is computed, so the clock may run ahead for free; a client waiting on the robot
+  /// clock for something to settle then waits 1/rest_time_scale of that in wall time.
+  double rest_time_scale = 20;
 };
 
 /// Parses the [sim] section; throws hal::DriverConfigError naming file, line, key and fix.

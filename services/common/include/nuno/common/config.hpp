@@ -46,6 +46,8 @@ class ConfigSection {
   /// The value of `key` (marking it used), or nullopt when absent.
   std::optional<std::string> take(const std::string& key);
   std::string take_string(const std::string& key, const std::string& fallback);
+  /// One topic-name segment (a robot, a camera): non-empty, without '/' or whitespace.
+  std::string take_name(const std::string& key, const std::string& fallback);
   /// `key` parsed as a number in [min, max]; a bad or out-of-range value is a ConfigError.
   double take_double(const std::string& key, double fallback, double min, double max);
   std::int64_t take_int(const std::string& key, std::int64_t fallback, std::int64_t min, std::int64_t max);

@@ -40,7 +40,12 @@ inline std::string camera_pose(const std::string& robot, const std::string& came
 }
 inline std::string hal_state(const std::string& robot) { return ns(robot) + "hal/state"; }
 inline std::string hal_command(const std::string& robot) { return ns(robot) + "hal/command"; }
+inline std::string grasp_candidates(const std::string& robot) { return ns(robot) + "perception/grasp_candidates"; }
+inline std::string skill_request(const std::string& robot) { return ns(robot) + "skills/request"; }
+inline std::string skill_result(const std::string& robot) { return ns(robot) + "skills/result"; }
+// Simulation only (ground truth and scene control): no real-robot driver serves these.
 inline std::string sim_control(const std::string& robot) { return ns(robot) + "sim/control"; }
+inline std::string sim_cloth_state(const std::string& robot) { return ns(robot) + "sim/cloth_state"; }
 inline std::string clock() { return "rt/clock"; }
 
 }  // namespace nuno::common::topics

@@ -1,0 +1,44 @@
+#include "nuno/sim/cloth_view.hpp"
+
+#include <Eigen/Geometry>
+
+namespace nuno::sim {
+
+void update_cloth_mesh(const Cloth& cloth, TriangleMesh& mesh) {
+  const auto x = cloth.positions();
+  const auto triangles = cloth.triangles();
+  if (mesh.vertices.size() != x.size() || mesh.triangles.size() != triangles.size() ||
+      mesh.colors.size() != triangles.size() || mesh.back_colors.size() != triangles.size()) {
+    mesh.vertices.resize(x.size());
+    mesh.triangles.assign(triangles.begin(), triangles.end());
+    mesh.colors.assign(triangles.size(), kClothFrontColor);
+    mesh.back_colors.assign(triangles.size(), kClothBackColor);
+  }
+  mesh.two_sided = true;
+  for (std::size_t p = 0; p < x.size(); ++p) mesh.vertices[p] = x[p].cast<float>();
+}
+
+RedShare red_share(std::span<const std::uint8_t> labels, int mesh_index) {
+  const std::uint8_t front = world_mesh_label(mesh_index, true), back = world_mesh_label(mesh_index, false);
+  RedShare share;
+  share.image_px = labels.size();
+  for (const std::uint8_t l : labels) {
+    share.front_px += l == front;
+    share.back_px += l == back;
+  }
+  return share;
+}
+
+double front_up_share(const Cloth& cloth) {
+  const auto x = cloth.positions();
+  double up = 0, total = 0;
+  for (const auto& [a, b, c] : cloth.triangles()) {
+    const Eigen::Vector3d normal = (x[b] - x[a]).cross(x[c] - x[a]);  // length: twice the area
+    const double area2 = normal.norm();
+    total += area2;
+    if (normal.z() > 0) up += area2;
+  }
+  return total > 0 ? up / total : 0.0;
+}
+
+}  // namespace nuno::sim
