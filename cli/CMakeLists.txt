@@ -11,6 +11,9 @@ add_executable(nuno
   discovery.cpp
   robot_command.cpp
   image_file.cpp
-  demo_command.cpp)
-target_link_libraries(nuno PRIVATE nuno_robot_client nuno_common CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
+  perception_command.cpp
+  demo_command.cpp
+  skill_command.cpp
+  sim_command.cpp)
+target_link_libraries(nuno PRIVATE nuno_robot_client nuno_skill_client nuno_common CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(nuno PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -26,6 +26,10 @@ void add_topic_commands(CLI::App& app, Context& context);
 void add_robot_commands(CLI::App& app, Context& context);
 /// nuno demo
 void add_demo_command(CLI::App& app, Context& context);
+/// nuno sim reset|state
+void add_sim_commands(CLI::App& app, Context& context);
+/// nuno perception show
+void add_perception_commands(CLI::App& app, Context& context);
 
 /// "/nextage/joint_states" (a ROS name) or "rt/nextage/joint_states" (a DDS name) -> the DDS name.
 std::string to_dds_topic_name(const std::string& name);

@@ -38,6 +38,16 @@
 #include "nuno_msgs/msg/HalStatePubSubTypes.h"
 #include "nuno_msgs/msg/SimControl.h"
 #include "nuno_msgs/msg/SimControlPubSubTypes.h"
+#include "nuno_msgs/msg/ClothState.h"
+#include "nuno_msgs/msg/ClothStatePubSubTypes.h"
+#include "nuno_msgs/msg/GraspCandidates.h"
+#include "nuno_msgs/msg/GraspCandidatesPubSubTypes.h"
+#include "nuno_msgs/msg/GraspPoint.h"
+#include "nuno_msgs/msg/GraspPointPubSubTypes.h"
+#include "nuno_msgs/msg/SkillRequest.h"
+#include "nuno_msgs/msg/SkillRequestPubSubTypes.h"
+#include "nuno_msgs/msg/SkillResult.h"
+#include "nuno_msgs/msg/SkillResultPubSubTypes.h"
 #include "nuno_msgs/msg/TrajectoryStatus.h"
 #include "nuno_msgs/msg/TrajectoryStatusPubSubTypes.h"
 #include "rosgraph_msgs/msg/Clock.h"
@@ -73,6 +83,16 @@ std::string render(double value) {
   const auto [end, ec] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
   std::string text(buffer.data(), end);
   // As Python (and so ros2 topic echo) prints floats: 1.0, not 1.
+  if (text.find_first_of(".e") == std::string::npos) text += ".0";
+  return text;
+}
+
+// float32 fields print their shortest float form (0.8, not 0.800000011920929).
+std::string render(float value) {
+  if (!std::isfinite(value)) return render(static_cast<double>(value));
+  std::array<char, 32> buffer{};
+  const auto [end, ec] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
+  std::string text(buffer.data(), end);
   if (text.find_first_of(".e") == std::string::npos) text += ".0";
   return text;
 }
@@ -393,9 +413,63 @@ void print(Yaml& y, const nuno_msgs::msg::HalCommand& m) {
 void print(Yaml& y, const nuno_msgs::msg::SimControl& m) {
   namespace c = nuno_msgs::msg::SimControl_Constants;
   y.map("header", [&] { print(y, m.header()); });
-  y.field("command", m.command(), name_of(m.command(), {{c::RESET_ROBOT, "RESET_ROBOT"}}));
+  y.field("command", m.command(), name_of(m.command(), {{c::RESET_ROBOT, "RESET_ROBOT"}, {c::RESET_SCENE, "RESET_SCENE"}}));
   y.field("seed", m.seed());
   y.field("scene", m.scene());
+  y.field("count", m.count());
+}
+void print(Yaml& y, const nuno_msgs::msg::GraspPoint& m) {
+  y.field("u_px", m.u_px());
+  y.field("v_px", m.v_px());
+  y.map("position", [&] { print(y, m.position()); });
+}
+void print(Yaml& y, const nuno_msgs::msg::GraspCandidates& m) {
+  y.map("header", [&] { print(y, m.header()); });
+  y.field("cloth_found", m.cloth_found());
+  y.list_of_maps("picks", m.picks(), "nuno_msgs/msg/GraspPoint", [&](const auto& point) { print(y, point); });
+  y.list_of_maps("drops", m.drops(), "nuno_msgs/msg/GraspPoint", [&](const auto& point) { print(y, point); });
+  y.field("red_share_of_cloth", m.red_share_of_cloth());
+  y.field("red_share_of_image", m.red_share_of_image());
+  y.field("cloth_pixels", m.cloth_pixels());
+  y.field("square_u_px", m.square_u_px());
+  y.field("square_v_px", m.square_v_px());
+  y.field("square_side_px", m.square_side_px());
+}
+void print(Yaml& y, const nuno_msgs::msg::SkillRequest& m) {
+  namespace c = nuno_msgs::msg::SkillRequest_Constants;
+  y.map("header", [&] { print(y, m.header()); });
+  y.field("request_id", m.request_id());
+  y.field("skill", m.skill(), name_of(m.skill(), {{c::PICK_PLACE, "PICK_PLACE"}, {c::RANDOM_PICK_PLACE, "RANDOM_PICK_PLACE"}}));
+  y.field("arm", m.arm(), name_of(m.arm(), {{c::ARM_AUTO, "ARM_AUTO"}, {c::ARM_LEFT, "ARM_LEFT"}, {c::ARM_RIGHT, "ARM_RIGHT"}}));
+  y.map("pick", [&] { print(y, m.pick()); });
+  y.map("drop", [&] { print(y, m.drop()); });
+  y.field("count", m.count());
+  y.field("seed", m.seed());
+}
+void print(Yaml& y, const nuno_msgs::msg::SkillResult& m) {
+  namespace c = nuno_msgs::msg::SkillRequest_Constants;
+  y.map("header", [&] { print(y, m.header()); });
+  y.field("request_id", m.request_id());
+  y.field("success", m.success());
+  y.field("reason", m.reason());
+  y.field("arm", m.arm(), name_of(m.arm(), {{c::ARM_AUTO, "ARM_AUTO"}, {c::ARM_LEFT, "ARM_LEFT"}, {c::ARM_RIGHT, "ARM_RIGHT"}}));
+  y.field("actions_done", m.actions_done());
+  y.field("planning_s", m.planning_s());
+  y.field("execution_s", m.execution_s());
+}
+void print(Yaml& y, const nuno_msgs::msg::ClothState& m) {
+  y.map("header", [&] { print(y, m.header()); });
+  y.field("scene", m.scene());
+  y.field("scene_resets", m.scene_resets());
+  y.field("red_share_of_cloth", m.red_share_of_cloth());
+  y.field("red_share_of_image", m.red_share_of_image());
+  y.field("front_up_share", m.front_up_share());
+  y.field("covered_area_m2", m.covered_area_m2());
+  y.field("max_speed_mps", m.max_speed_mps());
+  y.field("settled", m.settled());
+  y.field("grasped", m.grasped());
+  y.field("particles_per_side", m.particles_per_side());
+  y.list("positions_m", m.positions_m(), "float");
 }
 
 // ---- the table -------------------------------------------------------------------------
@@ -450,6 +524,11 @@ const std::map<std::string, Decoder>& decoders() {
       entry<nuno_msgs::msg::HalState, nuno_msgs::msg::HalStatePubSubType>(),
       entry<nuno_msgs::msg::HalCommand, nuno_msgs::msg::HalCommandPubSubType>(),
       entry<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType>(),
+      entry<nuno_msgs::msg::GraspPoint, nuno_msgs::msg::GraspPointPubSubType>(),
+      entry<nuno_msgs::msg::GraspCandidates, nuno_msgs::msg::GraspCandidatesPubSubType>(),
+      entry<nuno_msgs::msg::SkillRequest, nuno_msgs::msg::SkillRequestPubSubType>(),
+      entry<nuno_msgs::msg::SkillResult, nuno_msgs::msg::SkillResultPubSubType>(),
+      entry<nuno_msgs::msg::ClothState, nuno_msgs::msg::ClothStatePubSubType>(),
   };
   return table;
 }

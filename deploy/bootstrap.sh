@@ -15,6 +15,8 @@ packages=(
   build-essential cmake pkg-config git
   libfastrtps-dev libfastcdr-dev fastddsgen
   libeigen3-dev libopencv-dev libsimbody-dev liburdfdom-dev liburdfdom-headers-dev libtinyxml2-dev
+  liborocos-kdl-dev libkdl-parser-dev
+  libtorch-dev libopenblas0-pthread
   libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   cyclonedds-dev cyclonedds-tools

@@ -1,2 +1,4 @@
 add_subdirectory(common)
 add_subdirectory(hal)
+add_subdirectory(perception)
+add_subdirectory(skills)

@@ -1,0 +1,166 @@
+// nuno sim reset|state: scene control and ground truth of a simulated robot
+// (rt/<robot>/sim/...). A real robot has no such topics: these commands then say so.
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "cli.hpp"
+#include "nuno/common/dds.hpp"
+#include "nuno/common/topics.hpp"
+#include "nuno_msgs/msg/ClothStatePubSubTypes.h"
+#include "nuno_msgs/msg/SimControlPubSubTypes.h"
+
+namespace nuno::cli {
+namespace {
+
+using ClothStateReader = common::Reader<nuno_msgs::msg::ClothState, nuno_msgs::msg::ClothStatePubSubType>;
+using SimControlWriter = common::Writer<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType>;
+using Clock = std::chrono::steady_clock;
+
+struct SimOptions {
+  double timeout_s = 30.0;
+  std::string scene = "flat-green";
+  std::uint32_t seed = 1;
+  std::uint32_t count = 3;
+  bool no_wait = false;
+};
+
+/// The latest ClothState, and a way to wait for one that satisfies a condition.
+class ClothStateWatch {
+ public:
+  ClothStateWatch(common::DdsNode& node, const std::string& robot)
+      : reader_(node, common::topics::sim_cloth_state(robot), common::topics::kLatest,
+                [this](const nuno_msgs::msg::ClothState& msg) {
+                  std::lock_guard lock(mutex_);
+                  latest_ = msg;
+                }) {}
+
+  /// Waits until the latest state satisfies `done`, Ctrl-C or the deadline; the state or nullopt.
+  template <typename Predicate>
+  std::optional<nuno_msgs::msg::ClothState> wait(Predicate done, Clock::time_point deadline,
+                                                 common::ShutdownSignal* shutdown) {
+    while (true) {
+      {
+        std::lock_guard lock(mutex_);
+        if (latest_ && done(*latest_)) return latest_;
+      }
+      if (Clock::now() >= deadline) return std::nullopt;
+      // Signals are blocked in every thread: Ctrl-C is seen only by waiting for it.
+      if (shutdown ? shutdown->wait(std::chrono::milliseconds(20))
+                   : (std::this_thread::sleep_for(std::chrono::milliseconds(20)), false))
+        return std::nullopt;
+    }
+  }
+
+ private:
+  std::mutex mutex_;
+  std::optional<nuno_msgs::msg::ClothState> latest_;
+  ClothStateReader reader_;  // last: its callback uses the members above
+};
+
+void print_state(const nuno_msgs::msg::ClothState& s) {
+  std::printf("scene: %s (resets: %u), t=%d.%03u s\n", s.scene().c_str(), s.scene_resets(), s.header().stamp().sec(),
+              s.header().stamp().nanosec() / 1000000);
+  std::printf("red share of cloth: %.3f   red share of image: %.3f   front-up share: %.3f\n", s.red_share_of_cloth(),
+              s.red_share_of_image(), s.front_up_share());
+  std::printf("covered area: %.4f m^2   max speed: %.4f m/s   %s%s\n", s.covered_area_m2(), s.max_speed_mps(),
+              s.settled() ? "settled" : "moving", s.grasped() ? ", grasped" : "");
+}
+
+std::string no_sim_message(const Context& context, double timeout_s) {
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "no %s within %.1f s (fix: start nuno-hal with driver = sim on domain %u; a real robot has no sim topics)",
+                common::topics::sim_cloth_state(context.robot).c_str(), timeout_s, context.domain_id);
+  return text;
+}
+
+void run_reset(Context& context, const SimOptions& options) {
+  namespace SC = nuno_msgs::msg::SimControl_Constants;
+  const auto deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000));
+  common::DdsNode node("nuno-cli", context.domain_id);
+  ClothStateWatch watch(node, context.robot);
+  SimControlWriter writer(node, common::topics::sim_control(context.robot), common::topics::kCommand);
+
+  // The reset counter before ours tells when ours has been done.
+  const auto before = watch.wait([](const auto&) { return true; }, deadline, context.shutdown);
+  if (!before) {
+    std::fprintf(stderr, "nuno sim reset: %s\n", no_sim_message(context, options.timeout_s).c_str());
+    context.exit_code = 1;
+    return;
+  }
+  while (writer.matched_readers() == 0 && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  nuno_msgs::msg::SimControl command;
+  command.command(SC::RESET_SCENE);
+  command.scene(options.scene);
+  command.seed(options.seed);
+  command.count(options.count);
+  if (writer.matched_readers() == 0 || !writer.write(command)) {
+    std::fprintf(stderr, "nuno sim reset: nuno-hal does not read %s (fix: is its driver the simulation?)\n",
+                 writer.topic_name().c_str());
+    context.exit_code = 1;
+    return;
+  }
+  const std::uint32_t resets_before = before->scene_resets();
+  const bool wait_settled = !options.no_wait;
+  const auto after = watch.wait(
+      [&](const nuno_msgs::msg::ClothState& s) {
+        return s.scene_resets() > resets_before && (!wait_settled || s.settled());
+      },
+      deadline, context.shutdown);
+  if (!after) {
+    std::fprintf(stderr,
+                 "nuno sim reset: the reset to '%s' was not reported done within %.1f s (fix: check nuno-hal's log: "
+                 "an unknown scene is refused there; --timeout for long crumples)\n",
+                 options.scene.c_str(), options.timeout_s);
+    context.exit_code = 1;
+    return;
+  }
+  print_state(*after);
+}
+
+void run_state(Context& context, const SimOptions& options) {
+  const auto deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000));
+  common::DdsNode node("nuno-cli", context.domain_id);
+  ClothStateWatch watch(node, context.robot);
+  const auto state = watch.wait([](const auto&) { return true; }, deadline, context.shutdown);
+  if (!state) {
+    std::fprintf(stderr, "nuno sim state: %s\n", no_sim_message(context, options.timeout_s).c_str());
+    context.exit_code = 1;
+    return;
+  }
+  print_state(*state);
+}
+
+}  // namespace
+
+void add_sim_commands(CLI::App& app, Context& context) {
+  auto options = std::make_shared<SimOptions>();
+  auto* sim = app.add_subcommand("sim", "scene control and ground truth of the simulation (rt/<robot>/sim/...)");
+  sim->require_subcommand(1);
+  sim->fallthrough();
+
+  auto* reset = sim->add_subcommand(
+      "reset", "reset the robot and lay the cloth out: nuno sim reset --scene crumpled --seed 7 --count 3");
+  reset->add_option("--scene", options->scene, "flat-green (back up), flat-red (front up) or crumpled")
+      ->check(CLI::IsMember({"flat-green", "flat-red", "crumpled"}))
+      ->capture_default_str();
+  reset->add_option("--seed", options->seed, "seed of the crumpling pick-and-drops")->capture_default_str();
+  reset->add_option("--count", options->count, "crumpled: random pick-and-drops from flat green-up")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
+  reset->add_option("--timeout", options->timeout_s, "seconds to wait for the reset to be done and the cloth to settle")
+      ->capture_default_str();
+  reset->add_flag("--no-wait", options->no_wait, "return once the reset is done, without waiting for the cloth to settle");
+  reset->callback([&context, options] { run_reset(context, *options); });
+
+  auto* state = sim->add_subcommand("state", "print the cloth's ground truth: red shares, covered area, motion");
+  state->add_option("--timeout", options->timeout_s, "seconds to wait for a cloth state")->capture_default_str();
+  state->callback([&context, options] { run_state(context, *options); });
+}
+
+}  // namespace nuno::cli

@@ -1,0 +1,104 @@
+// nuno skill pick-place|reset: ask nuno-skills for a pick-and-place or a random episode reset.
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <vector>
+
+#include "cli.hpp"
+#include "nuno/skills/skill_client.hpp"
+
+namespace nuno::cli {
+namespace {
+
+namespace SR = nuno_msgs::msg::SkillRequest_Constants;
+
+struct SkillOptions {
+  std::vector<double> pick;  // x y
+  double pick_z_m = 0.80;    // the table top
+  std::vector<double> drop;  // x y
+  double drop_z_m = 0.80;
+  std::string arm = "auto";
+  std::uint32_t count = 3;
+  std::uint32_t seed = 0;
+  double timeout_s = 120;
+};
+
+const char* arm_name(std::uint8_t arm) {
+  switch (arm) {
+    case SR::ARM_LEFT: return "left";
+    case SR::ARM_RIGHT: return "right";
+    default: return "none";
+  }
+}
+
+void run_request(Context& context, const SkillOptions& options, nuno_msgs::msg::SkillRequest request,
+                 const char* what) {
+  request.arm(options.arm == "left" ? SR::ARM_LEFT : options.arm == "right" ? SR::ARM_RIGHT : SR::ARM_AUTO);
+  common::DdsNode node("nuno-cli", context.domain_id);
+  skills::SkillClient client(node, context.robot, context.shutdown);
+  const auto call = client.call(request, std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000)));
+  if (!call.answered) {
+    std::fprintf(stderr, "nuno skill %s: %s\n", what, call.error.c_str());
+    context.exit_code = 2;
+    return;
+  }
+  const auto& r = call.result;
+  std::printf("%s: %s\narm: %s\nactions: %u\nplanning: %.1f ms\nexecution: %.3f s (robot time)\nwall: %.3f s\n", what,
+              r.success() ? "SUCCEEDED" : "FAILED", arm_name(r.arm()), r.actions_done(), 1e3 * r.planning_s(),
+              r.execution_s(), call.wall_s);
+  if (!r.success()) {
+    std::fprintf(stderr, "reason: %s\n", r.reason().c_str());
+    context.exit_code = 1;
+  }
+}
+
+}  // namespace
+
+void add_skill_commands(CLI::App& app, Context& context) {
+  auto options = std::make_shared<SkillOptions>();
+  auto* skill = app.add_subcommand("skill", "ask nuno-skills for a manipulation (docs/skills.md)");
+  skill->require_subcommand(1);
+  skill->fallthrough();
+  const auto common_options = [&](CLI::App* command) {
+    command->add_option("--arm", options->arm, "auto (the arm that reaches, the nearer if both), left or right")
+        ->check(CLI::IsMember({"auto", "left", "right"}))
+        ->capture_default_str();
+    command->add_option("--timeout", options->timeout_s, "seconds to wait for the result")->capture_default_str();
+  };
+
+  auto* pick_place = skill->add_subcommand(
+      "pick-place", "pick at (X, Y) on the table, drop at (X, Y): nuno skill pick-place --pick 0.40 0.15 --drop 0.45 0.0");
+  pick_place->add_option("--pick", options->pick, "pick point X Y, world frame, m")->required()->expected(2);
+  pick_place->add_option("--pick-z", options->pick_z_m, "height to grasp at (the table top), m")->capture_default_str();
+  pick_place->add_option("--drop", options->drop, "drop point X Y, world frame, m")->required()->expected(2);
+  pick_place->add_option("--drop-z", options->drop_z_m, "height of the surface to drop onto, m")->capture_default_str();
+  common_options(pick_place);
+  pick_place->callback([&context, options] {
+    nuno_msgs::msg::SkillRequest request;
+    request.skill(SR::PICK_PLACE);
+    request.pick().x(options->pick[0]);
+    request.pick().y(options->pick[1]);
+    request.pick().z(options->pick_z_m);
+    request.drop().x(options->drop[0]);
+    request.drop().y(options->drop[1]);
+    request.drop().z(options->drop_z_m);
+    run_request(context, *options, request, "pick-place");
+  });
+
+  auto* reset = skill->add_subcommand(
+      "reset", "the paper's episode reset: COUNT random pick-places between perception's candidates and drop points");
+  reset->add_option("--count", options->count, "number of random pick-places")->capture_default_str()->check(
+      CLI::Range(1u, 10000u));
+  reset->add_option("--seed", options->seed, "seed of the random choices")->capture_default_str();
+  common_options(reset);
+  reset->callback([&context, options] {
+    nuno_msgs::msg::SkillRequest request;
+    request.skill(SR::RANDOM_PICK_PLACE);
+    request.count(options->count);
+    request.seed(options->seed);
+    run_request(context, *options, request, "reset");
+  });
+}
+
+}  // namespace nuno::cli

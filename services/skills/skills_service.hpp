@@ -1,0 +1,100 @@
+#pragma once
+// nuno-skills: turns SkillRequests (rt/<robot>/skills/request) into arm motions executed by
+// nuno-hal, one request at a time, and answers each with a SkillResult
+// (rt/<robot>/skills/result). It sees the robot only through nuno-hal's topics (through
+// cli::RobotClient), so it cannot tell the simulation from the real robot.
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "nuno_msgs/msg/GraspCandidatesPubSubTypes.h"
+#include "nuno_msgs/msg/SkillRequestPubSubTypes.h"
+#include "nuno_msgs/msg/SkillResultPubSubTypes.h"
+
+#include "nuno/common/config.hpp"
+#include "nuno/common/dds.hpp"
+#include "nuno/common/signals.hpp"
+#include "nuno/skills/pick_place_planner.hpp"
+
+namespace nuno::cli {
+class RobotClient;
+}
+
+namespace nuno::services {
+
+/// The [skills] section (the service) and [planner] section (the motion) of the config,
+/// with their defaults (docs/skills.md).
+struct SkillsSettings {
+  std::string robot = "nextage";       // topic namespace: rt/<robot>/...
+  std::uint32_t domain_id = 0;         // overridden by ROS_DOMAIN_ID
+  double settle_s = 1.0;               // robot-clock wait after the last motion, for the cloth to settle
+  double step_timeout_margin_s = 10;   // wall timeout of a step: 2 x its planned duration + this
+  double candidates_timeout_s = 10;    // RANDOM_PICK_PLACE: wall wait for fresh grasp candidates
+  std::uint32_t random_attempts = 20;  // RANDOM_PICK_PLACE: random (pick, drop) pairs tried per action
+  std::uint32_t max_count = 100;       // RANDOM_PICK_PLACE: largest `count` accepted
+  std::uint32_t max_queued = 8;        // requests waiting behind the running one; more are refused
+  skills::PlannerSettings planner;
+};
+
+/// Reads [skills] and [planner] from `file`. Throws common::ConfigError naming file, line and key.
+SkillsSettings parse_skills_settings(common::ConfigFile& file);
+
+class SkillsService {
+ public:
+  /// Creates the DDS node and endpoints. Throws on a DDS failure.
+  SkillsService(const SkillsSettings& settings, common::ShutdownSignal* shutdown);
+  ~SkillsService();
+
+  /// Waits (up to `timeout`) for nuno-hal's robot description and joint states, builds the
+  /// planner from the description. Returns "" or what did not arrive / cannot be used.
+  std::string connect(std::chrono::milliseconds timeout);
+  /// Starts serving requests (a worker thread); returns at once. Call after connect().
+  void run();
+  /// Stops the worker after the step it is in (a motion in progress finishes on the robot). Idempotent.
+  void stop();
+
+ private:
+  struct Outcome;
+  void worker_loop();
+  void on_request(const nuno_msgs::msg::SkillRequest& msg);
+  nuno_msgs::msg::SkillResult serve(const nuno_msgs::msg::SkillRequest& msg);
+  Outcome pick_place(const skills::PickPlaceRequest& request, nuno_msgs::msg::SkillResult& result);
+  Outcome random_pick_place(const nuno_msgs::msg::SkillRequest& msg, nuno_msgs::msg::SkillResult& result);
+  Outcome execute(const skills::PickPlacePlan& plan);
+  std::optional<std::vector<double>> joint_positions() const;
+  std::optional<double> robot_now_s() const;
+  void publish(nuno_msgs::msg::SkillResult& result);
+
+  SkillsSettings settings_;
+  common::ShutdownSignal* shutdown_;
+  std::unique_ptr<common::DdsNode> node_;
+  std::unique_ptr<cli::RobotClient> client_;
+  std::shared_ptr<const hal::RobotModel> model_;
+  std::unique_ptr<skills::PickPlacePlanner> planner_;
+  std::unique_ptr<common::Writer<nuno_msgs::msg::SkillResult, nuno_msgs::msg::SkillResultPubSubType>> results_;
+  std::mutex results_mutex_;
+
+  std::mutex mutex_;  // guards the queue, busy_ and candidates_
+  std::condition_variable wake_;
+  std::deque<nuno_msgs::msg::SkillRequest> queue_;
+  bool busy_ = false;
+  std::optional<nuno_msgs::msg::GraspCandidates> candidates_;
+
+  std::atomic<bool> running_{false};
+  std::thread worker_;
+  // Readers last: their callbacks use everything above.
+  std::unique_ptr<common::Reader<nuno_msgs::msg::GraspCandidates, nuno_msgs::msg::GraspCandidatesPubSubType>>
+      candidates_reader_;
+  std::unique_ptr<common::Reader<nuno_msgs::msg::SkillRequest, nuno_msgs::msg::SkillRequestPubSubType>>
+      requests_reader_;
+};
+
+}  // namespace nuno::services

@@ -1,0 +1,309 @@
+// nuno-skills and nuno-hal (simulation, fast clock) as real processes on a private DDS
+// domain, driven through the skill topics: a pick-and-place that reaches its points, bad
+// requests refused with a reason and no motion, random resets from perception's
+// candidates (published here), and bad configs.
+
+#include <atomic>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "child_process.hpp"
+#include "nuno/common/time.hpp"
+#include "nuno/common/topics.hpp"
+#include "nuno/hal/kinematics.hpp"
+#include "nuno/skills/skill_client.hpp"
+#include "nuno_msgs/msg/GraspCandidatesPubSubTypes.h"
+#include "robot_client.hpp"
+
+namespace nuno {
+namespace {
+
+using namespace std::chrono_literals;
+namespace SR = nuno_msgs::msg::SkillRequest_Constants;
+namespace GS = nuno_msgs::msg::GripperState_Constants;
+
+constexpr const char* kHalBinary = NUNO_BIN_DIR "/nuno-hal";
+constexpr const char* kSkillsBinary = NUNO_BIN_DIR "/nuno-skills";
+constexpr double kTable_m = 0.80;
+
+std::string skills_config(double candidates_timeout_s = 1.0) {
+  return "[skills]\nrobot = nextage\nsettle_s = 0.2\ncandidates_timeout_s = " + std::to_string(candidates_timeout_s) +
+         "\nstep_timeout_margin_s = 20\n[planner]\n";
+}
+
+/// Where the tool frame was each time the hand's gripper reported a new state.
+struct GripperTrace {
+  struct Event {
+    std::uint8_t state;
+    Eigen::Vector3d tool;
+  };
+  std::mutex mutex;
+  std::vector<Event> events;
+};
+
+class SkillsServiceTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    domain_ = testing::test_domain(6);
+    const std::map<std::string, std::string> env{{"ROS_DOMAIN_ID", std::to_string(domain_)}};
+    hal_config_ = testing::write_temp_file(
+        "skills-hal.conf",
+        "[hal]\nrobot = nextage\ndriver = sim\njoint_states_rate_hz = 200\ncamera_rate_hz = 0\n[sim]\nclock = fast\n");
+    skills_config_ = testing::write_temp_file("skills.conf", skills_config());
+    hal_ = new testing::ChildProcess(kHalBinary, {"--config", hal_config_.string()}, env);
+    skills_ = new testing::ChildProcess(kSkillsBinary, {"--config", skills_config_.string()}, env);
+    node_ = new common::DdsNode("skills-test", domain_);
+    robot_ = new cli::RobotClient(*node_, "nextage");
+    connect_error_ = robot_->connect(30s);
+    skill_ = new skills::SkillClient(*node_, "nextage");
+    candidates_ = new common::Writer<nuno_msgs::msg::GraspCandidates, nuno_msgs::msg::GraspCandidatesPubSubType>(
+        *node_, common::topics::grasp_candidates("nextage"), common::topics::kLatest);
+  }
+  static void TearDownTestSuite() {
+    delete candidates_;
+    delete skill_;
+    delete robot_;
+    delete node_;
+    EXPECT_EQ(skills_->stop(), 0) << "nuno-skills did not shut down cleanly:\n" << skills_->stderr_text();
+    EXPECT_EQ(hal_->stop(), 0) << "nuno-hal did not shut down cleanly:\n" << hal_->stderr_text();
+    delete skills_;
+    delete hal_;
+  }
+  void SetUp() override {
+    ASSERT_EQ(connect_error_, "") << hal_->stderr_text();
+    ASSERT_TRUE(skills_->running()) << skills_->stderr_text();
+  }
+
+  static std::vector<double> joints() {
+    const auto& model = robot_->model();
+    std::vector<double> q(model.joints().size(), std::numeric_limits<double>::quiet_NaN());
+    const auto state = robot_->joint_state();
+    for (std::size_t i = 0; i < state->name().size(); ++i)
+      if (const auto index = model.joint_index(state->name()[i])) q[*index] = state->position()[i];
+    return q;
+  }
+
+  static nuno_msgs::msg::SkillRequest pick_place(double px, double py, double dx, double dy,
+                                                 std::uint8_t arm = SR::ARM_AUTO) {
+    nuno_msgs::msg::SkillRequest r;
+    r.skill(SR::PICK_PLACE);
+    r.arm(arm);
+    r.pick().x(px);
+    r.pick().y(py);
+    r.pick().z(kTable_m);
+    r.drop().x(dx);
+    r.drop().y(dy);
+    r.drop().z(kTable_m);
+    return r;
+  }
+
+  /// Sends `request`, expects a failure whose reason contains `word`, and that nothing moved.
+  static void expect_refused_without_motion(const nuno_msgs::msg::SkillRequest& request, const std::string& word) {
+    const auto before = joints();
+    const auto lhand = robot_->gripper_state("lhand"), rhand = robot_->gripper_state("rhand");
+    const auto call = skill_->call(request, 30s);
+    ASSERT_TRUE(call.answered) << call.error << "\n" << skills_->stderr_text();
+    EXPECT_FALSE(call.result.success());
+    EXPECT_NE(call.result.reason().find(word), std::string::npos) << call.result.reason();
+    EXPECT_NE(call.result.reason().find("did not move"), std::string::npos) << call.result.reason();
+    EXPECT_EQ(call.result.actions_done(), 0u);
+    std::this_thread::sleep_for(100ms);
+    const auto after = joints();
+    for (std::size_t i = 0; i < before.size(); ++i)
+      EXPECT_NEAR(after[i], before[i], 1e-3) << robot_->model().joints()[i].name;
+    EXPECT_TRUE(robot_->gripper_state("lhand")->command_stamp() == lhand->command_stamp());
+    EXPECT_TRUE(robot_->gripper_state("rhand")->command_stamp() == rhand->command_stamp());
+  }
+
+  /// Publishes candidates stamped with the robot's clock every 20 ms while alive.
+  class CandidatePublisher {
+   public:
+    CandidatePublisher(std::vector<Eigen::Vector2d> picks, std::vector<Eigen::Vector2d> drops)
+        : thread_([this, picks, drops] {
+            nuno_msgs::msg::GraspCandidates msg;
+            msg.cloth_found(true);
+            for (const auto& p : picks) {
+              nuno_msgs::msg::GraspPoint g;
+              g.position().x(p.x());
+              g.position().y(p.y());
+              g.position().z(kTable_m);
+              msg.picks().push_back(g);
+            }
+            for (const auto& d : drops) {
+              nuno_msgs::msg::GraspPoint g;
+              g.position().x(d.x());
+              g.position().y(d.y());
+              g.position().z(kTable_m);
+              msg.drops().push_back(g);
+            }
+            while (!stop_) {
+              msg.header().stamp(robot_->joint_state()->header().stamp());
+              candidates_->write(msg);
+              ++published_;
+              std::this_thread::sleep_for(20ms);
+            }
+          }) {}
+    ~CandidatePublisher() {
+      stop_ = true;
+      thread_.join();
+    }
+
+   private:
+    std::atomic<bool> stop_{false};
+    std::atomic<int> published_{0};
+    std::thread thread_;
+  };
+
+  static inline std::uint32_t domain_ = 0;
+  static inline std::filesystem::path hal_config_, skills_config_;
+  static inline testing::ChildProcess* hal_ = nullptr;
+  static inline testing::ChildProcess* skills_ = nullptr;
+  static inline common::DdsNode* node_ = nullptr;
+  static inline cli::RobotClient* robot_ = nullptr;
+  static inline skills::SkillClient* skill_ = nullptr;
+  static inline common::Writer<nuno_msgs::msg::GraspCandidates, nuno_msgs::msg::GraspCandidatesPubSubType>*
+      candidates_ = nullptr;
+  static inline std::string connect_error_;
+};
+
+TEST_F(SkillsServiceTest, PickPlaceClosesAtThePickOpensAtTheDropAndReturnsHome) {
+  const auto& model = robot_->model();
+  GripperTrace trace;
+  common::Reader<nuno_msgs::msg::GripperState, nuno_msgs::msg::GripperStatePubSubType> reader(
+      *node_, common::topics::gripper_state("nextage", "lhand"), common::topics::kCommand,
+      [&](const nuno_msgs::msg::GripperState& msg) {
+        std::lock_guard lock(trace.mutex);
+        if (!trace.events.empty() && trace.events.back().state == msg.state()) return;
+        const auto q = joints();
+        trace.events.push_back({msg.state(), hal::link_pose(model, "LHAND_TOOL_FRAME", q).translation()});
+      });
+  std::this_thread::sleep_for(300ms);  // matched, and the first periodic state is in
+
+  const auto call = skill_->call(pick_place(0.40, 0.15, 0.45, 0.05), 60s);
+  ASSERT_TRUE(call.answered) << call.error << "\n" << skills_->stderr_text();
+  ASSERT_TRUE(call.result.success()) << call.result.reason();
+  EXPECT_EQ(call.result.reason(), "");
+  EXPECT_EQ(call.result.arm(), SR::ARM_LEFT);  // y > 0: the left arm is nearer
+  EXPECT_EQ(call.result.actions_done(), 1u);
+  EXPECT_GT(call.result.planning_s(), 0.0);
+  EXPECT_GT(call.result.execution_s(), 0.2);  // the motion plus the settle wait, robot time
+
+  std::lock_guard lock(trace.mutex);
+  const GripperTrace::Event* closed = nullptr;
+  const GripperTrace::Event* opened = nullptr;
+  for (const auto& e : trace.events) {
+    if (e.state == GS::CLOSED && !closed) closed = &e;
+    if (e.state == GS::OPEN && closed && !opened) opened = &e;
+  }
+  ASSERT_NE(closed, nullptr) << "the left gripper never closed";
+  ASSERT_NE(opened, nullptr) << "the left gripper never opened after closing";
+  // Tool frame between the fingertips: at the pick, 1 cm above the table; at the drop, 5 cm above.
+  EXPECT_NEAR(closed->tool.x(), 0.40, 0.01);
+  EXPECT_NEAR(closed->tool.y(), 0.15, 0.01);
+  EXPECT_NEAR(closed->tool.z(), kTable_m + 0.01, 0.01);
+  EXPECT_NEAR(opened->tool.x(), 0.45, 0.01);
+  EXPECT_NEAR(opened->tool.y(), 0.05, 0.01);
+  EXPECT_NEAR(opened->tool.z(), kTable_m + 0.05, 0.01);
+  // home again
+  const auto q = joints();
+  const auto initial = model.initial_positions_rad();
+  for (auto i : model.group("larm")->joint_indices) EXPECT_NEAR(q[i], initial[i], 0.02) << model.joints()[i].name;
+}
+
+TEST_F(SkillsServiceTest, RightArmPickPlaceOnTheRightSide) {
+  const auto call = skill_->call(pick_place(0.38, -0.18, 0.44, -0.08), 60s);
+  ASSERT_TRUE(call.answered) << call.error;
+  ASSERT_TRUE(call.result.success()) << call.result.reason();
+  EXPECT_EQ(call.result.arm(), SR::ARM_RIGHT);
+}
+
+TEST_F(SkillsServiceTest, UnreachablePickFailsWithItsReasonAndNothingMoves) {
+  expect_refused_without_motion(pick_place(0.80, 0.0, 0.40, 0.0), "out of reach");
+}
+
+TEST_F(SkillsServiceTest, ForcedArmThatCannotReachFailsWithItsReason) {
+  expect_refused_without_motion(pick_place(0.40, -0.45, 0.40, -0.40, SR::ARM_LEFT), "out of reach of larm");
+}
+
+TEST_F(SkillsServiceTest, NaNPointFailsWithItsReasonAndNothingMoves) {
+  auto request = pick_place(0.40, 0.1, 0.40, 0.0);
+  request.pick().y(std::numeric_limits<double>::quiet_NaN());
+  expect_refused_without_motion(request, "pick.y is NaN");
+}
+
+TEST_F(SkillsServiceTest, UnknownArmAndSkillFailWithTheirReason) {
+  expect_refused_without_motion(pick_place(0.40, 0.1, 0.40, 0.0, 7), "arm 7 is unknown");
+  auto request = pick_place(0.40, 0.1, 0.40, 0.0);
+  request.skill(9);
+  const auto call = skill_->call(request, 30s);
+  ASSERT_TRUE(call.answered) << call.error;
+  EXPECT_FALSE(call.result.success());
+  EXPECT_NE(call.result.reason().find("skill 9 is unknown"), std::string::npos) << call.result.reason();
+}
+
+TEST_F(SkillsServiceTest, RandomResetWithoutPerceptionFailsWithThatReason) {
+  nuno_msgs::msg::SkillRequest request;
+  request.skill(SR::RANDOM_PICK_PLACE);
+  request.count(3);
+  request.seed(1);
+  const auto call = skill_->call(request, 30s);
+  ASSERT_TRUE(call.answered) << call.error;
+  EXPECT_FALSE(call.result.success());
+  EXPECT_NE(call.result.reason().find("no grasp candidates"), std::string::npos) << call.result.reason();
+  EXPECT_EQ(call.result.actions_done(), 0u);
+}
+
+TEST_F(SkillsServiceTest, RandomResetDoesCountPickPlacesFromFreshCandidates) {
+  // One pick out of reach: the reset draws again rather than failing.
+  CandidatePublisher publisher({{0.40, 0.12}, {0.36, -0.15}, {0.80, 0.0}}, {{0.42, 0.10}, {0.42, -0.10}});
+  nuno_msgs::msg::SkillRequest request;
+  request.skill(SR::RANDOM_PICK_PLACE);
+  request.count(2);
+  request.seed(5);
+  const auto call = skill_->call(request, 120s);
+  ASSERT_TRUE(call.answered) << call.error << "\n" << skills_->stderr_text();
+  EXPECT_TRUE(call.result.success()) << call.result.reason();
+  EXPECT_EQ(call.result.actions_done(), 2u);
+  EXPECT_NE(call.result.arm(), SR::ARM_AUTO);
+}
+
+TEST_F(SkillsServiceTest, RandomResetRefusesACountOfZero) {
+  nuno_msgs::msg::SkillRequest request;
+  request.skill(SR::RANDOM_PICK_PLACE);
+  request.count(0);
+  const auto call = skill_->call(request, 30s);
+  ASSERT_TRUE(call.answered) << call.error;
+  EXPECT_FALSE(call.result.success());
+  EXPECT_NE(call.result.reason().find("count = 0"), std::string::npos) << call.result.reason();
+}
+
+TEST(SkillsServiceConfig, CheckConfigPrintsTheEffectiveSettings) {
+  const auto result = testing::run(kSkillsBinary, {"--check-config", "--config",
+                                                   testing::write_temp_file("ok.conf", skills_config()).string()});
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.err.find("settle_s=0.2"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("lift_height_m=0.15"), std::string::npos) << result.err;
+}
+
+TEST(SkillsServiceConfig, RefusesAnUnknownKeyNamingFileAndLine) {
+  const auto path = testing::write_temp_file("bad.conf", "[skills]\nrobot = nextage\nsetle_s = 1\n");
+  const auto result = testing::run(kSkillsBinary, {"--check-config", "--config", path.string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_NE(result.err.find("setle_s"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find(":3"), std::string::npos) << result.err;
+}
+
+TEST(SkillsServiceConfig, RefusesHeightsThatCannotWork) {
+  const auto path = testing::write_temp_file("heights.conf", "[planner]\nlift_height_m = 0.005\n");
+  const auto result = testing::run(kSkillsBinary, {"--check-config", "--config", path.string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_NE(result.err.find("lift_height_m"), std::string::npos) << result.err;
+}
+
+}  // namespace
+}  // namespace nuno
