@@ -25,6 +25,19 @@ nuno_service_test(demo_test service/demo_test.cpp)
 target_link_libraries(demo_test PRIVATE opencv_core opencv_imgcodecs)
 add_dependencies(demo_test nuno-hal nuno)
 
+nuno_service_test(perception_test service/perception_test.cpp)
+target_link_libraries(perception_test PRIVATE opencv_core opencv_imgcodecs)
+add_dependencies(perception_test nuno-hal nuno-perception nuno)
+
+nuno_service_test(skills_test service/skills_test.cpp)
+target_link_libraries(skills_test PRIVATE nuno_skill_client)
+add_dependencies(skills_test nuno-hal nuno-skills)
+
+nuno_service_test(handkerchief_test service/handkerchief_test.cpp)
+target_link_libraries(handkerchief_test PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs)
+target_compile_definitions(handkerchief_test PRIVATE NUNO_ARTIFACT_DIR="${CMAKE_BINARY_DIR}/artifacts")
+add_dependencies(handkerchief_test nuno-hal nuno-perception nuno-skills nuno)
+
 # Benchmarks measure, tests assert: nuno_dds_bench is built, never run by ctest.
 # Its figures go to docs/benchmarks.md with the command that reproduces them.
 add_executable(nuno_dds_bench bench/dds_bench.cpp)
