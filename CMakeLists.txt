@@ -42,6 +42,7 @@ enable_testing()
 
 add_subdirectory(idl)
 add_subdirectory(hal)
+add_subdirectory(learner)
 add_subdirectory(sim)
 add_subdirectory(services)
 add_subdirectory(cli)

@@ -1,0 +1,31 @@
+# The GA-GAIL learner as a library: the environment interface, demonstrations, EDPN
+# (tabular and network), DQN, discriminators and the Algorithm 1 trainer. No DDS in here.
+#
+# nuno_learner_env: what an environment implementation needs (the Environment interface,
+# demonstrations and goal labels, the toy corridor); no torch, so the benchmark tasks in
+# sim/tasks and a DDS environment can build without it.
+# nuno_learner: everything, torch a private dependency: no public header includes it, and
+# only torch_nets.cpp, discriminators.cpp and generators.cpp compile against it (each
+# costs about a minute and 1 GB to compile).
+find_package(Torch REQUIRED)
+
+add_library(nuno_learner_env STATIC
+  src/environment.cpp
+  src/toy_corridor.cpp
+  src/demonstrations.cpp)
+target_include_directories(nuno_learner_env PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+set_target_properties(nuno_learner_env PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_library(nuno_learner STATIC
+  src/edpn_math.cpp
+  src/tabular_edpn.cpp
+  src/torch_nets.cpp
+  src/discriminators.cpp
+  src/generators.cpp
+  src/ga_gail.cpp)
+target_include_directories(nuno_learner PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+target_link_libraries(nuno_learner PUBLIC nuno_learner_env PRIVATE torch Eigen3::Eigen ${CMAKE_DL_LIBS})
+set_target_properties(nuno_learner PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_subdirectory(tests)
+add_subdirectory(bench)

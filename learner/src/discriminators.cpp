@@ -1,0 +1,251 @@
+#include "nuno/learner/discriminators.hpp"
+
+#include <stdexcept>
+#include <string>
+
+#include <torch/nn/functional/activation.h>
+
+#include "nuno/learner/runtime.hpp"
+#include "torch_nets.hpp"
+
+namespace nuno::learner {
+namespace {
+
+constexpr int64_t kCheckpointVersion = 1;
+constexpr std::size_t kInferenceChunk = 256;  // states per forward pass in logits()/rewards()
+
+double share(const torch::Tensor& condition) { return condition.to(torch::kFloat).mean().item<double>(); }
+
+}  // namespace
+
+struct Discriminators::Impl {
+  explicit Impl(const DiscriminatorSettings& s) : settings(s) {
+    if (!s.demonstration && !s.goal) throw std::invalid_argument("Discriminators: enable D_D, D_G or both");
+    s.optimiser.validate();
+    seed_torch(s.random_seed);
+    // Shared trunk only matters when both exist; a lone discriminator has its own.
+    const bool shared = s.shared_conv && s.demonstration && s.goal;
+    if (s.demonstration) {
+      conv_d = detail::ConvTrunk();
+      head_d = detail::Head(1);
+    }
+    if (s.goal) {
+      conv_g = shared ? conv_d : detail::ConvTrunk();
+      head_g = detail::Head(1);
+    }
+    std::vector<torch::Tensor> params;
+    auto add = [&](const torch::nn::Module& m) {
+      for (const auto& p : m.parameters()) params.push_back(p);
+    };
+    if (conv_d) add(*conv_d);
+    if (conv_g && !shared) add(*conv_g);
+    if (head_d) add(*head_d);
+    if (head_g) add(*head_g);
+    optimiser = std::make_unique<detail::GravesRmsProp>(params, s.optimiser);
+  }
+
+  bool shared() const { return conv_d && conv_g && conv_d.ptr() == conv_g.ptr(); }
+
+  void archive_modules(torch::serialize::OutputArchive& a) const {
+    auto put = [&](const char* key, const auto& module) {
+      if (!module) return;
+      torch::serialize::OutputArchive sub;
+      module->save(sub);
+      a.write(key, sub);
+    };
+    put("conv_d", conv_d);
+    if (!shared()) put("conv_g", conv_g);
+    put("head_d", head_d);
+    put("head_g", head_g);
+  }
+
+  void restore_modules(torch::serialize::InputArchive& a) {
+    auto get = [&](const char* key, auto& module) {
+      if (!module) return;
+      torch::serialize::InputArchive sub;
+      a.read(key, sub);
+      module->load(sub);
+    };
+    get("conv_d", conv_d);
+    if (!shared()) get("conv_g", conv_g);
+    get("head_d", head_d);
+    get("head_g", head_g);
+  }
+
+  DiscriminatorSettings settings;
+  detail::ConvTrunk conv_d{nullptr}, conv_g{nullptr};  // the same module when shared
+  detail::Head head_d{nullptr}, head_g{nullptr};
+  std::unique_ptr<detail::GravesRmsProp> optimiser;
+  std::vector<std::uint8_t> staging;
+};
+
+Discriminators::Discriminators(const DiscriminatorSettings& settings) : impl_(std::make_unique<Impl>(settings)) {}
+Discriminators::~Discriminators() = default;
+Discriminators::Discriminators(Discriminators&&) noexcept = default;
+Discriminators& Discriminators::operator=(Discriminators&&) noexcept = default;
+
+const DiscriminatorSettings& Discriminators::settings() const { return impl_->settings; }
+
+DiscriminatorStep Discriminators::update(ObservationRefs generated, ObservationRefs demonstration, ObservationRefs goal) {
+  auto& m = *impl_;
+  const bool use_d = static_cast<bool>(m.head_d), use_g = static_cast<bool>(m.head_g);
+  if (generated.empty()) throw std::invalid_argument("Discriminators::update: the generated minibatch is empty");
+  if (use_d && demonstration.empty()) throw std::invalid_argument("Discriminators::update: the demonstration minibatch is empty");
+  if (use_g && goal.empty()) throw std::invalid_argument("Discriminators::update: the goal minibatch is empty");
+  if (!use_d) demonstration = {};
+  if (!use_g) goal = {};
+
+  const auto n_gen = static_cast<int64_t>(generated.size());
+  const auto n_demo = static_cast<int64_t>(demonstration.size());
+  const auto n_goal = static_cast<int64_t>(goal.size());
+  m.optimiser->zero_grad();
+  torch::Tensor gen_d, demo_d, gen_g, goal_g;  // logits
+  if (m.shared()) {
+    // One pass of the shared conv layers over [generated | demonstration | goal].
+    const auto features = m.conv_d->forward(detail::to_input({generated, demonstration, goal}, m.staging));
+    const auto f_gen = features.narrow(0, 0, n_gen);
+    const auto logit_d = m.head_d->forward(features.narrow(0, 0, n_gen + n_demo)).squeeze(1);
+    gen_d = logit_d.narrow(0, 0, n_gen);
+    demo_d = logit_d.narrow(0, n_gen, n_demo);
+    const auto logit_g = m.head_g->forward(torch::cat({f_gen, features.narrow(0, n_gen + n_demo, n_goal)})).squeeze(1);
+    gen_g = logit_g.narrow(0, 0, n_gen);
+    goal_g = logit_g.narrow(0, n_gen, n_goal);
+  } else {
+    if (use_d) {
+      const auto logit = m.head_d->forward(m.conv_d->forward(detail::to_input({generated, demonstration}, m.staging))).squeeze(1);
+      gen_d = logit.narrow(0, 0, n_gen);
+      demo_d = logit.narrow(0, n_gen, n_demo);
+    }
+    if (use_g) {
+      const auto logit = m.head_g->forward(m.conv_g->forward(detail::to_input({generated, goal}, m.staging))).squeeze(1);
+      gen_g = logit.narrow(0, 0, n_gen);
+      goal_g = logit.narrow(0, n_gen, n_goal);
+    }
+  }
+
+  // -log(1 - D) = softplus(x) on generated states (label 0), -log D = softplus(-x) on
+  // demonstration / goal states (label 1); each expectation of Eqs. 16-17 is a batch mean.
+  namespace F = torch::nn::functional;
+  DiscriminatorStep step;
+  torch::Tensor loss = torch::zeros({}, torch::kFloat);
+  if (use_d) {
+    const auto j_d = F::softplus(gen_d).mean() + F::softplus(-demo_d).mean();  // Eq. 16
+    loss = loss + j_d;
+    step.demonstration_loss = j_d.item<double>();
+    step.demonstration_accuracy = share(demo_d.detach() > 0);
+    step.demonstration_generated_accuracy = share(gen_d.detach() < 0);
+  }
+  if (use_g) {
+    const auto j_g = F::softplus(gen_g).mean() + F::softplus(-goal_g).mean();  // Eq. 17
+    loss = loss + j_g;
+    step.goal_loss = j_g.item<double>();
+    step.goal_accuracy = share(goal_g.detach() > 0);
+    step.goal_generated_accuracy = share(gen_g.detach() < 0);
+  }
+  loss.backward();  // Algorithm 1: one gradient step on J_D + J_G
+  m.optimiser->step();
+  return step;
+}
+
+void Discriminators::logits(ObservationRefs states, std::span<float> demonstration_logits,
+                            std::span<float> goal_logits) const {
+  auto& m = *impl_;
+  auto check = [&](std::span<float> out, bool exists, const char* name) {
+    if (out.empty()) return false;
+    if (!exists) throw std::logic_error(std::string("Discriminators::logits: ") + name + " is not enabled");
+    if (out.size() != states.size()) {
+      throw std::invalid_argument(std::string("Discriminators::logits: ") + name + " output has " +
+                                  std::to_string(out.size()) + " slots for " + std::to_string(states.size()) + " states");
+    }
+    return true;
+  };
+  const bool want_d = check(demonstration_logits, static_cast<bool>(m.head_d), "D_D");
+  const bool want_g = check(goal_logits, static_cast<bool>(m.head_g), "D_G");
+  torch::NoGradGuard no_grad;
+  for (std::size_t first = 0; first < states.size(); first += kInferenceChunk) {
+    const auto chunk = states.subspan(first, std::min(kInferenceChunk, states.size() - first));
+    const auto input = detail::to_input({chunk}, m.staging);
+    torch::Tensor features_d, features_g;
+    if (want_d) features_d = m.conv_d->forward(input);
+    if (want_g) features_g = (m.shared() && want_d) ? features_d : m.conv_g->forward(input);
+    if (want_d) {
+      const auto x = m.head_d->forward(features_d).squeeze(1).contiguous();
+      std::copy_n(x.data_ptr<float>(), chunk.size(), demonstration_logits.data() + first);
+    }
+    if (want_g) {
+      const auto x = m.head_g->forward(features_g).squeeze(1).contiguous();
+      std::copy_n(x.data_ptr<float>(), chunk.size(), goal_logits.data() + first);
+    }
+  }
+}
+
+void Discriminators::rewards(ObservationRefs next_states, std::span<float> rewards) const {
+  if (rewards.size() != next_states.size()) {
+    throw std::invalid_argument("Discriminators::rewards: " + std::to_string(rewards.size()) + " slots for " +
+                                std::to_string(next_states.size()) + " states");
+  }
+  std::vector<float> d(impl_->head_d ? next_states.size() : 0), g(impl_->head_g ? next_states.size() : 0);
+  logits(next_states, d, g);
+  rewards_from_logits(d, g, rewards);  // Eq. 19
+}
+
+void Discriminators::save(const std::filesystem::path& path) const {
+  const auto& m = *impl_;
+  torch::serialize::OutputArchive a;
+  detail::write_int(a, "nuno.version", kCheckpointVersion);
+  detail::write_int(a, "nuno.demonstration", m.settings.demonstration);
+  detail::write_int(a, "nuno.goal", m.settings.goal);
+  detail::write_int(a, "nuno.shared_conv", m.shared());
+  m.archive_modules(a);
+  m.optimiser->save(a, "rmsprop");
+  detail::save_archive(a, path.string(), "Discriminators::save");
+}
+
+void Discriminators::load(const std::filesystem::path& path) {
+  auto& m = *impl_;
+  torch::serialize::InputArchive a;
+  detail::load_archive(a, path.string(), "Discriminators::load");
+  const std::string what = "Discriminators::load(" + path.string() + ")";
+  if (detail::read_int(a, "nuno.version", what) != kCheckpointVersion) {
+    throw std::runtime_error(what + ": checkpoint version differs from this build's; retrain or use the matching build");
+  }
+  const bool d = detail::read_int(a, "nuno.demonstration", what), g = detail::read_int(a, "nuno.goal", what);
+  const bool shared = detail::read_int(a, "nuno.shared_conv", what);
+  if (d != m.settings.demonstration || g != m.settings.goal || shared != m.shared()) {
+    auto describe = [](bool d, bool g, bool s) {
+      return std::string(d ? "D_D" : "") + (d && g ? (s ? "+D_G (shared conv)" : "+D_G") : (g ? "D_G" : ""));
+    };
+    throw std::runtime_error(what + ": checkpoint holds " + describe(d, g, shared) + " but these discriminators are " +
+                             describe(m.settings.demonstration, m.settings.goal, m.shared()) +
+                             "; construct them with the settings the checkpoint was saved with");
+  }
+  try {
+    m.restore_modules(a);
+    m.optimiser->load(a, "rmsprop");
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(what + ": checkpoint is incomplete or from another network shape (" +
+                             e.what_without_backtrace() + ")");
+  }
+}
+
+void rewards_from_logits(std::span<const float> demonstration_logits, std::span<const float> goal_logits,
+                         std::span<float> rewards) {
+  if ((!demonstration_logits.empty() && demonstration_logits.size() != rewards.size()) ||
+      (!goal_logits.empty() && goal_logits.size() != rewards.size())) {
+    throw std::invalid_argument("rewards_from_logits: logit and reward spans differ in length");
+  }
+  torch::NoGradGuard no_grad;
+  const auto n = static_cast<int64_t>(rewards.size());
+  auto out = torch::from_blob(rewards.data(), {n}, torch::kFloat);
+  out.zero_();
+  // softplus(x) = -log(1 - sigmoid(x)); torch's softplus returns x itself above x = 20,
+  // where log1p(exp(-x)) < 2.1e-9, below float resolution for such x.
+  namespace F = torch::nn::functional;
+  for (auto logits : {demonstration_logits, goal_logits}) {
+    if (logits.empty()) continue;
+    const auto x = torch::from_blob(const_cast<float*>(logits.data()), {n}, torch::kFloat);
+    out.add_(F::softplus(x));
+  }
+}
+
+}  // namespace nuno::learner

@@ -1,0 +1,625 @@
+#include "nuno/learner/ga_gail.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <deque>
+#include <fstream>
+#include <map>
+#include <random>
+#include <span>
+#include <sstream>
+#include <stdexcept>
+
+namespace nuno::learner {
+namespace {
+
+constexpr const char* kCheckpointFormat = "nuno-ga-gail-checkpoint";
+constexpr int kCheckpointVersion = 1;
+
+constexpr Method kMethods[] = {Method::kGaGail,    Method::kGailEdpn,           Method::kGaGailDqn,
+                               Method::kGailDqn,   Method::kBehaviouralCloning, Method::kGaGailWithoutDd,
+                               Method::kGaGailFixedDg};
+
+// Index in [0, n) from the generator, the same on every standard library (n > 0).
+std::size_t below(std::mt19937_64& rng, std::size_t n) { return static_cast<std::size_t>(rng() % n); }
+
+// Fisher-Yates with below(): std::shuffle's sequence differs between standard libraries.
+template <typename T>
+void shuffle(std::vector<T>& v, std::mt19937_64& rng) {
+  for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[below(rng, i)]);
+}
+
+void check_positive(const char* field, int value) {
+  if (value < 1) {
+    throw std::invalid_argument(std::string("GA-GAIL setting ") + field + " = " + std::to_string(value) + ": must be >= 1");
+  }
+}
+
+// Running mean of a discriminator or generator figure over an iteration's minibatches.
+struct Mean {
+  double sum = 0;
+  int count = 0;
+  void add(double v) {
+    sum += v;
+    ++count;
+  }
+  double get() const { return count ? sum / count : 0.0; }
+};
+
+}  // namespace
+
+const char* method_name(Method m) {
+  switch (m) {
+    case Method::kGaGail: return "GA-GAIL";
+    case Method::kGailEdpn: return "GAIL (EDPN)";
+    case Method::kGaGailDqn: return "GA-GAIL (DQN)";
+    case Method::kGailDqn: return "GAIL (DQN)";
+    case Method::kBehaviouralCloning: return "BC";
+    case Method::kGaGailWithoutDd: return "GA-GAIL w/o D_D(s)";
+    case Method::kGaGailFixedDg: return "GA-GAIL w/ D_D(s) and fixed D_G(s)";
+  }
+  return "?";
+}
+
+const char* method_key(Method m) {
+  switch (m) {
+    case Method::kGaGail: return "ga-gail";
+    case Method::kGailEdpn: return "gail-edpn";
+    case Method::kGaGailDqn: return "ga-gail-dqn";
+    case Method::kGailDqn: return "gail-dqn";
+    case Method::kBehaviouralCloning: return "bc";
+    case Method::kGaGailWithoutDd: return "ga-gail-without-dd";
+    case Method::kGaGailFixedDg: return "ga-gail-fixed-dg";
+  }
+  return "?";
+}
+
+Method parse_method(const std::string& text) {
+  for (Method m : kMethods) {
+    if (text == method_key(m) || text == method_name(m)) return m;
+  }
+  std::string keys;
+  for (Method m : kMethods) keys += std::string(keys.empty() ? "" : ", ") + method_key(m);
+  throw std::invalid_argument("method '" + text + "' is unknown; use one of " + keys);
+}
+
+bool uses_demonstration_discriminator(Method m) {
+  return m == Method::kGaGail || m == Method::kGailEdpn || m == Method::kGaGailDqn || m == Method::kGailDqn ||
+         m == Method::kGaGailFixedDg;
+}
+bool uses_goal_discriminator(Method m) {
+  return m == Method::kGaGail || m == Method::kGaGailDqn || m == Method::kGaGailWithoutDd || m == Method::kGaGailFixedDg;
+}
+bool uses_dqn(Method m) { return m == Method::kGaGailDqn || m == Method::kGailDqn; }
+
+int GaGailSettings::memory_capacity() const {
+  return memory_transitions > 0 ? memory_transitions : episodes_per_iteration * steps_per_episode;
+}
+
+void GaGailSettings::validate() const {
+  check_positive("episodes_per_iteration (M)", episodes_per_iteration);
+  check_positive("steps_per_episode (T)", steps_per_episode);
+  check_positive("discriminator_epochs (J)", discriminator_epochs);
+  check_positive("generator_epochs (K)", generator_epochs);
+  check_positive("minibatch_size", minibatch_size);
+  if (memory_transitions < 0) {
+    throw std::invalid_argument("GA-GAIL setting memory_transitions (E) = " + std::to_string(memory_transitions) +
+                                ": must be >= 0 (0: M x T)");
+  }
+  if (static_cast<long long>(episodes_per_iteration) * steps_per_episode > (1LL << 24)) {
+    throw std::invalid_argument("GA-GAIL settings: M x T = " +
+                                std::to_string(static_cast<long long>(episodes_per_iteration) * steps_per_episode) +
+                                " transitions per iteration is more than the memory can hold (16,777,216)");
+  }
+  if (memory_transitions > 0 && memory_transitions < steps_per_episode) {
+    throw std::invalid_argument("GA-GAIL setting memory_transitions (E) = " + std::to_string(memory_transitions) +
+                                ": must hold at least one episode (T = " + std::to_string(steps_per_episode) + ")");
+  }
+  temperature.validate();
+  if (!(discount >= 0.0 && discount < 1.0)) {
+    throw std::invalid_argument("GA-GAIL setting discount = " + std::to_string(discount) + ": must be in [0, 1)");
+  }
+  if (!(dqn_exploration_epsilon >= 0.0 && dqn_exploration_epsilon <= 1.0)) {
+    throw std::invalid_argument("GA-GAIL setting dqn_exploration_epsilon = " + std::to_string(dqn_exploration_epsilon) +
+                                ": must be in [0, 1]");
+  }
+  discriminator_optimiser.validate();
+  generator_optimiser.validate();
+  if (method == Method::kGaGailFixedDg) {
+    check_positive("fixed_goal_random_states", fixed_goal_random_states);
+    check_positive("fixed_goal_epochs", fixed_goal_epochs);
+  }
+}
+
+std::string IterationLog::csv_header() {
+  return "iteration,environment_steps,episodes,mean_evaluation_return,mean_episode_length,memory_transitions,"
+         "demonstration_loss,goal_loss,demonstration_accuracy,demonstration_generated_accuracy,goal_accuracy,"
+         "goal_generated_accuracy,mean_reward,generator_loss,mean_teaching_signal,seconds,generation_seconds,"
+         "discriminator_seconds,generator_seconds";
+}
+
+std::string IterationLog::csv_row() const {
+  std::ostringstream out;
+  out.precision(9);
+  out << iteration << ',' << environment_steps << ',' << episodes << ',' << mean_evaluation_return << ','
+      << mean_episode_length << ',' << memory_transitions << ',' << demonstration_loss << ',' << goal_loss << ','
+      << demonstration_accuracy << ',' << demonstration_generated_accuracy << ',' << goal_accuracy << ','
+      << goal_generated_accuracy << ',' << mean_reward << ',' << generator_loss << ',' << mean_teaching_signal << ','
+      << seconds << ',' << generation_seconds << ',' << discriminator_seconds << ',' << generator_seconds;
+  return out.str();
+}
+
+double random_policy_return(Environment& env, int episodes, int steps, std::uint64_t seed) {
+  if (episodes < 1 || steps < 1) throw std::invalid_argument("random_policy_return: episodes and steps must be >= 1");
+  std::mt19937_64 rng(seed);
+  const auto actions = static_cast<std::size_t>(env.action_count());
+  double total = 0.0;
+  for (int e = 0; e < episodes; ++e) {
+    env.reset(rng());
+    for (int t = 0; t < steps; ++t) {
+      const bool done = env.step(static_cast<int>(below(rng, actions))).terminal;
+      total += env.evaluation_reward();
+      if (done) break;
+    }
+  }
+  return total / episodes;
+}
+
+struct GaGailTrainer::Impl {
+  // One stored transition: episode e of the memory, step t (s = states[t], s' = states[t + 1]).
+  struct Index {
+    std::uint32_t episode, step;
+  };
+
+  Impl(std::vector<Environment*> e, Demonstrations d, std::vector<Observation> g, const GaGailSettings& s)
+      : envs(std::move(e)), demos(std::move(d)), goals(std::move(g)), settings(s), rng(s.random_seed) {
+    settings.validate();
+    if (envs.empty() || std::find(envs.begin(), envs.end(), nullptr) != envs.end()) {
+      throw std::invalid_argument("GaGailTrainer: give at least one environment, and no null ones");
+    }
+    const int actions = envs.front()->action_count();
+    if (actions < 1) throw std::invalid_argument("GaGailTrainer: the environment has no actions");
+    for (const Environment* other : envs) {
+      if (other->action_count() != actions) {
+        throw std::invalid_argument("GaGailTrainer: the environments differ in action count (" + std::to_string(actions) +
+                                    " and " + std::to_string(other->action_count()) + "); give instances of one task");
+      }
+    }
+    const Method m = settings.method;
+    const bool need_demos = uses_demonstration_discriminator(m) || m == Method::kBehaviouralCloning;
+    // Checked whenever given: the index below relies on the shapes.
+    if (need_demos || !demos.trajectories.empty()) {
+      demos.validate(std::string("GaGailTrainer (") + method_name(m) + ")", actions);
+    }
+    if (uses_goal_discriminator(m) && goals.empty()) {
+      throw std::invalid_argument(std::string("GaGailTrainer (") + method_name(m) +
+                                  "): no goal labels; pick them with select_goal_labels()");
+    }
+    for (const auto& t : demos.trajectories) {
+      for (std::size_t i = 1; i < t.states.size(); ++i) demo_states.push_back(&t.states[i]);
+      for (std::size_t i = 0; i < t.actions.size(); ++i) {
+        demo_pairs_states.push_back(&t.states[i]);
+        demo_pairs_actions.push_back(t.actions[i]);
+      }
+    }
+    for (const auto& o : goals) goal_states.push_back(&o);
+
+    GeneratorSettings gs{.action_count = actions,
+                         .discount = settings.discount,
+                         .optimiser = settings.generator_optimiser,
+                         .random_seed = settings.random_seed * 2 + 1};
+    if (uses_dqn(m)) {
+      generator = std::make_unique<DqnGenerator>(gs, settings.dqn_exploration_epsilon);
+    } else {
+      generator = std::make_unique<EdpnGenerator>(gs, settings.temperature);
+    }
+    if (m != Method::kBehaviouralCloning) {
+      discriminators = std::make_unique<Discriminators>(DiscriminatorSettings{
+          .demonstration = uses_demonstration_discriminator(m),
+          .goal = uses_goal_discriminator(m) && m != Method::kGaGailFixedDg,
+          .shared_conv = true,
+          .optimiser = settings.discriminator_optimiser,
+          .random_seed = settings.random_seed * 2 + 2});
+    }
+    if (m == Method::kGaGailFixedDg) {
+      fixed_goal = std::make_unique<Discriminators>(DiscriminatorSettings{.demonstration = false,
+                                                                          .goal = true,
+                                                                          .optimiser = settings.discriminator_optimiser,
+                                                                          .random_seed = settings.random_seed * 2 + 3});
+    }
+  }
+
+  bool adversarial_goal() const { return uses_goal_discriminator(settings.method) && !fixed_goal; }
+
+  // The fixed D_G: goal labels against states of uniformly random episodes, before the first
+  // iteration (the paper: "pre-trained from goal labels and 4500 data collected from a random policy").
+  void pretrain_fixed_goal() {
+    std::vector<Observation> random_states;
+    random_states.reserve(static_cast<std::size_t>(settings.fixed_goal_random_states));
+    Environment& env = *envs.front();
+    const auto actions = static_cast<std::size_t>(env.action_count());
+    while (random_states.size() < static_cast<std::size_t>(settings.fixed_goal_random_states)) {
+      env.reset(rng());
+      for (int t = 0; t < settings.steps_per_episode; ++t) {
+        const bool done = env.step(static_cast<int>(below(rng, actions))).terminal;
+        random_states.push_back(env.observation());
+        if (done || random_states.size() == static_cast<std::size_t>(settings.fixed_goal_random_states)) break;
+      }
+    }
+    std::vector<const Observation*> generated;
+    for (int epoch = 0; epoch < settings.fixed_goal_epochs; ++epoch) {
+      for (const auto& batch : minibatches(random_states.size())) {
+        generated.clear();
+        for (std::size_t k : batch) generated.push_back(&random_states[k]);
+        fixed_goal->update(generated, {}, sample(goal_states));
+      }
+    }
+    fixed_goal_trained = true;
+  }
+
+  std::size_t memory_size() const { return transitions.size(); }
+
+  void rebuild_index() {
+    transitions.clear();
+    for (std::size_t e = 0; e < memory.size(); ++e) {
+      for (std::size_t t = 0; t < memory[e].step_count(); ++t) {
+        transitions.push_back({static_cast<std::uint32_t>(e), static_cast<std::uint32_t>(t)});
+      }
+    }
+    rewards.assign(transitions.size(), 0.0f);
+  }
+
+  // Step 1 of Algorithm 1: M episodes with the behaviour policy into the memory. With N
+  // environments, N episodes run in lockstep and the policy sees their states as one batch.
+  void generate(IterationLog& log) {
+    const auto capacity = static_cast<std::size_t>(settings.memory_capacity());
+    std::size_t stored = 0;
+    for (const auto& t : memory) stored += t.step_count();
+    double returns = 0.0, lengths = 0.0;
+    const auto n_actions = static_cast<std::size_t>(envs.front()->action_count());
+    std::vector<const Observation*> batch;
+    std::vector<float> pi;
+    for (int first = 0; first < settings.episodes_per_iteration; first += static_cast<int>(envs.size())) {
+      const auto n = std::min(envs.size(), static_cast<std::size_t>(settings.episodes_per_iteration - first));
+      std::vector<Trajectory> episodes(n);
+      std::vector<double> episode_return(n, 0.0);
+      for (std::size_t i = 0; i < n; ++i) {
+        envs[i]->reset(rng());
+        episodes[i].states.push_back(envs[i]->observation());
+        episodes[i].goal.push_back(0);  // the goal test is for labelling demonstrations only
+        episodes[i].evaluation_reward.push_back(envs[i]->evaluation_reward());
+      }
+      for (int step = 0; step < settings.steps_per_episode; ++step) {
+        batch.clear();
+        for (const auto& t : episodes) {
+          if (!t.terminal) batch.push_back(&t.states.back());
+        }
+        if (batch.empty()) break;
+        pi.resize(batch.size() * n_actions);
+        generator->policy(batch, pi);  // Eq. 24 (EDPN) or epsilon-greedy (DQN)
+        std::size_t row = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+          Trajectory& t = episodes[i];
+          if (t.terminal) continue;
+          const int a = sample(std::span<const float>(pi).subspan(row++ * n_actions, n_actions));
+          t.terminal = envs[i]->step(a).terminal;
+          t.actions.push_back(a);
+          t.states.push_back(envs[i]->observation());
+          t.goal.push_back(0);
+          t.evaluation_reward.push_back(envs[i]->evaluation_reward());
+          episode_return[i] += t.evaluation_reward.back();
+        }
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        returns += episode_return[i];
+        lengths += static_cast<double>(episodes[i].step_count());
+        environment_steps += static_cast<std::int64_t>(episodes[i].step_count());
+        stored += episodes[i].step_count();
+        memory.push_back(std::move(episodes[i]));
+        while (stored > capacity && memory.size() > 1) {
+          stored -= memory.front().step_count();
+          memory.pop_front();
+        }
+      }
+    }
+    rebuild_index();
+    log.episodes = settings.episodes_per_iteration;
+    log.mean_evaluation_return = returns / settings.episodes_per_iteration;
+    log.mean_episode_length = lengths / settings.episodes_per_iteration;
+    log.memory_transitions = static_cast<int>(memory_size());
+  }
+
+  // An action from the probabilities `pi` by inverse CDF on 53 random bits (the same on
+  // every standard library); the last action takes any rounding remainder.
+  int sample(std::span<const float> pi) {
+    const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+    double cumulative = 0.0;
+    for (std::size_t a = 0; a + 1 < pi.size(); ++a) {
+      cumulative += pi[a];
+      if (u < cumulative) return static_cast<int>(a);
+    }
+    return static_cast<int>(pi.size()) - 1;
+  }
+
+  // Minibatches of indices 0..n-1 after a shuffle: B = n / minibatch (at least one batch).
+  std::vector<std::vector<std::size_t>> minibatches(std::size_t n) {
+    std::vector<std::size_t> order(n);
+    for (std::size_t i = 0; i < n; ++i) order[i] = i;
+    shuffle(order, rng);
+    const auto size = static_cast<std::size_t>(settings.minibatch_size);
+    const std::size_t count = std::max<std::size_t>(1, n / size);
+    std::vector<std::vector<std::size_t>> out(count);
+    for (std::size_t b = 0; b < count; ++b) {
+      const std::size_t first = b * size, last = std::min(n, first + size);
+      out[b].assign(order.begin() + static_cast<long>(first), order.begin() + static_cast<long>(last));
+    }
+    return out;
+  }
+
+  std::vector<const Observation*> sample(const std::vector<const Observation*>& pool) {
+    std::vector<const Observation*> out(static_cast<std::size_t>(settings.minibatch_size));
+    for (auto& p : out) p = pool[below(rng, pool.size())];
+    return out;
+  }
+
+  const Observation* next_state(const Index& i) const { return &memory[i.episode].states[i.step + 1]; }
+  const Observation* state(const Index& i) const { return &memory[i.episode].states[i.step]; }
+
+  // Step 2: J epochs of discriminator updates.
+  void update_discriminators(IterationLog& log) {
+    Mean j_d, j_g, acc_d, acc_dg, acc_g, acc_gg;
+    const bool use_d = uses_demonstration_discriminator(settings.method);
+    const bool use_g = adversarial_goal();
+    std::vector<const Observation*> generated;
+    std::vector<float> fixed_gen, fixed_goal_logits;
+    for (int j = 0; j < settings.discriminator_epochs; ++j) {
+      for (const auto& batch : minibatches(memory_size())) {
+        generated.clear();
+        for (std::size_t k : batch) generated.push_back(next_state(transitions[k]));
+        const auto demo = use_d ? sample(demo_states) : std::vector<const Observation*>{};
+        const auto goal = use_g ? sample(goal_states) : std::vector<const Observation*>{};
+        const DiscriminatorStep s = discriminators->update(generated, demo, goal);
+        j_d.add(s.demonstration_loss);
+        j_g.add(s.goal_loss);
+        acc_d.add(s.demonstration_accuracy);
+        acc_dg.add(s.demonstration_generated_accuracy);
+        acc_g.add(s.goal_accuracy);
+        acc_gg.add(s.goal_generated_accuracy);
+        if (fixed_goal) {  // not trained, but watched: how it scores this iteration's states
+          const auto goal_batch = sample(goal_states);
+          fixed_gen.resize(generated.size());
+          fixed_goal_logits.resize(goal_batch.size());
+          fixed_goal->logits(generated, {}, fixed_gen);
+          fixed_goal->logits(goal_batch, {}, fixed_goal_logits);
+          acc_g.add(static_cast<double>(std::count_if(fixed_goal_logits.begin(), fixed_goal_logits.end(),
+                                                      [](float x) { return x > 0; })) / goal_batch.size());
+          acc_gg.add(static_cast<double>(std::count_if(fixed_gen.begin(), fixed_gen.end(), [](float x) { return x < 0; })) /
+                     generated.size());
+        }
+      }
+    }
+    log.demonstration_loss = j_d.get();
+    log.goal_loss = j_g.get();
+    log.demonstration_accuracy = acc_d.get();
+    log.demonstration_generated_accuracy = acc_dg.get();
+    log.goal_accuracy = acc_g.get();
+    log.goal_generated_accuracy = acc_gg.get();
+  }
+
+  // Step 3: r_s' for every stored transition from the updated discriminators.
+  void compute_rewards(IterationLog& log) {
+    std::vector<const Observation*> next(memory_size());
+    for (std::size_t k = 0; k < next.size(); ++k) next[k] = next_state(transitions[k]);
+    discriminators->rewards(next, rewards);
+    if (fixed_goal) {  // Eq. 19 with the fixed D_G's term added
+      std::vector<float> goal_term(next.size());
+      fixed_goal->rewards(next, goal_term);
+      for (std::size_t k = 0; k < rewards.size(); ++k) rewards[k] += goal_term[k];
+    }
+    double sum = 0.0;
+    for (float r : rewards) sum += r;
+    log.mean_reward = rewards.empty() ? 0.0 : sum / static_cast<double>(rewards.size());
+  }
+
+  // Step 4: K epochs of generator updates, then the target update.
+  void update_generator(IterationLog& log) {
+    Mean loss, target;
+    std::vector<const Observation*> s, s2;
+    std::vector<int> a;
+    std::vector<float> r;
+    std::vector<std::uint8_t> done;
+    for (int k = 0; k < settings.generator_epochs; ++k) {
+      for (const auto& batch : minibatches(memory_size())) {
+        s.clear(), s2.clear(), a.clear(), r.clear(), done.clear();
+        for (std::size_t i : batch) {
+          const Index& x = transitions[i];
+          const Trajectory& t = memory[x.episode];
+          s.push_back(state(x));
+          s2.push_back(next_state(x));
+          a.push_back(t.actions[x.step]);
+          r.push_back(rewards[i]);
+          done.push_back(t.terminal && x.step + 1 == t.step_count());
+        }
+        const GeneratorStep step = generator->update({s, a, s2, r, done});
+        loss.add(step.loss);
+        target.add(step.mean_target);
+      }
+    }
+    generator->update_target();
+    log.generator_loss = loss.get();
+    log.mean_teaching_signal = target.get();
+  }
+
+  // Behavioural cloning: K epochs of cross-entropy on the demonstrations' (s, a).
+  void clone(IterationLog& log) {
+    Mean loss;
+    std::vector<const Observation*> s;
+    std::vector<int> a;
+    for (int k = 0; k < settings.generator_epochs; ++k) {
+      for (const auto& batch : minibatches(demo_pairs_states.size())) {
+        s.clear(), a.clear();
+        for (std::size_t i : batch) {
+          s.push_back(demo_pairs_states[i]);
+          a.push_back(demo_pairs_actions[i]);
+        }
+        loss.add(generator->clone_update(s, a).loss);
+      }
+    }
+    log.generator_loss = loss.get();
+  }
+
+  std::string state_text() const {
+    std::ostringstream out;
+    out << kCheckpointFormat << ' ' << kCheckpointVersion << '\n'
+        << "method " << method_key(settings.method) << '\n'
+        << "action_count " << envs.front()->action_count() << '\n'
+        << "iteration " << iteration << '\n'
+        << "environment_steps " << environment_steps << '\n'
+        << "rng " << rng << '\n';
+    return out.str();
+  }
+
+  std::vector<Environment*> envs;  // instances of one task; episodes run on them in lockstep
+  Demonstrations demos;
+  std::vector<Observation> goals;
+  GaGailSettings settings;
+  std::mt19937_64 rng;
+  std::vector<const Observation*> demo_states, goal_states, demo_pairs_states;
+  std::vector<int> demo_pairs_actions;
+  std::unique_ptr<Generator> generator;
+  std::unique_ptr<Discriminators> discriminators;
+  std::unique_ptr<Discriminators> fixed_goal;  // the fixed D_G variant's D_G
+  bool fixed_goal_trained = false;
+  std::deque<Trajectory> memory;  // the local memory M: whole episodes
+  std::vector<Index> transitions;
+  std::vector<float> rewards;  // r_s' per transition, from the last compute_rewards()
+  int iteration = 0;
+  std::int64_t environment_steps = 0;
+};
+
+GaGailTrainer::GaGailTrainer(Environment& environment, Demonstrations demonstrations,
+                             std::vector<Observation> goal_labels, const GaGailSettings& settings)
+    : GaGailTrainer(std::vector<Environment*>{&environment}, std::move(demonstrations), std::move(goal_labels),
+                    settings) {}
+
+GaGailTrainer::GaGailTrainer(std::vector<Environment*> environments, Demonstrations demonstrations,
+                             std::vector<Observation> goal_labels, const GaGailSettings& settings)
+    : impl_(std::make_unique<Impl>(std::move(environments), std::move(demonstrations), std::move(goal_labels),
+                                   settings)) {}
+GaGailTrainer::~GaGailTrainer() = default;
+
+const GaGailSettings& GaGailTrainer::settings() const { return impl_->settings; }
+int GaGailTrainer::iteration() const { return impl_->iteration; }
+const Generator& GaGailTrainer::generator() const { return *impl_->generator; }
+const Discriminators* GaGailTrainer::discriminators() const { return impl_->discriminators.get(); }
+
+IterationLog GaGailTrainer::run_iteration() {
+  auto& m = *impl_;
+  using Clock = std::chrono::steady_clock;
+  const auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  const auto start = Clock::now();
+  IterationLog log;
+  log.iteration = m.iteration + 1;
+  if (m.fixed_goal && !m.fixed_goal_trained) m.pretrain_fixed_goal();
+  m.generate(log);
+  log.generation_seconds = since(start);
+  if (m.settings.method == Method::kBehaviouralCloning) {
+    const auto t = Clock::now();
+    m.clone(log);
+    log.generator_seconds = since(t);
+  } else {
+    auto t = Clock::now();
+    m.update_discriminators(log);
+    m.compute_rewards(log);
+    log.discriminator_seconds = since(t);
+    t = Clock::now();
+    m.update_generator(log);
+    log.generator_seconds = since(t);
+  }
+  ++m.iteration;
+  log.environment_steps = m.environment_steps;
+  log.seconds = since(start);
+  return log;
+}
+
+void GaGailTrainer::save_checkpoint(const std::filesystem::path& directory) const {
+  const auto& m = *impl_;
+  std::error_code ec;
+  std::filesystem::create_directories(directory, ec);
+  if (ec) {
+    throw std::runtime_error("GaGailTrainer::save_checkpoint: cannot create " + directory.string() + ": " + ec.message());
+  }
+  m.generator->save(directory / "generator.pt");
+  if (m.discriminators) m.discriminators->save(directory / "discriminators.pt");
+  if (m.fixed_goal) m.fixed_goal->save(directory / "fixed_goal.pt");
+  const auto memory_file = directory / "memory.bin";
+  if (m.memory.empty()) {
+    std::filesystem::remove(memory_file, ec);
+  } else {
+    save_demonstrations(Demonstrations{{m.memory.begin(), m.memory.end()}}, memory_file);
+  }
+  // trainer.txt last: a checkpoint without it (a save that stopped half-way) is refused.
+  const auto state_file = directory / "trainer.txt";
+  const auto partial = directory / "trainer.txt.partial";
+  {
+    std::ofstream out(partial, std::ios::trunc);
+    out << m.state_text();
+    if (!out.flush()) throw std::runtime_error("GaGailTrainer::save_checkpoint: cannot write " + partial.string());
+  }
+  std::filesystem::rename(partial, state_file, ec);
+  if (ec) throw std::runtime_error("GaGailTrainer::save_checkpoint: cannot replace " + state_file.string() + ": " + ec.message());
+}
+
+void GaGailTrainer::load_checkpoint(const std::filesystem::path& directory) {
+  auto& m = *impl_;
+  const auto state_file = directory / "trainer.txt";
+  const std::string what = "GaGailTrainer::load_checkpoint(" + directory.string() + ")";
+  std::ifstream in(state_file);
+  if (!in) {
+    throw std::runtime_error(what + ": " + state_file.string() +
+                             " does not exist; is this a checkpoint directory written by save_checkpoint()?");
+  }
+  std::map<std::string, std::string> fields;
+  std::string format, line;
+  int version = 0;
+  in >> format >> version;
+  std::getline(in, line);
+  if (format != kCheckpointFormat || version != kCheckpointVersion) {
+    throw std::runtime_error(what + ": " + state_file.string() + " is not a version " + std::to_string(kCheckpointVersion) +
+                             " GA-GAIL checkpoint; resume with the build that wrote it or start afresh");
+  }
+  while (std::getline(in, line)) {
+    const auto space = line.find(' ');
+    if (space != std::string::npos) fields[line.substr(0, space)] = line.substr(space + 1);
+  }
+  for (const char* key : {"method", "action_count", "iteration", "environment_steps", "rng"}) {
+    if (!fields.count(key)) throw std::runtime_error(what + ": " + state_file.string() + " has no '" + key + "' line");
+  }
+  if (fields["method"] != method_key(m.settings.method)) {
+    throw std::runtime_error(what + ": the checkpoint is of method " + fields["method"] + ", this trainer runs " +
+                             method_key(m.settings.method) + "; resume with the method the checkpoint was written by");
+  }
+  if (std::stoi(fields["action_count"]) != m.envs.front()->action_count()) {
+    throw std::runtime_error(what + ": the checkpoint has " + fields["action_count"] + " actions, the environment " +
+                             std::to_string(m.envs.front()->action_count()) + "; resume on the task it was trained on");
+  }
+  std::mt19937_64 rng;
+  std::istringstream(fields["rng"]) >> rng;
+  m.generator->load(directory / "generator.pt");
+  if (m.discriminators) m.discriminators->load(directory / "discriminators.pt");
+  if (m.fixed_goal) m.fixed_goal->load(directory / "fixed_goal.pt");
+  const auto memory_file = directory / "memory.bin";
+  std::deque<Trajectory> memory;
+  if (std::filesystem::exists(memory_file)) {
+    auto stored = load_demonstrations(memory_file);
+    memory.assign(std::make_move_iterator(stored.trajectories.begin()), std::make_move_iterator(stored.trajectories.end()));
+  }
+  m.memory = std::move(memory);
+  m.rebuild_index();
+  m.rng = rng;
+  m.iteration = std::stoi(fields["iteration"]);
+  m.fixed_goal_trained = m.fixed_goal && m.iteration > 0;  // pre-training happens at the start of iteration 1
+  m.environment_steps = std::stoll(fields["environment_steps"]);
+}
+
+}  // namespace nuno::learner

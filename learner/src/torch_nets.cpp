@@ -1,0 +1,190 @@
+#include "torch_nets.hpp"
+
+#include <dlfcn.h>
+
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+
+#include <ATen/Parallel.h>
+#include <torch/nn/functional/activation.h>
+#include <torch/nn/utils/clip_grad.h>
+#include <torch/utils.h>
+
+#include "nuno/learner/runtime.hpp"
+
+namespace nuno::learner {
+namespace detail {
+
+ConvTrunkImpl::ConvTrunkImpl() {
+  // The DQN trunk (Mnih et al. 2015), the paper's discriminator figure: 8x8/4 x32, 4x4/2 x64, 3x3/1 x64.
+  conv1 = register_module("conv1", torch::nn::Conv2d(torch::nn::Conv2dOptions(kObservationChannels, 32, 8).stride(4)));
+  conv2 = register_module("conv2", torch::nn::Conv2d(torch::nn::Conv2dOptions(32, 64, 4).stride(2)));
+  conv3 = register_module("conv3", torch::nn::Conv2d(torch::nn::Conv2dOptions(64, 64, 3).stride(1)));
+}
+
+torch::Tensor ConvTrunkImpl::forward(torch::Tensor images) {
+  auto x = torch::relu(conv1->forward(images));
+  x = torch::relu(conv2->forward(x));
+  x = torch::relu(conv3->forward(x));
+  return x.flatten(1);
+}
+
+HeadImpl::HeadImpl(int64_t outputs) {
+  hidden = register_module("hidden", torch::nn::Linear(kConvFeatures, kHiddenUnits));
+  out = register_module("out", torch::nn::Linear(kHiddenUnits, outputs));
+}
+
+torch::Tensor HeadImpl::forward(torch::Tensor features) { return out->forward(torch::relu(hidden->forward(features))); }
+
+ValueNetImpl::ValueNetImpl(int64_t outputs) {
+  conv = register_module("conv", ConvTrunk());
+  head = register_module("head", Head(outputs));
+}
+
+GravesRmsProp::GravesRmsProp(std::vector<torch::Tensor> parameters, const RmsPropSettings& settings)
+    : parameters_(std::move(parameters)), settings_(settings) {
+  settings_.validate();
+  for (const auto& p : parameters_) {
+    mean_square_.push_back(torch::zeros_like(p));
+    mean_gradient_.push_back(torch::zeros_like(p));
+    delta_.push_back(torch::zeros_like(p));
+    scratch_.push_back(torch::empty_like(p));
+  }
+}
+
+void GravesRmsProp::zero_grad() {
+  for (auto& p : parameters_) {
+    if (p.grad().defined()) p.mutable_grad().zero_();
+  }
+}
+
+void GravesRmsProp::step() {
+  if (settings_.gradient_clip_norm > 0.0) torch::nn::utils::clip_grad_norm_(parameters_, settings_.gradient_clip_norm);
+  torch::NoGradGuard no_grad;
+  const double a = settings_.decay;
+  for (std::size_t i = 0; i < parameters_.size(); ++i) {
+    const auto& g = parameters_[i].grad();
+    if (!g.defined()) continue;
+    mean_square_[i].mul_(a).addcmul_(g, g, 1.0 - a);    // n <- a n + (1-a) g^2
+    mean_gradient_[i].mul_(a).add_(g, 1.0 - a);        // m <- a m + (1-a) g
+    at::addcmul_out(scratch_[i], mean_square_[i], mean_gradient_[i], mean_gradient_[i], -1.0);  // n - m^2
+    scratch_[i].add_(settings_.epsilon).sqrt_();
+    delta_[i].mul_(settings_.momentum).addcdiv_(g, scratch_[i], -settings_.learning_rate);
+    parameters_[i].add_(delta_[i]);
+  }
+}
+
+void GravesRmsProp::save(torch::serialize::OutputArchive& archive, const std::string& prefix) const {
+  for (std::size_t i = 0; i < parameters_.size(); ++i) {
+    const auto k = std::to_string(i);
+    archive.write(prefix + ".n." + k, mean_square_[i], /*is_buffer=*/true);
+    archive.write(prefix + ".m." + k, mean_gradient_[i], true);
+    archive.write(prefix + ".d." + k, delta_[i], true);
+  }
+}
+
+void GravesRmsProp::load(torch::serialize::InputArchive& archive, const std::string& prefix) {
+  torch::NoGradGuard no_grad;
+  for (std::size_t i = 0; i < parameters_.size(); ++i) {
+    const auto k = std::to_string(i);
+    torch::Tensor t;
+    archive.read(prefix + ".n." + k, t, true);
+    mean_square_[i].copy_(t);
+    archive.read(prefix + ".m." + k, t, true);
+    mean_gradient_[i].copy_(t);
+    archive.read(prefix + ".d." + k, t, true);
+    delta_[i].copy_(t);
+  }
+}
+
+torch::Tensor to_input(std::initializer_list<ObservationRefs> groups, std::vector<std::uint8_t>& staging) {
+  std::size_t n = 0;
+  for (const auto& g : groups) n += g.size();
+  if (staging.size() < n * kObservationBytes) staging.resize(n * kObservationBytes);
+  std::uint8_t* dst = staging.data();
+  for (const auto& g : groups) {
+    for (const Observation* obs : g) {
+      std::memcpy(dst, obs->data(), kObservationBytes);
+      dst += kObservationBytes;
+    }
+  }
+  const auto count = static_cast<int64_t>(n);
+  const auto hwc = torch::from_blob(staging.data(), {count, kObservationHeight_px, kObservationWidth_px, kObservationChannels},
+                                    torch::kUInt8);
+  auto input = torch::empty({count, kObservationChannels, kObservationHeight_px, kObservationWidth_px}, torch::kFloat);
+  input.copy_(hwc.permute({0, 3, 1, 2}));
+  return input.mul_(1.0f / 255.0f);
+}
+
+void copy_weights(const torch::nn::Module& from, torch::nn::Module& to) {
+  torch::NoGradGuard no_grad;
+  const auto src = from.named_parameters(true);
+  auto dst = to.named_parameters(true);
+  for (const auto& item : src) dst[item.key()].copy_(item.value());
+  const auto src_buffers = from.named_buffers(true);
+  auto dst_buffers = to.named_buffers(true);
+  for (const auto& item : src_buffers) dst_buffers[item.key()].copy_(item.value());
+}
+
+void write_int(torch::serialize::OutputArchive& archive, const std::string& key, int64_t value) {
+  archive.write(key, torch::tensor({value}, torch::kInt64), /*is_buffer=*/true);
+}
+
+int64_t read_int(torch::serialize::InputArchive& archive, const std::string& key, const std::string& what) {
+  torch::Tensor t;
+  if (!archive.try_read(key, t, true) || t.numel() != 1) {
+    throw std::runtime_error(what + ": no '" + key + "' entry; is this a nuno learner checkpoint?");
+  }
+  return t.item<int64_t>();
+}
+
+void save_archive(torch::serialize::OutputArchive& archive, const std::string& path, const char* what) {
+  // Written beside the target and renamed, so a failed save never leaves half a checkpoint.
+  const std::string partial = path + ".partial";
+  try {
+    archive.save_to(partial);
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(std::string(what) + ": cannot write checkpoint " + path + " (" + e.what_without_backtrace() +
+                             "); check that the directory exists and is writable");
+  }
+  std::error_code ec;
+  std::filesystem::rename(partial, path, ec);
+  if (ec) throw std::runtime_error(std::string(what) + ": cannot replace checkpoint " + path + ": " + ec.message());
+}
+
+void load_archive(torch::serialize::InputArchive& archive, const std::string& path, const char* what) {
+  if (!std::filesystem::exists(path)) {
+    throw std::runtime_error(std::string(what) + ": checkpoint " + path + " does not exist");
+  }
+  try {
+    archive.load_from(path);
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(std::string(what) + ": " + path + " is not a readable checkpoint (" +
+                             e.what_without_backtrace() + ")");
+  }
+}
+
+}  // namespace detail
+
+ComputeThreads set_compute_threads(int torch_threads, int blas_threads) {
+  if (torch_threads < 1 || blas_threads < 1) {
+    throw std::invalid_argument("set_compute_threads: thread counts must be >= 1 (got torch " +
+                                std::to_string(torch_threads) + ", BLAS " + std::to_string(blas_threads) + ")");
+  }
+  at::set_num_threads(torch_threads);
+  ComputeThreads out;
+  out.torch_threads = at::get_num_threads();
+  // Present only when libblas.so.3 is OpenBLAS (Debian's alternatives); then it overrides
+  // OPENBLAS_NUM_THREADS for the rest of the process.
+  using SetThreads = void (*)(int);
+  if (auto* set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
+    set(blas_threads);
+    out.blas_set = true;
+  }
+  return out;
+}
+
+void seed_torch(unsigned long long seed) { torch::manual_seed(seed); }
+
+}  // namespace nuno::learner

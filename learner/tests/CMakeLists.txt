@@ -1,0 +1,12 @@
+# Unit tests of the learner (CI-sized: seconds each, seeded, CPU).
+add_executable(nuno_learner_tests
+  environment_test.cpp
+  reward_test.cpp
+  tabular_edpn_test.cpp
+  discriminators_test.cpp
+  generators_test.cpp
+  demonstrations_test.cpp
+  ga_gail_test.cpp)
+target_link_libraries(nuno_learner_tests PRIVATE nuno_learner GTest::gtest_main)
+include(GoogleTest)
+gtest_discover_tests(nuno_learner_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")

@@ -1,0 +1,243 @@
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+
+#include "nuno/learner/ga_gail.hpp"
+#include "nuno/learner/runtime.hpp"
+#include "nuno/learner/toy_corridor.hpp"
+
+namespace nuno::learner {
+namespace {
+
+std::string message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+constexpr int kCells = 5;
+constexpr int kSteps = 12;  // T of the toy runs
+
+// The toy corridor's perfect demonstrator walks right and then stays against the wall.
+Demonstrations corridor_demonstrations() {
+  ToyCorridor env({.cell_count = kCells});
+  return record_demonstrations(env, [](const Environment&) { return 2; }, 3, kSteps, 1);
+}
+
+// A tiny Algorithm 1: 4 episodes of 12 steps, minibatches of 16 (3 per epoch), J = K = 2.
+// eta and the learning rates are larger than the paper's so that the policy moves within a
+// few iterations (with these, seeds 1-4 all reach the demonstrations' return by iteration 16).
+GaGailSettings tiny(Method method, unsigned long long seed = 1) {
+  GaGailSettings s;
+  s.method = method;
+  s.episodes_per_iteration = 4;
+  s.steps_per_episode = kSteps;
+  s.minibatch_size = 16;
+  s.discriminator_epochs = 2;
+  s.generator_epochs = 2;
+  s.temperature = {.eta = 2.0, .sigma = 0.04};
+  s.discount = 0.9;
+  s.discriminator_optimiser.learning_rate = 0.001;
+  s.generator_optimiser.learning_rate = 0.001;
+  s.random_seed = seed;
+  return s;
+}
+
+bool verbose() { return std::getenv("NUNO_TEST_VERBOSE") != nullptr; }
+
+class GaGailTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { set_compute_threads(1, 1); }
+  void SetUp() override { std::filesystem::create_directories(dir); }
+  void TearDown() override { std::filesystem::remove_all(dir); }
+
+  std::filesystem::path dir = std::filesystem::temp_directory_path() / ("nuno_ga_gail_test_" + std::to_string(::getpid()));
+  ToyCorridor env{{.cell_count = kCells}};
+  Demonstrations demos = corridor_demonstrations();
+  std::vector<Observation> goals = select_goal_labels(demos, GoalLabelSelection::kAllGoalStates);
+};
+
+TEST_F(GaGailTest, TinyRunOnTheToyCorridorBeatsTheRandomPolicy) {
+  const double random = random_policy_return(env, 50, kSteps, 3);
+  const double demonstrated = demos.mean_evaluation_return();
+  GaGailTrainer trainer(env, demos, goals, tiny(Method::kGaGail));
+  double last = 0;
+  for (int i = 0; i < 20; ++i) {
+    const auto log = trainer.run_iteration();
+    if (verbose()) std::cout << log.csv_row() << "\n";
+    last = log.mean_evaluation_return;
+  }
+  if (verbose()) std::cout << "random " << random << " demonstrations " << demonstrated << "\n";
+  // The last iteration's episodes against the random policy, on the paper's normalised scale.
+  EXPECT_GT((last - random) / (demonstrated - random), 0.5) << "last " << last << ", random " << random;
+}
+
+TEST_F(GaGailTest, LogsEveryDiscriminatorFigureInRangeAndOneCsvColumnEach) {
+  GaGailTrainer trainer(env, demos, goals, tiny(Method::kGaGail));
+  const auto log = trainer.run_iteration();
+  EXPECT_EQ(log.iteration, 1);
+  EXPECT_EQ(log.environment_steps, 4 * kSteps);
+  EXPECT_EQ(log.memory_transitions, 4 * kSteps);
+  for (double a : {log.demonstration_accuracy, log.demonstration_generated_accuracy, log.goal_accuracy,
+                   log.goal_generated_accuracy}) {
+    EXPECT_GE(a, 0.0);
+    EXPECT_LE(a, 1.0);
+  }
+  EXPECT_GT(log.demonstration_loss, 0.0);
+  EXPECT_GT(log.goal_loss, 0.0);
+  EXPECT_GT(log.mean_reward, 0.0);  // softplus terms are positive
+  auto columns = [](const std::string& s) { return std::count(s.begin(), s.end(), ',') + 1; };
+  EXPECT_EQ(columns(IterationLog::csv_header()), columns(log.csv_row()));
+  EXPECT_EQ(trainer.iteration(), 1);
+}
+
+TEST_F(GaGailTest, EveryVariantRunsAnIterationWithTheDiscriminatorsItNames) {
+  for (Method m : {Method::kGailEdpn, Method::kGaGailDqn, Method::kGailDqn, Method::kBehaviouralCloning,
+                   Method::kGaGailWithoutDd, Method::kGaGailFixedDg}) {
+    auto settings = tiny(m);
+    settings.fixed_goal_random_states = 48;
+    settings.fixed_goal_epochs = 1;
+    GaGailTrainer trainer(env, demos, goals, settings);
+    const auto log = trainer.run_iteration();
+    EXPECT_EQ(log.demonstration_loss > 0, uses_demonstration_discriminator(m)) << method_name(m);
+    // The fixed D_G is never trained by the iterations (no J_G), but its accuracy is watched.
+    EXPECT_EQ(log.goal_loss > 0, uses_goal_discriminator(m) && m != Method::kGaGailFixedDg) << method_name(m);
+    EXPECT_EQ(log.goal_accuracy + log.goal_generated_accuracy > 0, uses_goal_discriminator(m)) << method_name(m);
+    EXPECT_EQ(trainer.discriminators() == nullptr, m == Method::kBehaviouralCloning) << method_name(m);
+    EXPECT_GT(log.generator_loss, 0.0) << method_name(m);
+    EXPECT_EQ(parse_method(method_key(m)), m);
+    EXPECT_EQ(parse_method(method_name(m)), m);
+  }
+}
+
+TEST_F(GaGailTest, CheckpointContinuesExactlyAsWithoutStopping) {
+  auto settings = tiny(Method::kGaGail, 5);
+  settings.memory_transitions = 2 * 4 * kSteps;  // two iterations' episodes: the memory must travel too
+  GaGailTrainer straight(env, demos, goals, settings);
+  straight.run_iteration();
+  straight.run_iteration();
+  straight.save_checkpoint(dir / "ckpt");
+  const auto expected = straight.run_iteration();
+
+  ToyCorridor env2({.cell_count = kCells});
+  GaGailTrainer resumed(env2, demos, goals, settings);
+  resumed.load_checkpoint(dir / "ckpt");
+  EXPECT_EQ(resumed.iteration(), 2);
+  const auto got = resumed.run_iteration();
+  EXPECT_EQ(got.iteration, 3);
+  EXPECT_EQ(got.environment_steps, expected.environment_steps);
+  EXPECT_EQ(got.mean_evaluation_return, expected.mean_evaluation_return);
+  EXPECT_EQ(got.memory_transitions, expected.memory_transitions);
+  EXPECT_DOUBLE_EQ(got.demonstration_loss, expected.demonstration_loss);
+  EXPECT_DOUBLE_EQ(got.goal_loss, expected.goal_loss);
+  EXPECT_DOUBLE_EQ(got.mean_reward, expected.mean_reward);
+  EXPECT_DOUBLE_EQ(got.generator_loss, expected.generator_loss);
+
+  // And the networks agree afterwards, output for output.
+  env.reset(0);
+  const Observation* probe[] = {&env.observation(), &goals.front()};
+  std::vector<float> a(2 * 3), b(2 * 3);
+  straight.generator().values(probe, a);
+  resumed.generator().values(probe, b);
+  EXPECT_EQ(a, b);
+  std::vector<float> rd_a(2), rg_a(2), rd_b(2), rg_b(2);
+  straight.discriminators()->logits(probe, rd_a, rg_a);
+  resumed.discriminators()->logits(probe, rd_b, rg_b);
+  EXPECT_EQ(rd_a, rd_b);
+  EXPECT_EQ(rg_a, rg_b);
+}
+
+TEST_F(GaGailTest, SeveralEnvironmentsRunTheEpisodesInLockstepReproducibly) {
+  auto run = [&] {
+    ToyCorridor a({.cell_count = kCells}), b({.cell_count = kCells}), c({.cell_count = kCells});
+    GaGailTrainer trainer(std::vector<Environment*>{&a, &b, &c}, demos, goals, tiny(Method::kGaGail));
+    trainer.run_iteration();
+    return trainer.run_iteration();
+  };
+  const auto first = run(), second = run();
+  EXPECT_EQ(first.episodes, 4);  // 3 in lockstep, then 1
+  EXPECT_EQ(first.environment_steps, 2 * 4 * kSteps);
+  EXPECT_EQ(first.mean_evaluation_return, second.mean_evaluation_return);
+  EXPECT_DOUBLE_EQ(first.generator_loss, second.generator_loss);
+
+  ToyCorridor corridor({.cell_count = kCells});
+  struct FourActions final : Environment {
+    int do_action_count() const override { return 4; }
+    void do_reset(std::uint64_t) override {}
+    StepResult do_step(int) override { return {}; }
+    const Observation& do_observation() const override { return image; }
+    bool do_is_goal() const override { return false; }
+    double do_evaluation_reward() const override { return 0; }
+    Observation image{};
+  } other;
+  const auto msg = message_of([&] { GaGailTrainer{std::vector<Environment*>{&corridor, &other}, demos, goals, tiny(Method::kGaGail)}; });
+  EXPECT_NE(msg.find("differ in action count"), std::string::npos) << msg;
+  EXPECT_NE(message_of([&] { GaGailTrainer{std::vector<Environment*>{}, demos, goals, tiny(Method::kGaGail)}; }).find("at least one"),
+            std::string::npos);
+}
+
+TEST_F(GaGailTest, LoadCheckpointRefusesAMissingDirectoryAndAnotherMethod) {
+  GaGailTrainer trainer(env, demos, goals, tiny(Method::kGaGail));
+  auto msg = message_of([&] { trainer.load_checkpoint(dir / "missing"); });
+  EXPECT_NE(msg.find("trainer.txt does not exist"), std::string::npos) << msg;
+
+  GaGailTrainer gail(env, demos, {}, tiny(Method::kGailEdpn));
+  gail.save_checkpoint(dir / "gail");
+  msg = message_of([&] { trainer.load_checkpoint(dir / "gail"); });
+  EXPECT_NE(msg.find("method gail-edpn"), std::string::npos) << msg;
+}
+
+TEST_F(GaGailTest, BadSettingsAreRefusedNamingTheFieldAndTheRange) {
+  struct Case {
+    void (*change)(GaGailSettings&);
+    const char* expected;
+  };
+  const Case cases[] = {
+      {[](GaGailSettings& s) { s.episodes_per_iteration = 0; }, "episodes_per_iteration (M) = 0: must be >= 1"},
+      {[](GaGailSettings& s) { s.steps_per_episode = -3; }, "steps_per_episode (T) = -3"},
+      {[](GaGailSettings& s) { s.discriminator_epochs = 0; }, "discriminator_epochs (J)"},
+      {[](GaGailSettings& s) { s.generator_epochs = 0; }, "generator_epochs (K)"},
+      {[](GaGailSettings& s) { s.minibatch_size = 0; }, "minibatch_size"},
+      {[](GaGailSettings& s) { s.memory_transitions = 5; }, "must hold at least one episode"},
+      {[](GaGailSettings& s) { s.temperature.eta = 0; }, "eta"},
+      {[](GaGailSettings& s) { s.temperature.sigma = -1; }, "sigma"},
+      {[](GaGailSettings& s) { s.discount = 1.0; }, "discount"},
+      {[](GaGailSettings& s) { s.dqn_exploration_epsilon = 2; }, "dqn_exploration_epsilon"},
+      {[](GaGailSettings& s) { s.discriminator_optimiser.learning_rate = 0; }, "learning_rate"},
+  };
+  for (const auto& c : cases) {
+    auto s = tiny(Method::kGaGail);
+    c.change(s);
+    const auto msg = message_of([&] { GaGailTrainer{env, demos, goals, s}; });
+    EXPECT_NE(msg.find(c.expected), std::string::npos) << "got: " << msg;
+  }
+  const auto msg = message_of([] { parse_method("gaill"); });
+  EXPECT_NE(msg.find("'gaill' is unknown"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("ga-gail, gail-edpn"), std::string::npos) << msg;
+}
+
+TEST_F(GaGailTest, MissingDemonstrationsOrGoalLabelsAreRefusedForTheMethodsThatNeedThem) {
+  auto msg = message_of([&] { GaGailTrainer{env, {}, goals, tiny(Method::kGaGail)}; });
+  EXPECT_NE(msg.find("GA-GAIL"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("record demonstrations first"), std::string::npos) << msg;
+  msg = message_of([&] { GaGailTrainer{env, demos, {}, tiny(Method::kGaGail)}; });
+  EXPECT_NE(msg.find("no goal labels"), std::string::npos) << msg;
+  msg = message_of([&] { GaGailTrainer{env, {}, {}, tiny(Method::kBehaviouralCloning)}; });
+  EXPECT_NE(msg.find("BC"), std::string::npos) << msg;
+  EXPECT_NO_THROW((GaGailTrainer{env, demos, {}, tiny(Method::kGailEdpn)}));  // GAIL needs no goal labels
+  EXPECT_NO_THROW((GaGailTrainer{env, {}, goals, tiny(Method::kGaGailWithoutDd)}));
+  msg = message_of([&] { GaGailTrainer{env, demos, {}, tiny(Method::kGaGailFixedDg)}; });
+  EXPECT_NE(msg.find("no goal labels"), std::string::npos) << msg;
+}
+
+}  // namespace
+}  // namespace nuno::learner
