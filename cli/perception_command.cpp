@@ -33,14 +33,10 @@ struct ShowOptions {
   bool json = false;
 };
 
-bool same_stamp(const builtin_interfaces::msg::Time& a, const builtin_interfaces::msg::Time& b) {
-  return a.sec() == b.sec() && a.nanosec() == b.nanosec();
-}
-
 /// The newest few images and candidates, to pair them by stamp.
 class Pairing {
  public:
-  static constexpr std::size_t kKeep = 8;  // a quarter second of images at 30 Hz
+  static constexpr std::size_t kKeep = 16;  // half a second of images at 30 Hz: perception answers within a frame or two
 
   void add(const sensor_msgs::msg::Image& image) {
     std::lock_guard lock(mutex_);
@@ -58,16 +54,12 @@ class Pairing {
     std::lock_guard lock(mutex_);
     for (auto c = candidates_.rbegin(); c != candidates_.rend(); ++c)
       for (const auto& image : images_)
-        if (same_stamp(image.header().stamp(), c->header().stamp())) return std::make_pair(image, *c);
+        if (image.header().stamp() == c->header().stamp()) return std::make_pair(image, *c);
     return std::nullopt;
   }
   std::size_t candidates_seen() const {
     std::lock_guard lock(mutex_);
     return candidates_seen_;
-  }
-  std::size_t images_seen() const {
-    std::lock_guard lock(mutex_);
-    return images_.size();
   }
 
  private:

@@ -6,11 +6,14 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "cli.hpp"
 #include "nuno/common/dds.hpp"
 #include "nuno/common/topics.hpp"
+#include "nuno/hal/simulation_control.hpp"
 #include "nuno_msgs/msg/ClothStatePubSubTypes.h"
 #include "nuno_msgs/msg/SimControlPubSubTypes.h"
 
@@ -22,7 +25,7 @@ using SimControlWriter = common::Writer<nuno_msgs::msg::SimControl, nuno_msgs::m
 using Clock = std::chrono::steady_clock;
 
 struct SimOptions {
-  double timeout_s = 30.0;
+  double timeout_s = 120.0;  // a 50-action crumple takes about 50 s
   std::string scene = "flat-green";
   std::uint32_t seed = 1;
   std::uint32_t count = 3;
@@ -63,8 +66,8 @@ class ClothStateWatch {
 };
 
 void print_state(const nuno_msgs::msg::ClothState& s) {
-  std::printf("scene: %s (resets: %u), t=%d.%03u s\n", s.scene().c_str(), s.scene_resets(), s.header().stamp().sec(),
-              s.header().stamp().nanosec() / 1000000);
+  std::printf("scene: %s (resets: %u, refused or failed: %u), t=%d.%03u s\n", s.scene().c_str(), s.scene_resets(),
+              s.scene_reset_failures(), s.header().stamp().sec(), s.header().stamp().nanosec() / 1000000);
   std::printf("red share of cloth: %.3f   red share of image: %.3f   front-up share: %.3f\n", s.red_share_of_cloth(),
               s.red_share_of_image(), s.front_up_share());
   std::printf("covered area: %.4f m^2   max speed: %.4f m/s   %s%s\n", s.covered_area_m2(), s.max_speed_mps(),
@@ -74,7 +77,8 @@ void print_state(const nuno_msgs::msg::ClothState& s) {
 std::string no_sim_message(const Context& context, double timeout_s) {
   char text[256];
   std::snprintf(text, sizeof text,
-                "no %s within %.1f s (fix: start nuno-hal with driver = sim on domain %u; a real robot has no sim topics)",
+                "no %s within %.1f s (fix: start nuno-hal with driver = sim and sim_state_rate_hz > 0 on domain %u; a real "
+                "robot has no sim topics)",
                 common::topics::sim_cloth_state(context.robot).c_str(), timeout_s, context.domain_id);
   return text;
 }
@@ -106,17 +110,26 @@ void run_reset(Context& context, const SimOptions& options) {
     return;
   }
   const std::uint32_t resets_before = before->scene_resets();
-  const bool wait_settled = !options.no_wait;
-  const auto after = watch.wait(
-      [&](const nuno_msgs::msg::ClothState& s) {
-        return s.scene_resets() > resets_before && (!wait_settled || s.settled());
-      },
-      deadline, context.shutdown);
+  const std::uint32_t failures_before = before->scene_reset_failures();
+  const auto refused = [&](const nuno_msgs::msg::ClothState& s) { return s.scene_reset_failures() > failures_before; };
+  const auto done = [&](const nuno_msgs::msg::ClothState& s) {
+    return s.scene_resets() > resets_before && s.scene() == options.scene;
+  };
+  const auto answered = watch.wait([&](const auto& s) { return refused(s) || done(s); }, deadline, context.shutdown);
+  if (answered && refused(*answered)) {
+    std::fprintf(stderr, "nuno sim reset: %s\n", answered->scene_reset_error().c_str());
+    context.exit_code = 1;
+    return;
+  }
+  const auto after =
+      answered && !options.no_wait
+          ? watch.wait([&](const auto& s) { return done(s) && s.settled(); }, deadline, context.shutdown)
+          : answered;
   if (!after) {
     std::fprintf(stderr,
-                 "nuno sim reset: the reset to '%s' was not reported done within %.1f s (fix: check nuno-hal's log: "
-                 "an unknown scene is refused there; --timeout for long crumples)\n",
-                 options.scene.c_str(), options.timeout_s);
+                 "nuno sim reset: the reset to '%s' was not reported %s within %.1f s (fix: --timeout for long "
+                 "crumples, about a second per action; else check nuno-hal's log)\n",
+                 options.scene.c_str(), answered ? "settled" : "done", options.timeout_s);
     context.exit_code = 1;
     return;
   }
@@ -147,19 +160,24 @@ void add_sim_commands(CLI::App& app, Context& context) {
   auto* reset = sim->add_subcommand(
       "reset", "reset the robot and lay the cloth out: nuno sim reset --scene crumpled --seed 7 --count 3");
   reset->add_option("--scene", options->scene, "flat-green (back up), flat-red (front up) or crumpled")
-      ->check(CLI::IsMember({"flat-green", "flat-red", "crumpled"}))
+      ->check(CLI::IsMember(std::vector<std::string>(hal::kSceneNames.begin(), hal::kSceneNames.end())))
       ->capture_default_str();
   reset->add_option("--seed", options->seed, "seed of the crumpling pick-and-drops")->capture_default_str();
   reset->add_option("--count", options->count, "crumpled: random pick-and-drops from flat green-up")
-      ->check(CLI::Range(0, 100))
+      ->check(CLI::Range(0, hal::SceneReset::kMaxCrumpleActions))
       ->capture_default_str();
-  reset->add_option("--timeout", options->timeout_s, "seconds to wait for the reset to be done and the cloth to settle")
+  reset
+      ->add_option("--timeout", options->timeout_s,
+                   "seconds to wait for the reset to be done and the cloth to settle (a crumple: about 1 s per action)")
+      ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
   reset->add_flag("--no-wait", options->no_wait, "return once the reset is done, without waiting for the cloth to settle");
   reset->callback([&context, options] { run_reset(context, *options); });
 
   auto* state = sim->add_subcommand("state", "print the cloth's ground truth: red shares, covered area, motion");
-  state->add_option("--timeout", options->timeout_s, "seconds to wait for a cloth state")->capture_default_str();
+  state->add_option("--timeout", options->timeout_s, "seconds to wait for a cloth state")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
   state->callback([&context, options] { run_state(context, *options); });
 }
 

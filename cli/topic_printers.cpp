@@ -461,6 +461,8 @@ void print(Yaml& y, const nuno_msgs::msg::ClothState& m) {
   y.map("header", [&] { print(y, m.header()); });
   y.field("scene", m.scene());
   y.field("scene_resets", m.scene_resets());
+  y.field("scene_reset_failures", m.scene_reset_failures());
+  y.field("scene_reset_error", m.scene_reset_error());
   y.field("red_share_of_cloth", m.red_share_of_cloth());
   y.field("red_share_of_image", m.red_share_of_image());
   y.field("front_up_share", m.front_up_share());
@@ -468,6 +470,7 @@ void print(Yaml& y, const nuno_msgs::msg::ClothState& m) {
   y.field("max_speed_mps", m.max_speed_mps());
   y.field("settled", m.settled());
   y.field("grasped", m.grasped());
+  y.list("grasped_by", m.grasped_by(), "string");
   y.field("particles_per_side", m.particles_per_side());
   y.list("positions_m", m.positions_m(), "float");
 }

@@ -5,9 +5,10 @@ add_library(nuno_common STATIC
   src/dds.cpp
   src/logging.cpp
   src/paths.cpp
+  src/service_main.cpp
   src/signals.cpp
   src/time.cpp)
 target_include_directories(nuno_common PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(nuno_common PUBLIC nuno_idl nuno_hal fastrtps spdlog::spdlog Threads::Threads)
+target_link_libraries(nuno_common PUBLIC nuno_idl nuno_hal fastrtps spdlog::spdlog Threads::Threads PRIVATE CLI11::CLI11)
 target_compile_definitions(nuno_common PRIVATE NUNO_SOURCE_DEPLOY_DIR="${NUNO_SOURCE_DEPLOY_DIR}")
 set_target_properties(nuno_common PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -227,10 +227,15 @@ void HalService::run() {
   threads_.emplace_back([this] { status_loop(); });
   if (!cameras_.empty()) threads_.emplace_back([this] { camera_loop(); });
   if (writers_->cloth_state) threads_.emplace_back([this] { sim_state_loop(); });
+  if (dynamic_cast<hal::SimulationControl*>(driver_.get())) threads_.emplace_back([this] { scene_reset_loop(); });
 }
 
 void HalService::stop() {
   const bool was_running = running_.exchange(false);
+  {
+    std::lock_guard lock(scene_mutex_);  // the scene thread sees running_ false when it wakes
+    scene_wake_.notify_all();
+  }
   for (auto& t : threads_)
     if (t.joinable()) t.join();
   threads_.clear();
@@ -302,13 +307,24 @@ void HalService::joint_states_loop() {
   common::logger("svc.hal")->info("joint_states loop: {}", timing.summary());
 }
 
+bool HalService::sleep_while_running_until(Clock::time_point until) const {
+  // In slices, so that stop() is never kept waiting for a slow rate's whole period.
+  constexpr auto kSlice = std::chrono::milliseconds(50);
+  while (running_) {
+    const auto now = Clock::now();
+    if (now >= until) return true;
+    std::this_thread::sleep_until(std::min(until, now + kSlice));
+  }
+  return false;
+}
+
 void HalService::camera_loop() {
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / settings_.camera_rate_hz));
   auto next = Clock::now();
   while (running_) {
     next += period;
-    std::this_thread::sleep_until(next);
+    if (!sleep_while_running_until(next)) break;
     if (Clock::now() - next > 3 * period) next = Clock::now();
     for (auto& channel : cameras_) {
       if (!driver_->capture_image(channel->camera->name, channel->frame).ok) continue;
@@ -351,28 +367,6 @@ void HalService::status_loop() {
     if (reset_requested_.exchange(false)) {
       if (const auto status = dynamic_cast<hal::SimulationControl&>(*driver_).reset_robot(); !status.ok)
         common::logger("svc.hal")->warn("sim reset failed: {}", status.reason);
-    }
-    std::optional<hal::SceneReset> scene;
-    {
-      std::lock_guard lock(scene_mutex_);
-      scene.swap(scene_requested_);
-    }
-    if (scene) {
-      // A crumple blocks this loop for about a second per action; the reset aborts the
-      // trajectories whose status it would report anyway.
-      auto log = common::logger("svc.hal");
-      const auto start = Clock::now();
-      if (const auto status = dynamic_cast<hal::SimulationControl&>(*driver_).reset_scene(*scene); !status.ok) {
-        log->warn("sim scene reset failed: {}", status.reason);
-      } else {
-        {
-          std::lock_guard lock(scene_mutex_);
-          scene_name_ = hal::to_string(scene->kind);
-        }
-        scene_resets_.fetch_add(1);  // after the cloth changed: a state carrying the new count shows the new scene
-        log->info("sim scene reset to {} (seed {}, count {}) in {:.0f} ms", hal::to_string(scene->kind), scene->seed,
-                  scene->count, 1e3 * std::chrono::duration<double>(Clock::now() - start).count());
-      }
     }
     const auto now = Clock::now();
     for (auto& channel : groups_) {
@@ -418,6 +412,39 @@ void HalService::status_loop() {
   }
 }
 
+void HalService::scene_reset_loop() {
+  // Its own thread: a crumple takes about a second per action, and the status loop must go
+  // on reporting trajectories and grippers meanwhile.
+  auto log = common::logger("svc.hal");
+  auto& sim = dynamic_cast<hal::SimulationControl&>(*driver_);
+  std::unique_lock lock(scene_mutex_);
+  while (true) {
+    scene_wake_.wait(lock, [this] { return !running_ || scene_requested_; });
+    if (!running_) return;
+    const hal::SceneReset reset = *scene_requested_;
+    scene_requested_.reset();
+    lock.unlock();
+    const auto start = Clock::now();
+    const hal::Status status = sim.reset_scene(reset);
+    const double took_ms = 1e3 * std::chrono::duration<double>(Clock::now() - start).count();
+    lock.lock();
+    if (!status.ok) {
+      refuse_scene_reset_locked("sim scene reset to " + std::string(hal::to_string(reset.kind)) +
+                                " failed: " + status.reason);
+      continue;
+    }
+    scene_name_ = hal::to_string(reset.kind);
+    scene_resets_.fetch_add(1);  // after the cloth changed: a state carrying the new count shows the new scene
+    log->info("sim scene reset to {} (seed {}, count {}) in {:.0f} ms", scene_name_, reset.seed, reset.count, took_ms);
+  }
+}
+
+void HalService::refuse_scene_reset_locked(const std::string& reason) {
+  common::logger("svc.hal")->warn("{}", reason);
+  scene_reset_error_ = reason;
+  scene_reset_failures_.fetch_add(1);
+}
+
 void HalService::sim_state_loop() {
   auto& sim = dynamic_cast<hal::SimulationControl&>(*driver_);
   const auto period = std::chrono::duration_cast<Clock::duration>(
@@ -428,7 +455,7 @@ void HalService::sim_state_loop() {
   auto next = Clock::now();
   while (running_) {
     next += period;
-    std::this_thread::sleep_until(next);
+    if (!sleep_while_running_until(next)) break;
     if (Clock::now() - next > 3 * period) next = Clock::now();
     const std::uint32_t resets = scene_resets_.load();  // before the sample, so the sample is at least that new
     if (!sim.read_cloth_state(sample)) continue;
@@ -437,8 +464,10 @@ void HalService::sim_state_loop() {
     {
       std::lock_guard lock(scene_mutex_);
       msg.scene(scene_name_);
+      msg.scene_reset_error(scene_reset_error_);
     }
     msg.scene_resets(resets);
+    msg.scene_reset_failures(scene_reset_failures_.load());
     msg.red_share_of_cloth(static_cast<float>(sample.red_share_of_cloth));
     msg.red_share_of_image(static_cast<float>(sample.red_share_of_image));
     msg.front_up_share(static_cast<float>(sample.front_up_share));
@@ -446,6 +475,7 @@ void HalService::sim_state_loop() {
     msg.max_speed_mps(static_cast<float>(sample.max_speed_mps));
     msg.settled(sample.settled);
     msg.grasped(sample.grasped);
+    msg.grasped_by(sample.grasped_by);
     msg.particles_per_side(static_cast<std::uint32_t>(sample.particles_per_side));
     auto& positions = msg.positions_m();
     positions.resize(sample.positions_m.size());  // same size every cycle: no allocation after the first
@@ -572,28 +602,36 @@ void HalService::on_sim_control(const nuno_msgs::msg::SimControl& msg) {
     }
     reset_requested_ = true;  // done by the status loop: a reset waits for the physics thread
   } else if (msg.command() == SC::RESET_SCENE) {
-    auto log = common::logger("svc.hal");
+    // Every refusal is published (ClothState.scene_reset_error), so the requester learns why.
+    std::lock_guard lock(scene_mutex_);
     const auto kind = hal::scene_kind_from_string(msg.scene());
     if (!kind) {
-      log->warn("sim scene reset ignored: unknown scene '{}' (fix: one of {})", msg.scene(),
-                hal::text::join(hal::kSceneNames, [](std::string_view name) { return std::string(name); }));
+      refuse_scene_reset_locked("sim scene reset refused: unknown scene '" + msg.scene() + "' (fix: one of " +
+                                hal::text::join(hal::kSceneNames, [](std::string_view n) { return std::string(n); }) +
+                                ")");
       return;
     }
     if (driver_->state() != hal::LifecycleState::Active) {
-      log->warn("sim scene reset refused: the driver is {}; activate it first", hal::to_string(driver_->state()));
-      return;
-    }
-    if (*kind == hal::SceneKind::Crumpled && msg.count() > static_cast<std::uint32_t>(hal::SceneReset::kMaxCrumpleActions)) {
-      log->warn("sim scene reset ignored: count {} is above {} (fix: ask for fewer pick-and-drops; the paper's reset is 3)",
-                msg.count(), hal::SceneReset::kMaxCrumpleActions);
+      refuse_scene_reset_locked("sim scene reset refused: the driver is " +
+                                std::string(hal::to_string(driver_->state())) + " (fix: nuno robot activate)");
       return;
     }
     hal::SceneReset reset;
     reset.kind = *kind;
     reset.seed = msg.seed();
-    reset.count = static_cast<int>(msg.count());
-    std::lock_guard lock(scene_mutex_);
-    scene_requested_ = reset;  // done by the status loop; a newer request replaces one not yet started
+    if (*kind == hal::SceneKind::Crumpled) {
+      if (msg.count() > static_cast<std::uint32_t>(hal::SceneReset::kMaxCrumpleActions)) {
+        refuse_scene_reset_locked("sim scene reset refused: count " + std::to_string(msg.count()) + " is above " +
+                                  std::to_string(hal::SceneReset::kMaxCrumpleActions) +
+                                  " (fix: ask for fewer pick-and-drops; the paper's reset is 3)");
+        return;
+      }
+      reset.count = static_cast<int>(msg.count());
+    } else {
+      reset.count = 0;  // flat scenes ignore it
+    }
+    scene_requested_ = reset;  // a newer request replaces one not yet started
+    scene_wake_.notify_one();
   } else {
     common::logger("svc.hal")->warn("unknown SimControl command {}", msg.command());
   }

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <condition_variable>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -64,7 +65,11 @@ class HalService {
   void joint_states_loop();
   void camera_loop();
   void status_loop();
-  void sim_state_loop();  // simulation only: ClothState at sim_state_rate_hz
+  /// Sleeps until `until`; false at once when the service stops meanwhile.
+  bool sleep_while_running_until(std::chrono::steady_clock::time_point until) const;
+  void sim_state_loop();    // simulation only: ClothState at sim_state_rate_hz
+  void scene_reset_loop();  // simulation only: runs SimControl RESET_SCENE requests
+  void refuse_scene_reset_locked(const std::string& reason);  // under scene_mutex_: logged and published
   void on_trajectory(GroupChannel& group, const trajectory_msgs::msg::JointTrajectory& msg);
   void on_gripper_command(HandChannel& hand, const nuno_msgs::msg::GripperCommand& msg);
   void on_hal_command(const nuno_msgs::msg::HalCommand& msg);
@@ -89,10 +94,13 @@ class HalService {
   std::vector<std::thread> threads_;
   std::atomic<std::uint64_t> next_trajectory_id_{1};
   std::atomic<bool> reset_requested_{false};  // SimControl RESET_ROBOT, done by the status loop
-  std::mutex scene_mutex_;
-  std::optional<hal::SceneReset> scene_requested_;  // SimControl RESET_SCENE, done by the status loop
+  std::mutex scene_mutex_;  // guards the scene_ members below that are not atomic
+  std::condition_variable scene_wake_;
+  std::optional<hal::SceneReset> scene_requested_;  // SimControl RESET_SCENE, done by scene_reset_loop
   std::string scene_name_{hal::to_string(hal::SceneKind::FlatGreen)};  // the last scene laid out (the sim starts flat green-up)
-  std::atomic<std::uint32_t> scene_resets_{0};  // scene resets done, for ClothState
+  std::string scene_reset_error_;                    // why the last refused or failed scene reset was
+  std::atomic<std::uint32_t> scene_resets_{0};          // scene resets done, for ClothState
+  std::atomic<std::uint32_t> scene_reset_failures_{0};  // scene resets refused or failed, for ClothState
   std::atomic<double> real_time_factor_{1.0};  // robot s per wall s over the last second
 };
 

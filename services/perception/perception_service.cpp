@@ -30,10 +30,6 @@ constexpr auto kPoseWait = std::chrono::milliseconds(50);
 constexpr auto kStatsPeriod = std::chrono::seconds(30);
 constexpr auto kWarningPeriod = std::chrono::seconds(5);
 
-bool same_stamp(const builtin_interfaces::msg::Time& a, const builtin_interfaces::msg::Time& b) {
-  return a.sec() == b.sec() && a.nanosec() == b.nanosec();
-}
-
 /// `key` as exactly N comma-separated numbers in [min, max], or `fallback` when absent.
 template <std::size_t N>
 std::array<double, N> take_list(common::ConfigSection& section, const std::string& key, std::array<double, N> fallback,
@@ -203,6 +199,11 @@ void PerceptionService::on_camera_info(const sensor_msgs::msg::CameraInfo& msg) 
   std::lock_guard lock(mutex_);
   perception::set_intrinsics(intrinsics_, static_cast<int>(msg.width()), static_cast<int>(msg.height()), msg.k());
   has_info_ = intrinsics_.valid();
+  camera_info_problem_ =
+      has_info_ ? std::string()
+                : fmt::format("camera_info {}x{} K[0]={} K[2]={} K[4]={} K[5]={} cannot project (fix: publish the "
+                              "camera's calibration: positive size and focal lengths, finite principal point)",
+                              msg.width(), msg.height(), msg.k()[0], msg.k()[2], msg.k()[4], msg.k()[5]);
   changed_.notify_all();
 }
 
@@ -230,7 +231,7 @@ bool PerceptionService::pose_for(const builtin_interfaces::msg::Time& stamp, std
   auto find = [&]() -> const Pose* {
     for (std::size_t i = 0; i < pose_count_; ++i) {
       const Pose& p = poses_[(next_pose_ + kPoseHistory - 1 - i) % kPoseHistory];
-      if (same_stamp(p.stamp, stamp)) return &p;
+      if (p.stamp == stamp) return &p;
     }
     return nullptr;
   };
@@ -242,6 +243,7 @@ bool PerceptionService::pose_for(const builtin_interfaces::msg::Time& stamp, std
   }
   if (pose_count_ == 0) return false;
   out = poses_[(next_pose_ + kPoseHistory - 1) % kPoseHistory];  // the newest
+  ++stats_.pose_fallbacks;
   return true;
 }
 
@@ -253,7 +255,7 @@ void PerceptionService::worker_loop() {
   auto last_stats = Clock::now();
   auto last_warning = Clock::now() - kWarningPeriod;
   auto next_allowed = Clock::now();
-  std::uint64_t malformed_logged = 0;
+  std::uint64_t malformed_logged = 0, pose_fallbacks_logged = 0;
   bool waiting_logged = false, first_published = false;
   double busy_s = 0;
   std::uint64_t busy_count = 0;
@@ -272,6 +274,14 @@ void PerceptionService::worker_loop() {
       log->warn("skipped {} malformed image(s) on {}; latest: {}", stats_.malformed - malformed_logged,
                 topics::image_raw(settings_.robot, settings_.camera), malformed_reason_);
       malformed_logged = stats_.malformed;
+      last_warning = now;
+    }
+    if (stats_.pose_fallbacks > pose_fallbacks_logged && now - last_warning >= kWarningPeriod) {
+      log->warn("{} image(s) came without their own pose on {} within {} ms and were projected with the newest "
+                "pose instead (fix: the driver must publish the pose with each image's stamp; check the network)",
+                stats_.pose_fallbacks - pose_fallbacks_logged, topics::camera_pose(settings_.robot, settings_.camera),
+                std::chrono::duration_cast<std::chrono::milliseconds>(kPoseWait).count());
+      pose_fallbacks_logged = stats_.pose_fallbacks;
       last_warning = now;
     }
     if (now - last_stats >= kStatsPeriod) {
@@ -296,12 +306,19 @@ void PerceptionService::worker_loop() {
                   topics::camera_pose(settings_.robot, settings_.camera));
         waiting_logged = true;
       }
+      if (!camera_info_problem_.empty() && now - last_warning >= kWarningPeriod) {
+        log->warn("{}", camera_info_problem_);
+        last_warning = now;
+      }
       continue;
     }
     camera = intrinsics_;
     camera.world_from_optical = pose.world_from_optical;
     if (frame.width_px != camera.width_px || frame.height_px != camera.height_px) {
       ++stats_.malformed;  // camera_info changed after the image was taken
+      malformed_reason_ = fmt::format("image {}x{} but camera_info says {}x{} (fix: publish the camera_info of the "
+                                      "images sent)",
+                                      frame.width_px, frame.height_px, camera.width_px, camera.height_px);
       continue;
     }
     lock.unlock();

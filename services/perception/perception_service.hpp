@@ -43,6 +43,7 @@ struct PerceptionStats {
   std::uint64_t dropped = 0;     // images replaced by a newer one before the worker got to them, or over max_rate_hz
   std::uint64_t malformed = 0;   // images refused (encoding, size, data length)
   std::uint64_t no_camera = 0;   // images skipped while camera_info or the pose was missing
+  std::uint64_t pose_fallbacks = 0;  // images whose own pose did not come within 50 ms: the newest pose was used
 };
 
 class PerceptionService {
@@ -100,6 +101,7 @@ class PerceptionService {
   std::size_t next_pose_ = 0;
   std::size_t pose_count_ = 0;
   std::string malformed_reason_;  // the latest, for the worker to log
+  std::string camera_info_problem_;  // why the latest camera_info cannot project; empty when it can
   PerceptionStats stats_;
 
   std::atomic<bool> running_{false};

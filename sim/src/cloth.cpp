@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -23,7 +22,7 @@ namespace {
 bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
 // Self-collision neighbour lists hold the pairs this much beyond collision reach, and are
-// searched anew once the cloth has moved half of it relative to itself.
+// searched anew once two particles may have closed on each other by as much.
 constexpr double kSkin_m = 0.01;
 
 // Uniform in [0, 1) from the generator's raw bits: std's distributions differ between
@@ -259,21 +258,22 @@ void Cloth::solve_distances() {
 }
 
 bool Cloth::moved_beyond_skin() const {
-  // Two particles have closed on each other by at most twice the largest displacement
-  // from the mean displacement since the search, whatever moved them.
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (std::size_t p = 0; p < count_; ++p) mean += x_[p] - x_search_[p];
-  mean /= static_cast<double>(count_);
-  const double limit2 = 0.25 * kSkin_m * kSkin_m;
-  for (std::size_t p = 0; p < count_; ++p)
-    if ((x_[p] - x_search_[p] - mean).squaredNorm() > limit2) return true;
-  return false;
+  // Two particles have closed on each other since the search by at most the difference of
+  // their displacements, which is at most the diagonal of the displacements' bounding box,
+  // whatever moved them (a cloth moving as a whole does not count).
+  Eigen::Vector3d lo = x_[0] - x_search_[0], hi = lo;
+  for (std::size_t p = 1; p < count_; ++p) {
+    const Eigen::Vector3d moved = x_[p] - x_search_[p];
+    lo = lo.cwiseMin(moved);
+    hi = hi.cwiseMax(moved);
+  }
+  return (hi - lo).squaredNorm() > kSkin_m * kSkin_m;
 }
 
 void Cloth::flag_near_other_layers() {
   // Neighbour lists with a skin (Verlet lists): the pairs that may come within collision
-  // reach (cell_m_) before some particle has moved kSkin_m / 2 relative to the cloth's mean
-  // motion, found now; moved_beyond_skin() says when to search again. Only a particle with
+  // reach (cell_m_) before any two particles have closed on each other by kSkin_m, found
+  // now; moved_beyond_skin() says when to search again. Only a particle with
   // such a neighbour far along the cloth (two or more grid cells), nearer than the cloth
   // between them would be at rest (less the skin), is near another layer and checked in the
   // substeps; a flat or hanging cloth thus pays almost nothing, and a resting one nothing.

@@ -825,26 +825,29 @@ bool SimDriver::read_cloth_state(hal::ClothStateSample& out) {
     }
     if (stale) do_capture_image(*truth_camera_, truth_image_);
   }
-  std::lock_guard render_lock(render_mutex_);
-  std::lock_guard lock(mutex_);
-  const ClothSnapshot& c = cloth_snapshot_;
-  out.stamp_s = now_locked();
-  out.red_share_of_cloth = red_share_.of_cloth();
-  out.red_share_of_image = red_share_.of_image();
-  out.front_up_share = c.front_up_share;
-  out.max_speed_mps = c.max_speed_mps;
-  out.grasped = c.grasped;
-  out.settled = c.asleep && !c.grasped;
-  out.grasped_by.clear();
-  for (std::size_t k = 0; k < grippers_.size(); ++k)
-    if (!c.held[k].empty()) out.grasped_by.push_back(grippers_[k].gripper->hand);
-  out.particles_per_side = cloth_settings_.particles_per_side;
-  out.positions_m.resize(3 * c.positions.size());
-  for (std::size_t p = 0; p < c.positions.size(); ++p) {
-    out.positions_m[3 * p] = c.positions[p].x();
-    out.positions_m[3 * p + 1] = c.positions[p].y();
-    out.positions_m[3 * p + 2] = c.positions[p].z();
+  {
+    std::lock_guard render_lock(render_mutex_);
+    std::lock_guard lock(mutex_);
+    const ClothSnapshot& c = cloth_snapshot_;
+    out.stamp_s = now_locked();
+    out.red_share_of_cloth = red_share_.of_cloth();
+    out.red_share_of_image = red_share_.of_image();
+    out.front_up_share = c.front_up_share;
+    out.max_speed_mps = c.max_speed_mps;
+    out.grasped = c.grasped;
+    out.settled = c.asleep && !c.grasped;
+    out.grasped_by.clear();
+    for (std::size_t k = 0; k < grippers_.size(); ++k)
+      if (!c.held[k].empty()) out.grasped_by.push_back(grippers_[k].gripper->hand);
+    out.particles_per_side = cloth_settings_.particles_per_side;
+    out.positions_m.resize(3 * c.positions.size());
+    for (std::size_t p = 0; p < c.positions.size(); ++p) {
+      out.positions_m[3 * p] = c.positions[p].x();
+      out.positions_m[3 * p + 1] = c.positions[p].y();
+      out.positions_m[3 * p + 2] = c.positions[p].z();
+    }
   }
+  // Outside the physics and render locks (the area grid is guarded by cloth_state_mutex_).
   out.covered_area_m2 = covered_area_m2(out.positions_m, cloth_triangles_, cloth_settings_, 0.0025, area_grid_);
   return true;
 }

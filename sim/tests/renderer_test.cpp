@@ -361,8 +361,8 @@ double seen_from_above_for_one_fold(double f) { return f >= 0.5 ? 1.0 : f / (1.0
 
 TEST(ClothViewTest, FoldingAnEdgeAThirdOverShowsAboutHalfItsRedFront) {
   HeadCameraScene scene;
-  // Ten times softer in bending than the default: with 2e-2 m/N a fold of a third springs
-  // open within 0.5 s of the release (a fold in half stays, see cloth_test).
+  // Four times softer in bending than the default (0.05 m/N), at which a fold of a third
+  // springs partly open after the release (a fold in half stays, see cloth_test).
   ClothSettings settings;
   settings.bend_compliance = 0.2;
   Cloth cloth(settings);
@@ -385,9 +385,9 @@ TEST(ClothViewTest, FoldingAnEdgeAThirdOverShowsAboutHalfItsRedFront) {
 
 // Issue 3 item 8's motion, with the grasp API alone: one edge picked, lifted 0.18 m,
 // carried just past the opposite edge, lowered, released. The lifted edge drags the rest
-// after it and the cloth lands turned over, not half folded: measured 1.00 seen red with
-// 0.87 of the faces up (a fold whose edge lands past the opposite edge would show red
-// only, too, as it hides the layer under it).
+// after it and most of the cloth lands turned over: measured 0.75 seen red with 0.75 of
+// the faces up (bend_compliance 0.05; the stiffer 2e-2 landed 1.00 red, 0.87 up). Not a
+// single fold (a quarter of what shows stays green), so the one-fold model does not apply.
 TEST(ClothViewTest, LiftingAnEdgePastTheOppositeEdgeTurnsTheClothOver) {
   HeadCameraScene scene;
   Cloth cloth;
@@ -403,9 +403,8 @@ TEST(ClothViewTest, LiftingAnEdgePastTheOppositeEdgeTurnsTheClothOver) {
   settle(cloth, 3.0);
   const double seen = scene.red_share_of(cloth).of_cloth();
   const double faces_up = front_up_share(cloth);
-  EXPECT_GT(seen, 0.8);
+  EXPECT_GT(seen, 0.6);
   EXPECT_GT(faces_up, 0.6);
-  EXPECT_NEAR(seen, seen_from_above_for_one_fold(faces_up), 0.1) << "faces up " << faces_up;
   for (const auto& p : cloth.positions()) {
     ASSERT_TRUE(p.allFinite());
     ASSERT_GT(p.z(), cloth.settings().table_height_m);

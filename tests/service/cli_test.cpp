@@ -44,7 +44,8 @@ class CliTest : public ::testing::Test {
 };
 
 TEST_F(CliTest, TopicListShowsTheContractTopics) {
-  const auto result = nuno({"topic", "list"});
+  // --wait: Fast DDS now and then takes up to 3 s to discover a participant (topic_command.cpp).
+  const auto result = nuno({"topic", "list", "--wait", "4"});
   ASSERT_EQ(result.exit_code, 0) << result.err;
   for (const char* topic :
        {"rt/nextage/joint_states", "rt/nextage/robot_description", "rt/nextage/larm/joint_trajectory",
@@ -55,7 +56,7 @@ TEST_F(CliTest, TopicListShowsTheContractTopics) {
 }
 
 TEST_F(CliTest, TopicListWithTypesSpellsThemLikeRos) {
-  const auto result = nuno({"topic", "list", "-t"});
+  const auto result = nuno({"topic", "list", "-t", "--wait", "4"});
   ASSERT_EQ(result.exit_code, 0) << result.err;
   EXPECT_NE(result.out.find("sensor_msgs/msg/JointState"), std::string::npos) << result.out;
 }
@@ -165,7 +166,26 @@ TEST_F(CliTest, RobotCommandsWithoutAHalSayWhatToCheck) {
 TEST_F(CliTest, HelpListsTheSubcommands) {
   const auto result = nuno({"--help"});
   EXPECT_EQ(result.exit_code, 0);
-  for (const char* word : {"topic", "robot", "demo"}) EXPECT_NE(result.out.find(word), std::string::npos) << result.out;
+  for (const char* word : {"topic", "robot", "demo", "sim", "skill", "perception"})
+    EXPECT_NE(result.out.find(word), std::string::npos) << result.out;
+}
+
+TEST_F(CliTest, BadSceneResetsAndSkillsAreRefusedBeforeAnythingIsSent) {
+  struct Case {
+    std::vector<std::string> args;
+    const char* expected;
+  };
+  const Case cases[] = {
+      {{"sim", "reset", "--scene", "folded"}, "folded not in {flat-green,flat-red,crumpled}"},
+      {{"sim", "reset", "--scene", "crumpled", "--count", "51"}, "not in range 0 to 50"},
+      {{"skill", "pick-place", "--pick", "0.4", "0", "--drop", "0.4", "0", "--arm", "middle"}, "middle not in"},
+      {{"skill", "pick-place", "--pick", "0.4", "--drop", "0.4", "0"}, "--pick"},
+  };
+  for (const Case& c : cases) {
+    const auto result = nuno(c.args);
+    EXPECT_NE(result.exit_code, 0) << c.expected;
+    EXPECT_NE(result.err.find(c.expected), std::string::npos) << result.err;
+  }
 }
 
 }  // namespace

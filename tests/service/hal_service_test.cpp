@@ -18,6 +18,7 @@
 #include "nuno/common/time.hpp"
 #include "nuno/hal/kinematics.hpp"
 #include "nuno_msgs/msg/HalCommandPubSubTypes.h"
+#include "nuno_msgs/msg/ClothStatePubSubTypes.h"
 #include "nuno_msgs/msg/SimControlPubSubTypes.h"
 #include "robot_client.hpp"
 
@@ -348,6 +349,44 @@ TEST_F(HalServiceTest, SimControlResetsTheRobotToItsInitialPose) {
   writer.write(reset);
   eventually([&] { return std::abs(position_of("RARM_JOINT0") - (-0.010472)) <= 1e-3; }, 3s);
   EXPECT_NEAR(position_of("RARM_JOINT0"), -0.010472, 1e-3);
+}
+
+TEST_F(HalServiceTest, SceneResetsArePublishedDoneOrRefusedWithTheirReasonAndTheRobotKeepsServing) {
+  namespace SC = nuno_msgs::msg::SimControl_Constants;
+  common::Writer<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType> writer(
+      *node_, "rt/nextage/sim/control", "command");
+  Latest<nuno_msgs::msg::ClothState, nuno_msgs::msg::ClothStatePubSubType> cloth(*node_, "rt/nextage/sim/cloth_state",
+                                                                                "latest");
+  ASSERT_TRUE(eventually([&] { return writer.matched_readers() > 0 && cloth.get(); }));
+  const auto send = [&](const std::string& scene, std::uint32_t count) {
+    nuno_msgs::msg::SimControl reset;
+    reset.command(SC::RESET_SCENE);
+    reset.scene(scene);
+    reset.count(count);
+    reset.seed(5);
+    writer.write(reset);
+  };
+  const auto refused_with = [&](const std::string& words) {
+    const std::uint32_t before = cloth.get()->scene_reset_failures();
+    return eventually([&] { return cloth.get()->scene_reset_failures() > before; }) &&
+           cloth.get()->scene_reset_error().find(words) != std::string::npos;
+  };
+  send("folded", 0);
+  EXPECT_TRUE(refused_with("unknown scene 'folded'")) << cloth.get()->scene_reset_error();
+  send("crumpled", 51);
+  EXPECT_TRUE(refused_with("count 51 is above 50")) << cloth.get()->scene_reset_error();
+
+  // A crumple takes about a second of computation per action; meanwhile the robot's own
+  // topics go on: a gripper closes and reports it before the new scene is installed.
+  const std::uint32_t resets = cloth.get()->scene_resets();
+  send("crumpled", 5);
+  client_->sleep(200ms);
+  const auto closed = client_->gripper("rhand", true, 10s);
+  EXPECT_TRUE(closed.ok) << closed.outcome << " " << closed.reason;
+  EXPECT_EQ(cloth.get()->scene_resets(), resets) << "the crumple was done before the gripper closed: not a test of "
+                                                    "concurrency any more (make it longer)";
+  ASSERT_TRUE(eventually([&] { return cloth.get()->scene_resets() > resets; }, 60s));
+  EXPECT_EQ(cloth.get()->scene(), "crumpled");
 }
 
 TEST_F(HalServiceTest, IgnoresUnknownLifecycleAndSimCommandsAndKeepsServing) {

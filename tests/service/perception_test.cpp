@@ -181,22 +181,21 @@ TEST_F(PerceptionServiceTest, PublishesCandidatesStampedWithTheirSourceImage) {
   }
 }
 
-TEST_F(PerceptionServiceTest, KeepsUpWithTheCameraOneCandidatesPerImage) {
+TEST_F(PerceptionServiceTest, PublishesAtMostOneCandidatesPerImage) {
   ASSERT_TRUE(candidates_with_their_image());
   const auto images_before = images_->count(), candidates_before = candidates_->count();
   std::this_thread::sleep_for(2s);
   const auto images = images_->count() - images_before, candidates = candidates_->count() - candidates_before;
   ASSERT_GT(images, 5u);
-  // 10 images a second, each processed in a few ms: nearly every one (a loaded machine may
-  // starve the worker now and then; it then skips to the newest), and never more than one each.
-  EXPECT_GE(2 * candidates, images);
+  // Some, and never more than one per image (a loaded machine may starve the worker now and
+  // then; it then skips to the newest). How fast it keeps up is nuno_perception_bench's job.
+  EXPECT_GT(candidates, 0u);
   EXPECT_LE(candidates, images + 2);
 }
 
 TEST_F(PerceptionServiceTest, AgreesWithTheSimulationsGroundTruthWhenThereIsACloth) {
-  // The simulation's ground truth, if this nuno-hal publishes it.
-  if (!eventually([] { return cloth_states_->count() > 0; }, 3s))
-    GTEST_SKIP() << "this simulation publishes no " << topics::sim_cloth_state("nextage") << " yet";
+  ASSERT_TRUE(eventually([] { return cloth_states_->count() > 0; }, 10s))
+      << "nuno-hal publishes no " << topics::sim_cloth_state("nextage");
   // Lay the cloth out red-up and then green-up; each time the shares must follow.
   common::Writer<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType> control(
       *node_, topics::sim_control("nextage"), topics::kCommand);

@@ -66,8 +66,9 @@ struct ClothSettings {
 ///
 /// Self-collision cost: the particles near another layer (a particle far along the cloth
 /// within reach) are listed with their neighbours, with a skin, and searched anew only once
-/// the cloth has moved half the skin relative to its own mean motion; only those are checked
-/// in the substeps, so a flat or hanging cloth pays little for it and one at rest nothing.
+/// two particles may have closed on each other by the skin (a cloth falling or carried as a
+/// whole does not count); only those are checked in the substeps, so a flat or hanging
+/// cloth pays little for it and one at rest nothing.
 ///
 /// Known limits: self-collision is discrete (particle against triangle, once per substep),
 /// so a layer moving more than thickness_m per substep can pass through another; and in

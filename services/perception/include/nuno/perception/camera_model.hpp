@@ -7,6 +7,8 @@
 #include <array>
 #include <optional>
 
+#include <cmath>
+
 #include <Eigen/Geometry>
 
 namespace nuno::perception {
@@ -19,8 +21,12 @@ struct CameraModel {
   double fx_px = 0, fy_px = 0, cx_px = 0, cy_px = 0;
   Eigen::Isometry3d world_from_optical = Eigen::Isometry3d::Identity();
 
-  /// True when the intrinsics can project: a positive size and positive focal lengths.
-  bool valid() const { return width_px > 0 && height_px > 0 && fx_px > 0 && fy_px > 0; }
+  /// True when the intrinsics can project: a positive size, positive finite focal lengths
+  /// and a finite principal point.
+  bool valid() const {
+    return width_px > 0 && height_px > 0 && fx_px > 0 && fy_px > 0 && std::isfinite(fx_px) && std::isfinite(fy_px) &&
+           std::isfinite(cx_px) && std::isfinite(cy_px);
+  }
 };
 
 /// Fills the intrinsics of `camera` from CameraInfo's row-major 3x3 K and the image size.

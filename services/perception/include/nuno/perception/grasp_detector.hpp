@@ -91,8 +91,8 @@ struct DetectorSettings {
   double table_z_m = 0.80;     // the table-top plane, world z, metres (deploy/urdf/nextage.urdf)
   // Drop points on the table plane, world frame, metres: drop r * 3 + c is at
   // (drop_row_x_m[r], drop_column_y_m[c]). Rows near then far; columns left to right in the
-  // head camera's image at its initial pose (world +y is the image's left). Inside the reach
-  // of both arms with the tool straight down (x 0.30..0.50, |y| <= 0.30).
+  // head camera's image at its initial pose (world +y is the image's left). Each within reach
+  // of the arm on its side with the tool straight down (docs/skills.md, reach map).
   std::array<double, kDropRows> drop_row_x_m{0.35, 0.45};
   std::array<double, kDropColumns> drop_column_y_m{0.20, 0.0, -0.20};
 };

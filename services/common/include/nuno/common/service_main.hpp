@@ -1,0 +1,32 @@
+#pragma once
+// What every nuno service's main() shares: the command line (-c/--config FILE,
+// --check-config), loading the config, serving until SIGINT/SIGTERM, and the exit codes
+// (0 clean, 1 a bad config or a failure to start, with the reason logged). A service
+// supplies only what it does between loading its config and being told to stop.
+
+#include <functional>
+#include <string>
+
+#include "nuno/common/config.hpp"
+#include "nuno/common/signals.hpp"
+
+namespace nuno::common {
+
+struct ServiceMain {
+  std::string log_component;   // "svc.hal"
+  std::string description;     // the --help text
+  std::string default_config;  // under the deploy folder, e.g. "config/hal-sim.conf"
+  std::string check_config_help = "check the config, print the effective settings, exit";
+};
+
+/// Called once the config file is loaded: parses and checks it (throwing with the fix),
+/// logs the effective settings, then, unless `check_only`, starts serving and returns what
+/// stops it. Returns an empty function to exit at once (check_only, or a shutdown signal
+/// while still starting).
+using StartService = std::function<std::function<void()>(ConfigFile& file, const std::string& config_path,
+                                                         bool check_only, ShutdownSignal& shutdown)>;
+
+/// The whole main(): `return nuno::common::run_service_main(argc, argv, {...}, start);`
+int run_service_main(int argc, char** argv, const ServiceMain& service, const StartService& start);
+
+}  // namespace nuno::common
