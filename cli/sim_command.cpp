@@ -109,6 +109,9 @@ void run_reset(Context& context, const SimOptions& options) {
     context.exit_code = 1;
     return;
   }
+  if (options.scene == "crumpled" && options.count > 0)
+    std::fprintf(stderr, "nuno sim reset: crumpling with %u random pick-and-drops (about %u s)...\n", options.count,
+                 options.count);
   const std::uint32_t resets_before = before->scene_resets();
   const std::uint32_t failures_before = before->scene_reset_failures();
   const auto refused = [&](const nuno_msgs::msg::ClothState& s) { return s.scene_reset_failures() > failures_before; };

@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 #include <stdexcept>
 #include <string>
 #include <tuple>
 
 #include "raster.hpp"
+#include "scripted_demonstrator.hpp"
 
 namespace nuno::sim::tasks {
 namespace {
@@ -170,18 +170,8 @@ int PickAndPlace::scripted_action() const {
 
 learner::Demonstrations pick_and_place_demonstrations(double mistake_probability, int count, int steps,
                                                       std::uint64_t seed, PickAndPlaceSettings settings) {
-  if (!(mistake_probability >= 0.0 && mistake_probability <= 1.0)) {
-    throw std::invalid_argument("pick_and_place_demonstrations: mistake_probability = " +
-                                std::to_string(mistake_probability) + ": must be in [0, 1]");
-  }
   PickAndPlace env(settings);
-  std::mt19937_64 rng(seed);
-  const auto policy = [&](const learner::Environment&) {
-    const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
-    if (u < mistake_probability) return static_cast<int>(rng() % static_cast<std::uint64_t>(env.action_count()));
-    return env.scripted_action();
-  };
-  return learner::record_demonstrations(env, policy, count, steps, seed);
+  return record_scripted_demonstrations(env, mistake_probability, count, steps, seed, "pick_and_place_demonstrations");
 }
 
 }  // namespace nuno::sim::tasks
