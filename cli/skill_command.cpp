@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "nuno/skills/arm_choice.hpp"
 #include "nuno/skills/skill_client.hpp"
 
 namespace nuno::cli {
@@ -24,12 +25,9 @@ struct SkillOptions {
   double timeout_s = 120;
 };
 
+// A result's arm: the one used, or ARM_AUTO when none was.
 const char* arm_name(std::uint8_t arm) {
-  switch (arm) {
-    case SR::ARM_LEFT: return "left";
-    case SR::ARM_RIGHT: return "right";
-    default: return "none";
-  }
+  return arm == SR::ARM_AUTO ? "none" : skills::to_string(static_cast<skills::ArmChoice>(arm));
 }
 
 void run_request(Context& context, const SkillOptions& options, nuno_msgs::msg::SkillRequest request,

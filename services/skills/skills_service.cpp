@@ -15,6 +15,7 @@ namespace nuno::services {
 
 namespace topics = common::topics;
 namespace SR = nuno_msgs::msg::SkillRequest_Constants;
+namespace GS = nuno_msgs::msg::GripperState_Constants;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
@@ -30,13 +31,12 @@ std::string fmt(double value, const char* format = "%.3f") {
   return buffer;
 }
 
-std::uint8_t to_msg_arm(skills::ArmChoice arm) {
-  switch (arm) {
-    case skills::ArmChoice::Left: return SR::ARM_LEFT;
-    case skills::ArmChoice::Right: return SR::ARM_RIGHT;
-    default: return SR::ARM_AUTO;
-  }
-}
+static_assert(static_cast<int>(skills::ArmChoice::Auto) == SR::ARM_AUTO &&
+                  static_cast<int>(skills::ArmChoice::Left) == SR::ARM_LEFT &&
+                  static_cast<int>(skills::ArmChoice::Right) == SR::ARM_RIGHT,
+              "ArmChoice values are the SkillRequest ARM_* values");
+
+const char* kShuttingDownNotStarted = "nuno-skills is shutting down; request not started; the robot did not move";
 
 }  // namespace
 
@@ -78,13 +78,13 @@ SkillsSettings parse_skills_settings(common::ConfigFile& file) {
   m.ik.max_tilt_rad = p.take_double("max_tilt_deg", m.ik.max_tilt_rad * 180 / M_PI, 0, 80) * M_PI / 180;
   m.ik.tilt_step_rad = p.take_double("tilt_step_deg", m.ik.tilt_step_rad * 180 / M_PI, 1, 80) * M_PI / 180;
   p.finish();
-  const auto check = [&](bool ok, const std::string& problem) {
-    if (!ok) throw common::ConfigError(p.source() + ": [planner] " + problem);
-  };
-  check(m.approach_height_m > m.grasp_height_m && m.approach_height_m > m.release_height_m,
-        "approach_height_m must be above grasp_height_m and release_height_m (fix: raise it)");
-  check(m.lift_height_m > m.grasp_height_m && m.lift_height_m > m.release_height_m,
-        "lift_height_m must be above grasp_height_m and release_height_m (fix: raise it)");
+  if (const skills::SettingsProblem problem = skills::check_settings(m); !problem.ok()) {
+    // The line of the key to change, or the section's when it is left at its default.
+    std::string where = p.source();
+    for (const auto& entry : p.entries())
+      if (entry.key == problem.key) where = entry.source;
+    throw common::ConfigError(where + ": [planner] " + problem.key + ": " + problem.problem);
+  }
   file.check_sections({"skills", "planner"});
   return s;
 }
@@ -113,22 +113,26 @@ SkillsService::~SkillsService() {
   client_.reset();
 }
 
-std::string SkillsService::connect(milliseconds timeout) {
-  if (std::string error = client_->connect(timeout); !error.empty()) return error;
+SkillsService::Connection SkillsService::connect(milliseconds timeout) {
+  if (std::string error = client_->connect(timeout); !error.empty()) return {Connection::Kind::NotYet, error};
   try {
     // Our own copy of the model: the planner keeps it beyond the client's lifetime.
     model_ = hal::RobotModel::from_urdf_string(client_->model().urdf_xml(),
                                                topics::robot_description(settings_.robot));
     planner_ = std::make_unique<skills::PickPlacePlanner>(model_, settings_.planner);
   } catch (const std::exception& e) {
-    return std::string("cannot plan for the robot description: ") + e.what();
+    // The description is there and will not change by waiting: the config (or the URDF) must.
+    return {Connection::Kind::Unusable,
+            "cannot plan for the robot description on " + topics::robot_description(settings_.robot) +
+                " with [planner] left_group = " + settings_.planner.left_group +
+                ", right_group = " + settings_.planner.right_group + ": " + e.what()};
   }
   common::logger("svc.skills")
       ->info("connected to robot '{}' on DDS domain {}: arms {} ({}) and {} ({}), reach bound {:.3f} m",
              settings_.robot, node_->domain_id(), planner_->arm(skills::ArmChoice::Left).group(),
              planner_->arm(skills::ArmChoice::Left).tool_frame(), planner_->arm(skills::ArmChoice::Right).group(),
              planner_->arm(skills::ArmChoice::Right).tool_frame(), planner_->arm(skills::ArmChoice::Left).reach_m());
-  return "";
+  return {Connection::Kind::Connected, ""};
 }
 
 void SkillsService::run() {
@@ -145,16 +149,35 @@ void SkillsService::stop() {
   requests_reader_.reset();
   wake_.notify_all();
   if (worker_.joinable()) worker_.join();
+  // Every request gets its one result, also those that never started.
+  std::deque<nuno_msgs::msg::SkillRequest> waiting;
+  {
+    std::lock_guard lock(mutex_);
+    waiting.swap(queue_);
+  }
+  for (const auto& request : waiting) {
+    nuno_msgs::msg::SkillResult result;
+    result.request_id(request.request_id());
+    result.arm(SR::ARM_AUTO);
+    result.success(false);
+    result.reason(kShuttingDownNotStarted);
+    publish(result);
+  }
+  if (!waiting.empty())
+    common::logger("svc.skills")->warn("shutting down: answered {} waiting requests as not started", waiting.size());
 }
 
 void SkillsService::on_request(const nuno_msgs::msg::SkillRequest& msg) {
   // Queued, not refused, while busy: the learner and the CLI send one request after the
   // other's result, so a queue only ever holds a few; beyond max_queued it is refused.
   {
-    std::lock_guard lock(mutex_);
+    std::unique_lock lock(mutex_);
     if (queue_.size() < settings_.max_queued || (!busy_ && queue_.empty())) {
+      const std::size_t ahead = queue_.size() + (busy_ ? 1 : 0);
       queue_.push_back(msg);
       wake_.notify_all();
+      lock.unlock();
+      if (ahead > 0) common::logger("svc.skills")->info("request {}: queued behind {}", msg.request_id(), ahead);
       return;
     }
   }
@@ -190,7 +213,7 @@ void SkillsService::worker_loop() {
     publish(result);
     if (result.success())
       log->info("request {}: done ({} arm, {} actions, planning {:.1f} ms, execution {:.2f} s robot time)",
-                result.request_id(), result.arm() == SR::ARM_LEFT ? "left" : "right", result.actions_done(),
+                result.request_id(), skills::to_string(static_cast<skills::ArmChoice>(result.arm())), result.actions_done(),
                 1e3 * result.planning_s(), result.execution_s());
     else
       log->warn("request {}: failed after {} actions: {}", result.request_id(), result.actions_done(), result.reason());
@@ -229,9 +252,8 @@ nuno_msgs::msg::SkillResult SkillsService::serve(const nuno_msgs::msg::SkillRequ
     skills::PickPlaceRequest request;
     request.pick = {msg.pick().x(), msg.pick().y(), msg.pick().z()};
     request.drop = {msg.drop().x(), msg.drop().y(), msg.drop().z()};
-    if (msg.arm() > SR::ARM_RIGHT) {
-      outcome.reason = "arm " + std::to_string(msg.arm()) +
-                       " is unknown; send ARM_AUTO (0), ARM_LEFT (1) or ARM_RIGHT (2)";
+    if (std::string unknown = skills::check_arm(msg.arm()); !unknown.empty()) {
+      outcome.reason = std::move(unknown);
     } else {
       request.arm = static_cast<skills::ArmChoice>(msg.arm());
       outcome = pick_place(request, result);
@@ -264,7 +286,7 @@ SkillsService::Outcome SkillsService::pick_place(const skills::PickPlaceRequest&
     outcome.reason = plan.reason;
     return outcome;
   }
-  result.arm(to_msg_arm(plan.arm));
+  result.arm(static_cast<std::uint8_t>(plan.arm));
   const double start_s = robot_now_s().value_or(0.0);
   outcome = execute(plan);
   result.execution_s(result.execution_s() + std::max(0.0, robot_now_s().value_or(start_s) - start_s));
@@ -273,16 +295,36 @@ SkillsService::Outcome SkillsService::pick_place(const skills::PickPlaceRequest&
 
 SkillsService::Outcome SkillsService::execute(const skills::PickPlacePlan& plan) {
   Outcome outcome;
+  auto log = common::logger("svc.skills");
+  const auto shutting_down = [&] { return !running_ || (shutdown_ && shutdown_->received()); };
+  // The plan starts with the hand open: an earlier request that failed between close and
+  // open (or a client) may have left it closed, and closing on the cloth again needs it open.
+  if (const auto hand = client_->gripper_state(plan.hand); !hand || hand->state() != GS::OPEN) {
+    const double motion_s = model_->gripper(plan.hand) ? model_->gripper(plan.hand)->motion_time_s : 0.0;
+    const milliseconds timeout = to_ms(2 * motion_s + settings_.step_timeout_margin_s);
+    const cli::CommandResult done = client_->gripper(plan.hand, false, timeout);
+    outcome.moved = true;
+    log->info("{} was not open before the plan: opened it first ({})", plan.hand, done.outcome);
+    if (!done.ok) {
+      outcome.reason = "opening " + plan.hand + " before the plan: " + done.outcome +
+                       (done.reason.empty() ? "" : ": " + done.reason) +
+                       (done.outcome == "TIMEOUT" ? " after " + fmt(timeout.count() / 1000.0, "%.1f") +
+                                                        " s (check nuno-hal and the gripper)"
+                                                  : "");
+      return outcome;
+    }
+  }
   for (const skills::PlanStep& step : plan.steps) {
-    if (!running_ || (shutdown_ && shutdown_->received())) {
+    if (shutting_down()) {
       outcome.reason = "nuno-skills is shutting down; stopped before '" + step.name + "'";
       return outcome;
     }
     const milliseconds timeout = to_ms(2 * step.duration_s + settings_.step_timeout_margin_s);
     const auto step_wall = Clock::now();
     const double step_robot_s = robot_now_s().value_or(0.0);
+    const bool arm_step = step.kind == skills::PlanStep::Kind::Trajectory;
     cli::CommandResult done;
-    if (step.kind == skills::PlanStep::Kind::Trajectory) {
+    if (arm_step) {
       trajectory_msgs::msg::JointTrajectory msg;
       msg.joint_names(step.trajectory.joint_names);
       for (const auto& p : step.trajectory.points) {
@@ -297,37 +339,65 @@ SkillsService::Outcome SkillsService::execute(const skills::PickPlacePlan& plan)
       done = client_->gripper(plan.hand, step.kind == skills::PlanStep::Kind::CloseGripper, timeout);
     }
     outcome.moved = true;
-    common::logger("svc.skills")
-        ->debug("step '{}': {} in {:.1f} ms wall, {:.3f} s robot time (planned {:.3f} s)", step.name, done.outcome,
-                1e3 * seconds_since(step_wall), robot_now_s().value_or(0.0) - step_robot_s, step.duration_s);
+    log->debug("step '{}': {} in {:.1f} ms wall, {:.3f} s robot time (planned {:.3f} s)", step.name, done.outcome,
+               1e3 * seconds_since(step_wall), robot_now_s().value_or(0.0) - step_robot_s, step.duration_s);
     if (!done.ok) {
-      outcome.reason = "step '" + step.name + "' (" + plan.group + "): " + done.outcome +
-                       (done.reason.empty() ? "" : ": " + done.reason) +
-                       (done.outcome == "TIMEOUT" ? " after " + fmt(timeout.count() / 1000.0, "%.1f") + " s" : "");
+      outcome.reason = "step '" + step.name + "' (" + (arm_step ? plan.group : plan.hand) + "): " + done.outcome +
+                       (done.reason.empty() ? "" : ": " + done.reason);
+      if (done.outcome == "TIMEOUT") {
+        outcome.reason += " after " + fmt(timeout.count() / 1000.0, "%.1f") + " s";
+        if (arm_step && !shutting_down()) outcome.reason += "; " + stop_arm(plan.group);
+        if (!arm_step) outcome.reason += "; the gripper may still be moving (check nuno-hal)";
+      }
       return outcome;
     }
   }
   // Let the cloth settle, on the robot's clock (the simulation's in fast mode).
   const auto end_s = robot_now_s();
   if (!end_s) {
-    outcome.reason = "joint states stopped after the motion";
+    outcome.reason = "joint states stopped after the motion (check nuno-hal: is it running and publishing " +
+                     topics::joint_states(settings_.robot) + "?)";
     return outcome;
   }
+  // Polled every 10 ms: the settle wait is 50 ms of wall time at the fast clock's rest speed
+  // and a second on the real robot, so a finer poll buys nothing.
   const auto deadline = Clock::now() + to_ms(settings_.settle_s + settings_.step_timeout_margin_s);
   while (robot_now_s().value_or(*end_s) < *end_s + settings_.settle_s) {
     if (Clock::now() > deadline) {
       outcome.reason = "the robot clock did not advance " + fmt(settings_.settle_s, "%.2f") +
                        " s (the settle wait) within " +
-                       fmt(settings_.settle_s + settings_.step_timeout_margin_s, "%.1f") + " s";
+                       fmt(settings_.settle_s + settings_.step_timeout_margin_s, "%.1f") +
+                       " s (check nuno-hal: are its joint_states stamps advancing?)";
       return outcome;
     }
-    if (shutdown_ ? shutdown_->wait(milliseconds(2)) : (std::this_thread::sleep_for(milliseconds(2)), false)) {
+    if (shutdown_ ? shutdown_->wait(milliseconds(10)) : (std::this_thread::sleep_for(milliseconds(10)), false)) {
       outcome.reason = "nuno-skills is shutting down (during the settle wait)";
       return outcome;
     }
   }
   outcome.ok = true;
   return outcome;
+}
+
+std::string SkillsService::stop_arm(const std::string& group) {
+  // nuno-hal has no cancel: a new trajectory preempts the running one (docs/topics.md), so
+  // "stop" is one point where the arm is now, held. Its SUCCEEDED means the old one is over.
+  const hal::JointGroup* g = model_->group(group);
+  const auto q = joint_positions();
+  if (g == nullptr || !q) return "could not stop " + group + " (no joint state); it may still be moving";
+  trajectory_msgs::msg::JointTrajectory hold;
+  hold.joint_names(g->joint_names);
+  trajectory_msgs::msg::JointTrajectoryPoint point;
+  for (auto i : g->joint_indices) point.positions().push_back((*q)[i]);
+  point.velocities(std::vector<double>(g->joint_indices.size(), 0.0));
+  point.time_from_start(common::to_duration_msg(settings_.planner.min_segment_s));
+  hold.points().push_back(std::move(point));
+  const milliseconds timeout = to_ms(2 * settings_.planner.min_segment_s + settings_.step_timeout_margin_s);
+  const cli::CommandResult held = client_->execute(group, hold, timeout);
+  common::logger("svc.skills")->warn("stopping {} after a step timeout: {} {}", group, held.outcome, held.reason);
+  if (held.ok) return "stopped " + group + " where it was";
+  return "could not stop " + group + " (" + held.outcome + (held.reason.empty() ? "" : ": " + held.reason) +
+         "); it may still be moving (check nuno-hal)";
 }
 
 SkillsService::Outcome SkillsService::random_pick_place(const nuno_msgs::msg::SkillRequest& msg,
@@ -338,8 +408,8 @@ SkillsService::Outcome SkillsService::random_pick_place(const nuno_msgs::msg::Sk
                      std::to_string(settings_.max_count) + " (fix: ask for 1 or more, e.g. 3 for an episode reset)";
     return outcome;
   }
-  if (msg.arm() > SR::ARM_RIGHT) {
-    outcome.reason = "arm " + std::to_string(msg.arm()) + " is unknown; send ARM_AUTO (0), ARM_LEFT (1) or ARM_RIGHT (2)";
+  if (std::string unknown = skills::check_arm(msg.arm()); !unknown.empty()) {
+    outcome.reason = std::move(unknown);
     return outcome;
   }
   std::mt19937_64 random(msg.seed());

@@ -53,12 +53,20 @@ class SkillsService {
   SkillsService(const SkillsSettings& settings, common::ShutdownSignal* shutdown);
   ~SkillsService();
 
+  /// What connect() found: connected; nothing yet from nuno-hal (try again); or a robot
+  /// description the planner cannot use with these settings (waiting will not help: exit).
+  struct Connection {
+    enum class Kind { Connected, NotYet, Unusable };
+    Kind kind = Kind::NotYet;
+    std::string reason;  // NotYet: what did not arrive; Unusable: why, and the fix
+  };
   /// Waits (up to `timeout`) for nuno-hal's robot description and joint states, builds the
-  /// planner from the description. Returns "" or what did not arrive / cannot be used.
-  std::string connect(std::chrono::milliseconds timeout);
+  /// planner from the description.
+  Connection connect(std::chrono::milliseconds timeout);
   /// Starts serving requests (a worker thread); returns at once. Call after connect().
   void run();
-  /// Stops the worker after the step it is in (a motion in progress finishes on the robot). Idempotent.
+  /// Stops the worker after the step it is in (a motion in progress finishes on the robot)
+  /// and answers every request still waiting as not started. Idempotent.
   void stop();
 
  private:
@@ -69,6 +77,9 @@ class SkillsService {
   Outcome pick_place(const skills::PickPlaceRequest& request, nuno_msgs::msg::SkillResult& result);
   Outcome random_pick_place(const nuno_msgs::msg::SkillRequest& msg, nuno_msgs::msg::SkillResult& result);
   Outcome execute(const skills::PickPlacePlan& plan);
+  /// Preempts whatever `group` is executing with a hold where it is, and waits for it;
+  /// returns what became of the arm, for the failure reason.
+  std::string stop_arm(const std::string& group);
   std::optional<std::vector<double>> joint_positions() const;
   std::optional<double> robot_now_s() const;
   void publish(nuno_msgs::msg::SkillResult& result);

@@ -1,14 +1,18 @@
 // nuno-skills and nuno-hal (simulation, fast clock) as real processes on a private DDS
 // domain, driven through the skill topics: a pick-and-place that reaches its points, bad
 // requests refused with a reason and no motion, random resets from perception's
-// candidates (published here), and bad configs.
+// candidates (published here), and bad configs. A second pair of processes, whose nuno-hal
+// the test freezes (SIGSTOP), pins what happens on a step timeout and on shutdown.
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <functional>
 #include <limits>
 #include <mutex>
 #include <thread>
+
+#include <signal.h>
 
 #include <gtest/gtest.h>
 
@@ -18,6 +22,7 @@
 #include "nuno/hal/kinematics.hpp"
 #include "nuno/skills/skill_client.hpp"
 #include "nuno_msgs/msg/GraspCandidatesPubSubTypes.h"
+#include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
 #include "robot_client.hpp"
 
 namespace nuno {
@@ -31,9 +36,25 @@ constexpr const char* kHalBinary = NUNO_BIN_DIR "/nuno-hal";
 constexpr const char* kSkillsBinary = NUNO_BIN_DIR "/nuno-skills";
 constexpr double kTable_m = 0.80;
 
-std::string skills_config(double candidates_timeout_s = 1.0) {
+std::string skills_config(double candidates_timeout_s = 1.0, double step_timeout_margin_s = 20) {
   return "[skills]\nrobot = nextage\nsettle_s = 0.2\ncandidates_timeout_s = " + std::to_string(candidates_timeout_s) +
-         "\nstep_timeout_margin_s = 20\n[planner]\n";
+         "\nstep_timeout_margin_s = " + std::to_string(step_timeout_margin_s) + "\n[planner]\n";
+}
+
+constexpr const char* kHalConfig =
+    "[hal]\nrobot = nextage\ndriver = sim\njoint_states_rate_hz = 200\ncamera_rate_hz = 0\n[sim]\nclock = fast\n";
+
+nuno_msgs::msg::SkillRequest pick_place(double px, double py, double dx, double dy, std::uint8_t arm = SR::ARM_AUTO) {
+  nuno_msgs::msg::SkillRequest r;
+  r.skill(SR::PICK_PLACE);
+  r.arm(arm);
+  r.pick().x(px);
+  r.pick().y(py);
+  r.pick().z(kTable_m);
+  r.drop().x(dx);
+  r.drop().y(dy);
+  r.drop().z(kTable_m);
+  return r;
 }
 
 /// Where the tool frame was each time the hand's gripper reported a new state.
@@ -51,9 +72,7 @@ class SkillsServiceTest : public ::testing::Test {
   static void SetUpTestSuite() {
     domain_ = testing::test_domain(6);
     const std::map<std::string, std::string> env{{"ROS_DOMAIN_ID", std::to_string(domain_)}};
-    hal_config_ = testing::write_temp_file(
-        "skills-hal.conf",
-        "[hal]\nrobot = nextage\ndriver = sim\njoint_states_rate_hz = 200\ncamera_rate_hz = 0\n[sim]\nclock = fast\n");
+    hal_config_ = testing::write_temp_file("skills-hal.conf", kHalConfig);
     skills_config_ = testing::write_temp_file("skills.conf", skills_config());
     hal_ = new testing::ChildProcess(kHalBinary, {"--config", hal_config_.string()}, env);
     skills_ = new testing::ChildProcess(kSkillsBinary, {"--config", skills_config_.string()}, env);
@@ -86,20 +105,6 @@ class SkillsServiceTest : public ::testing::Test {
     for (std::size_t i = 0; i < state->name().size(); ++i)
       if (const auto index = model.joint_index(state->name()[i])) q[*index] = state->position()[i];
     return q;
-  }
-
-  static nuno_msgs::msg::SkillRequest pick_place(double px, double py, double dx, double dy,
-                                                 std::uint8_t arm = SR::ARM_AUTO) {
-    nuno_msgs::msg::SkillRequest r;
-    r.skill(SR::PICK_PLACE);
-    r.arm(arm);
-    r.pick().x(px);
-    r.pick().y(py);
-    r.pick().z(kTable_m);
-    r.drop().x(dx);
-    r.drop().y(dy);
-    r.drop().z(kTable_m);
-    return r;
   }
 
   /// Sends `request`, expects a failure whose reason contains `word`, and that nothing moved.
@@ -282,6 +287,184 @@ TEST_F(SkillsServiceTest, RandomResetRefusesACountOfZero) {
   EXPECT_NE(call.result.reason().find("count = 0"), std::string::npos) << call.result.reason();
 }
 
+TEST_F(SkillsServiceTest, PickPlaceOpensAClosedHandBeforeTheApproach) {
+  // As if an earlier request had failed between close and open.
+  const auto closed = robot_->gripper("lhand", true, 20s);
+  ASSERT_TRUE(closed.ok) << closed.outcome << ": " << closed.reason;
+  const auto& model = robot_->model();
+  GripperTrace trace;
+  common::Reader<nuno_msgs::msg::GripperState, nuno_msgs::msg::GripperStatePubSubType> reader(
+      *node_, common::topics::gripper_state("nextage", "lhand"), common::topics::kCommand,
+      [&](const nuno_msgs::msg::GripperState& msg) {
+        std::lock_guard lock(trace.mutex);
+        if (!trace.events.empty() && trace.events.back().state == msg.state()) return;
+        trace.events.push_back({msg.state(), hal::link_pose(model, "LHAND_TOOL_FRAME", joints()).translation()});
+      });
+  std::this_thread::sleep_for(300ms);
+
+  const auto call = skill_->call(pick_place(0.40, 0.15, 0.45, 0.05, SR::ARM_LEFT), 60s);
+  ASSERT_TRUE(call.answered) << call.error << "\n" << skills_->stderr_text();
+  ASSERT_TRUE(call.result.success()) << call.result.reason();
+  std::lock_guard lock(trace.mutex);
+  // Open first (still near home, high above the pick), then closed at the pick.
+  const GripperTrace::Event* opened = nullptr;
+  const GripperTrace::Event* closed_at_pick = nullptr;
+  for (const auto& e : trace.events) {
+    if (e.state == GS::OPEN && !opened) opened = &e;
+    if (e.state == GS::CLOSED && opened && !closed_at_pick) closed_at_pick = &e;
+  }
+  ASSERT_NE(opened, nullptr) << "the left gripper never opened";
+  ASSERT_NE(closed_at_pick, nullptr) << "the left gripper did not close after opening";
+  EXPECT_NEAR(closed_at_pick->tool.x(), 0.40, 0.01);
+  EXPECT_NEAR(closed_at_pick->tool.y(), 0.15, 0.01);
+  EXPECT_NEAR(closed_at_pick->tool.z(), kTable_m + 0.01, 0.01);
+}
+
+TEST_F(SkillsServiceTest, UnknownArmGroupExitsWithTheReasonInsteadOfWaiting) {
+  const auto path = testing::write_temp_file("bad-group.conf", skills_config() + "left_group = xarm\n");
+  const auto result = testing::run(kSkillsBinary, {"--config", path.string()},
+                                   {{"ROS_DOMAIN_ID", std::to_string(domain_)}}, 60s);
+  EXPECT_EQ(result.exit_code, 1) << result.err;
+  EXPECT_NE(result.err.find("left_group = xarm"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("no joint group 'xarm'"), std::string::npos) << result.err;
+  EXPECT_EQ(result.err.find("waiting for nuno-hal"), std::string::npos) << result.err;
+}
+
+/// nuno-hal and nuno-skills of their own (short step timeouts), for tests that freeze
+/// nuno-hal with SIGSTOP or stop nuno-skills. The tests run in order; the last stops nuno-skills.
+class SkillsStopTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    domain_ = testing::test_domain(8);
+    const std::map<std::string, std::string> env{{"ROS_DOMAIN_ID", std::to_string(domain_)}};
+    hal_ = new testing::ChildProcess(
+        kHalBinary, {"--config", testing::write_temp_file("stop-hal.conf", kHalConfig).string()}, env);
+    skills_ = new testing::ChildProcess(
+        kSkillsBinary, {"--config", testing::write_temp_file("stop-skills.conf", skills_config(1.0, 2.0)).string()},
+        env);
+    node_ = new common::DdsNode("skills-stop-test", domain_);
+    robot_ = new cli::RobotClient(*node_, "nextage");
+    connect_error_ = robot_->connect(30s);
+    skill_ = new skills::SkillClient(*node_, "nextage");
+    trajectories_ = new common::Reader<trajectory_msgs::msg::JointTrajectory,
+                                       trajectory_msgs::msg::JointTrajectoryPubSubType>(
+        *node_, common::topics::joint_trajectory("nextage", "larm"), common::topics::kCommand,
+        [](const trajectory_msgs::msg::JointTrajectory&) { ++larm_trajectories_; });
+  }
+  static void TearDownTestSuite() {
+    kill(hal_->pid(), SIGCONT);
+    delete trajectories_;
+    delete skill_;
+    delete robot_;
+    delete node_;
+    skills_->stop();
+    EXPECT_EQ(hal_->stop(), 0) << "nuno-hal did not shut down cleanly:\n" << hal_->stderr_text();
+    delete skills_;
+    delete hal_;
+  }
+  void SetUp() override {
+    ASSERT_EQ(connect_error_, "") << hal_->stderr_text();
+    ASSERT_TRUE(skills_->running()) << skills_->stderr_text();
+    // nuno-skills connected, serving, and holding the hands' 10 Hz states (frozen, nuno-hal
+    // would answer no OPEN for a hand nuno-skills does not yet know to be open).
+    std::this_thread::sleep_for(1500ms);
+  }
+  void TearDown() override { kill(hal_->pid(), SIGCONT); }
+
+  static std::vector<double> larm() {
+    const auto& model = robot_->model();
+    const auto state = robot_->joint_state();
+    std::vector<double> q;
+    for (const auto& name : model.group("larm")->joint_names) {
+      const auto it = std::find(state->name().begin(), state->name().end(), name);
+      q.push_back(state->position()[it - state->name().begin()]);
+    }
+    return q;
+  }
+  /// Waits (wall, bounded) until nuno-skills has sent `count` larm trajectories in all.
+  static bool wait_for_trajectories(int count) {
+    for (int i = 0; i < 6000 && larm_trajectories_ < count; ++i) std::this_thread::sleep_for(10ms);
+    return larm_trajectories_ >= count;
+  }
+
+  static inline std::uint32_t domain_ = 0;
+  static inline testing::ChildProcess* hal_ = nullptr;
+  static inline testing::ChildProcess* skills_ = nullptr;
+  static inline common::DdsNode* node_ = nullptr;
+  static inline cli::RobotClient* robot_ = nullptr;
+  static inline skills::SkillClient* skill_ = nullptr;
+  static inline common::Reader<trajectory_msgs::msg::JointTrajectory, trajectory_msgs::msg::JointTrajectoryPubSubType>*
+      trajectories_ = nullptr;
+  static inline std::atomic<int> larm_trajectories_{0};
+  static inline std::string connect_error_;
+};
+
+TEST_F(SkillsStopTest, StepTimeoutStopsTheArmBeforeAnswering) {
+  const auto before = larm();
+  const int sent = larm_trajectories_;
+  // Frozen, nuno-hal answers nothing: the first step times out (2 x its duration + 2 s).
+  ASSERT_EQ(kill(hal_->pid(), SIGSTOP), 0);
+  skills::SkillCall call;
+  std::thread requester([&] {
+    call = skill_->call(pick_place(0.40, 0.15, 0.45, 0.05, SR::ARM_LEFT), 120s);
+  });
+  // The approach, then the stop that preempts it: thawed, nuno-hal gets both.
+  const bool stop_sent = wait_for_trajectories(sent + 2);
+  kill(hal_->pid(), SIGCONT);
+  requester.join();
+  EXPECT_TRUE(stop_sent) << "nuno-skills sent no stop after the timeout\n" << skills_->stderr_text();
+  ASSERT_TRUE(call.answered) << call.error;
+  EXPECT_FALSE(call.result.success());
+  EXPECT_NE(call.result.reason().find("step 'approach and descend' (larm): TIMEOUT"), std::string::npos)
+      << call.result.reason();
+  EXPECT_NE(call.result.reason().find("stopped larm where it was"), std::string::npos) << call.result.reason();
+  // The arm rests where it was when the step timed out; it did not go on with the approach.
+  std::this_thread::sleep_for(500ms);
+  const auto rest = larm();
+  std::this_thread::sleep_for(300ms);
+  const auto later = larm();
+  for (std::size_t k = 0; k < before.size(); ++k) {
+    EXPECT_NEAR(rest[k], before[k], 0.02) << "joint " << k;
+    EXPECT_NEAR(later[k], rest[k], 1e-3) << "joint " << k;
+  }
+}
+
+TEST_F(SkillsStopTest, ShutdownAnswersEveryWaitingRequest) {
+  const auto queued = [&] {  // requests nuno-skills logged as queued behind another
+    const std::string log = skills_->stderr_text();
+    std::size_t n = 0;
+    for (auto at = log.find(": queued behind"); at != std::string::npos; at = log.find(": queued behind", at + 1)) ++n;
+    return n;
+  };
+  const std::size_t queued_before = queued();
+  const int sent = larm_trajectories_;
+  ASSERT_EQ(kill(hal_->pid(), SIGSTOP), 0);  // the first request stays in its first step
+  std::vector<skills::SkillCall> calls(3);
+  std::vector<std::thread> requesters;
+  for (int i = 0; i < 3; ++i)
+    requesters.emplace_back([&, i] {
+      calls[i] = skill_->call(pick_place(0.40, 0.15, 0.45, 0.05, SR::ARM_LEFT), 60s);
+    });
+  EXPECT_TRUE(wait_for_trajectories(sent + 1));
+  // The other two are queued behind it.
+  for (auto deadline = std::chrono::steady_clock::now() + 30s;
+       queued() < queued_before + 2 && std::chrono::steady_clock::now() < deadline;)
+    std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(queued(), queued_before + 2) << skills_->stderr_text();
+  EXPECT_EQ(skills_->stop(), 0) << skills_->stderr_text();
+  kill(hal_->pid(), SIGCONT);
+  for (auto& t : requesters) t.join();
+  int not_started = 0;
+  for (const auto& call : calls) {
+    ASSERT_TRUE(call.answered) << call.error << "\n" << skills_->stderr_text();
+    EXPECT_FALSE(call.result.success());
+    if (call.result.reason() == "nuno-skills is shutting down; request not started; the robot did not move")
+      ++not_started;
+  }
+  EXPECT_EQ(not_started, 2) << calls[0].result.reason() << " | " << calls[1].result.reason() << " | "
+                            << calls[2].result.reason();
+}
+
 TEST(SkillsServiceConfig, CheckConfigPrintsTheEffectiveSettings) {
   const auto result = testing::run(kSkillsBinary, {"--check-config", "--config",
                                                    testing::write_temp_file("ok.conf", skills_config()).string()});
@@ -303,6 +486,20 @@ TEST(SkillsServiceConfig, RefusesHeightsThatCannotWork) {
   const auto result = testing::run(kSkillsBinary, {"--check-config", "--config", path.string()});
   EXPECT_EQ(result.exit_code, 1);
   EXPECT_NE(result.err.find("lift_height_m"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find(".conf:2"), std::string::npos) << result.err;
+}
+
+TEST(SkillsServiceConfig, RefusesSettingsThePlannerWouldRefuseNamingTheLine) {
+  // Approach below the release: the planner refuses it, so the parser does, at once.
+  const auto path = testing::write_temp_file("approach.conf",
+                                             "[skills]\nrobot = nextage\n[planner]\napproach_height_m = 0.04\n");
+  const auto result = testing::run(kSkillsBinary, {"--check-config", "--config", path.string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_NE(result.err.find("approach.conf:4: [planner] approach_height_m"), std::string::npos) << result.err;
+  const auto same = testing::write_temp_file("same.conf", "[planner]\nleft_group = rarm\n");
+  const auto both = testing::run(kSkillsBinary, {"--check-config", "--config", same.string()});
+  EXPECT_EQ(both.exit_code, 1);
+  EXPECT_NE(both.err.find("two different arm groups"), std::string::npos) << both.err;
 }
 
 }  // namespace

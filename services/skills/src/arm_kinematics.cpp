@@ -39,12 +39,6 @@ KDL::Frame to_kdl(const Eigen::Isometry3d& t) {
   return f;
 }
 
-std::string fmt_point(const Eigen::Vector3d& p) {
-  char buffer[96];
-  std::snprintf(buffer, sizeof buffer, "(%.3f, %.3f, %.3f)", p.x(), p.y(), p.z());
-  return buffer;
-}
-
 double rotation_error_rad(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(a.transpose() * b).angle();
 }
@@ -56,6 +50,12 @@ struct ChainJoints {
 };
 
 }  // namespace
+
+std::string format_point(const Eigen::Vector3d& p) {
+  char buffer[96];
+  std::snprintf(buffer, sizeof buffer, "(%.3f, %.3f, %.3f)", p.x(), p.y(), p.z());
+  return buffer;
+}
 
 struct ArmKinematics::Kdl {
   KDL::Chain arm;   // base_link -> tool frame
@@ -236,9 +236,9 @@ IkSolution ArmKinematics::solve_weighted(const Eigen::Isometry3d& tool_world, st
     out.tool_world = tool_world;
     return out;
   }
-  out.reason = any_converged ? "the " + group_ + " tool reaches " + fmt_point(tool_world.translation()) +
+  out.reason = any_converged ? "the " + group_ + " tool reaches " + format_point(tool_world.translation()) +
                                    " only outside its joint limits"
-                             : "the " + group_ + " tool cannot reach " + fmt_point(tool_world.translation()) +
+                             : "the " + group_ + " tool cannot reach " + format_point(tool_world.translation()) +
                                    " with the asked orientation";
   return out;
 }
@@ -338,15 +338,16 @@ IkSolution ArmKinematics::solve_grasp(const Eigen::Vector3d& position, std::span
   auto candidates = grasp_candidates(position, q);
   if (!candidates.empty()) return candidates.front();
   IkSolution out;
-  if (!position.allFinite()) {
-    out.reason = "the grasp position is not finite";
-  } else {
-    char tilt[32];
-    std::snprintf(tilt, sizeof tilt, "%.0f", settings_.max_tilt_rad * 180 / kPi);
-    out.reason = "out of reach of " + group_ + ": its tool frame cannot be at " + fmt_point(position) +
-                 " pointing down or tilted up to " + tilt + " deg within the joint limits";
-  }
+  out.reason = no_grasp_reason(position);
   return out;
+}
+
+std::string ArmKinematics::no_grasp_reason(const Eigen::Vector3d& position) const {
+  if (!position.allFinite()) return "the grasp position is not finite";
+  char tilt[32];
+  std::snprintf(tilt, sizeof tilt, "%.0f", settings_.max_tilt_rad * 180 / kPi);
+  return "out of reach of " + group_ + ": its tool frame cannot be at " + format_point(position) +
+         " pointing down or tilted up to " + tilt + " deg within the joint limits";
 }
 
 }  // namespace nuno::skills

@@ -11,12 +11,6 @@
 namespace nuno::skills {
 namespace {
 
-std::string fmt_point(const Eigen::Vector3d& p) {
-  char buffer[96];
-  std::snprintf(buffer, sizeof buffer, "(%.3f, %.3f, %.3f)", p.x(), p.y(), p.z());
-  return buffer;
-}
-
 // One waypoint of a trajectory under construction.
 struct Waypoint {
   std::vector<double> arm_rad;  // group order
@@ -35,13 +29,30 @@ struct Line {
 
 }  // namespace
 
-const char* to_string(ArmChoice arm) {
-  switch (arm) {
-    case ArmChoice::Auto: return "auto";
-    case ArmChoice::Left: return "left";
-    case ArmChoice::Right: return "right";
-  }
-  return "unknown";
+SettingsProblem check_settings(const PlannerSettings& s) {
+  const auto problem = [](std::string key, std::string what) { return SettingsProblem{std::move(key), std::move(what)}; };
+  if (s.left_group.empty() || s.right_group.empty() || s.left_group == s.right_group)
+    return problem(s.left_group.empty() ? "left_group" : "right_group",
+                   "left_group and right_group must name two different arm groups (fix: e.g. larm and rarm)");
+  if (!(s.velocity_scale > 0 && s.velocity_scale <= 1))
+    return problem("velocity_scale", "velocity_scale must be in (0, 1] (fix: e.g. 0.5)");
+  if (!(s.tool_speed_m_s > 0)) return problem("tool_speed_m_s", "tool_speed_m_s must be > 0 (fix: e.g. 0.25)");
+  if (!(s.min_segment_s > 0)) return problem("min_segment_s", "min_segment_s must be > 0 (fix: e.g. 0.1)");
+  if (!(s.waypoint_spacing_m > 0))
+    return problem("waypoint_spacing_m", "waypoint_spacing_m must be > 0 (fix: e.g. 0.02)");
+  if (!(s.grasp_height_m >= 0)) return problem("grasp_height_m", "grasp_height_m must be >= 0");
+  if (!(s.release_height_m >= 0)) return problem("release_height_m", "release_height_m must be >= 0");
+  if (!(s.approach_height_m > s.grasp_height_m && s.approach_height_m > s.release_height_m))
+    return problem("approach_height_m",
+                   "approach_height_m must be above grasp_height_m and release_height_m (fix: raise it)");
+  if (!(s.lift_height_m > s.grasp_height_m && s.lift_height_m > s.release_height_m))
+    return problem("lift_height_m", "lift_height_m must be above grasp_height_m and release_height_m (fix: raise it)");
+  if (s.ik.max_iterations < 1) return problem("ik_max_iterations", "ik_max_iterations must be >= 1");
+  if (s.ik.restarts < 0) return problem("ik_restarts", "ik_restarts must be >= 0");
+  if (s.ik.yaw_samples < 1) return problem("yaw_samples", "yaw_samples must be >= 1");
+  if (!(s.ik.max_tilt_rad >= 0)) return problem("max_tilt_deg", "max_tilt_deg must be >= 0");
+  if (!(s.ik.tilt_step_rad > 0)) return problem("tilt_step_deg", "tilt_step_deg must be > 0");
+  return {};
 }
 
 double PickPlacePlan::motion_s() const {
@@ -52,19 +63,9 @@ double PickPlacePlan::motion_s() const {
 
 PickPlacePlanner::PickPlacePlanner(std::shared_ptr<const hal::RobotModel> model, PlannerSettings settings)
     : model_(std::move(model)), settings_(std::move(settings)) {
-  const auto check = [](bool ok, const std::string& what) {
-    if (!ok) throw std::invalid_argument("planner setting " + what);
-  };
+  if (const SettingsProblem problem = check_settings(settings_); !problem.ok())
+    throw std::invalid_argument("planner setting " + problem.key + ": " + problem.problem);
   const PlannerSettings& s = settings_;
-  check(s.velocity_scale > 0 && s.velocity_scale <= 1, "velocity_scale must be in (0, 1]");
-  check(s.tool_speed_m_s > 0, "tool_speed_m_s must be > 0");
-  check(s.min_segment_s > 0, "min_segment_s must be > 0");
-  check(s.waypoint_spacing_m > 0, "waypoint_spacing_m must be > 0");
-  check(s.grasp_height_m >= 0 && s.release_height_m >= 0, "grasp_height_m and release_height_m must be >= 0");
-  check(s.approach_height_m > s.grasp_height_m, "approach_height_m must be above grasp_height_m");
-  check(s.lift_height_m > s.grasp_height_m && s.lift_height_m > s.release_height_m,
-        "lift_height_m must be above grasp_height_m and release_height_m");
-  check(s.approach_height_m > s.release_height_m, "approach_height_m must be above release_height_m");
   left_ = std::make_unique<ArmKinematics>(model_, s.left_group, s.ik);
   right_ = std::make_unique<ArmKinematics>(model_, s.right_group, s.ik);
 }
@@ -96,15 +97,11 @@ PickPlacePlan PickPlacePlanner::plan(const PickPlaceRequest& request, std::span<
       return refused;
     }
   }
-  switch (request.arm) {
-    case ArmChoice::Left:
-    case ArmChoice::Right: return plan_for_arm(request, request.arm, current);
-    case ArmChoice::Auto: break;
-    default:
-      refused.reason = "arm " + std::to_string(static_cast<int>(request.arm)) +
-                       " is unknown; send ARM_AUTO (0), ARM_LEFT (1) or ARM_RIGHT (2)";
-      return refused;
+  if (std::string unknown = check_arm(static_cast<int>(request.arm)); !unknown.empty()) {
+    refused.reason = std::move(unknown);
+    return refused;
   }
+  if (request.arm != ArmChoice::Auto) return plan_for_arm(request, request.arm, current);
   // The nearer arm (by y, shoulder to the points' mean) when it can; the other one otherwise.
   const double mean_y = 0.5 * (request.pick.y() + request.drop.y());
   const bool left_nearer = std::abs(mean_y - left_->shoulder_world(current).y()) <=
@@ -156,7 +153,7 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
       // through anything; refuse it rather than follow it.
       if (arm.joint_distance_s(solution.joints_rad, line.arm_rad.back()) > 0.25) {
         line.reason = "the " + arm.group() + " joints jump between waypoints near " +
-                      fmt_point(pose.translation()) + " (an IK branch change)";
+                      format_point(pose.translation()) + " (an IK branch change)";
         return line;
       }
       line.arm_rad.push_back(solution.joints_rad);
@@ -180,7 +177,7 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
     Column column;
     const auto candidates = arm.grasp_candidates(key_position, reference_model);
     if (candidates.empty()) {
-      column.reason = arm.solve_grasp(key_position, reference_model).reason;
+      column.reason = arm.no_grasp_reason(key_position);
       return column;
     }
     for (const IkSolution& candidate : candidates) {
@@ -211,7 +208,7 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
   Column pick = solve_column(grasp_position, s.approach_height_m - s.grasp_height_m,
                              s.lift_height_m - s.grasp_height_m, q0, "pick");
   if (!pick.ok) {
-    plan.reason = "pick " + fmt_point(request.pick) + ": " + pick.reason;
+    plan.reason = "pick " + format_point(request.pick) + ": " + pick.reason;
     return plan;
   }
   const std::vector<double> lifted_model = arm.with_arm_joints(q0, pick.to_second.arm_rad.back());
@@ -219,7 +216,7 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
   Column drop = solve_column(release_position, s.lift_height_m - s.release_height_m,
                              s.approach_height_m - s.release_height_m, lifted_model, "drop");
   if (!drop.ok) {
-    plan.reason = "drop " + fmt_point(request.drop) + ": " + drop.reason;
+    plan.reason = "drop " + format_point(request.drop) + ": " + drop.reason;
     return plan;
   }
   plan.grasp_tool = pick.key;
@@ -236,6 +233,42 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
   }
   carry.arm_rad.back() = drop.to_first.arm_rad.back();
 
+  // A joint-space segment follows no tool path (it is straight in joint space: it starts and
+  // ends at rest). Forward kinematics along it; where the tool would dip below both its ends
+  // and the clearance height (the higher surface + approach_height_m), the segment gets a
+  // straight vertical detour up to that height at its low end.
+  const double clearance_z = std::max(request.pick.z(), request.drop.z()) + s.approach_height_m;
+  const auto tool_z = [&](const std::vector<double>& arm_joints) {
+    return arm.tool_pose(arm.with_arm_joints(q0, arm_joints)).translation().z();
+  };
+  const auto dips = [&](const std::vector<double>& a, const std::vector<double>& b) {
+    constexpr int kSamples = 16;
+    const double floor = std::min({tool_z(a), tool_z(b), clearance_z}) - 0.005;
+    std::vector<double> mid(a.size());
+    for (int k = 1; k < kSamples; ++k) {
+      for (std::size_t j = 0; j < a.size(); ++j) mid[j] = a[j] + (b[j] - a[j]) * k / kSamples;
+      if (tool_z(mid) < floor) return true;
+    }
+    return false;
+  };
+  const auto raise = [&](const std::vector<double>& arm_joints) {
+    const Eigen::Isometry3d from = arm.tool_pose(arm.with_arm_joints(q0, arm_joints));
+    Eigen::Isometry3d to = from;
+    to.translation().z() = std::max(clearance_z, from.translation().z());
+    return solve_line(from, arm_joints, to);
+  };
+  const auto sweep_reason = [&](const char* segment) {
+    char z[32];
+    std::snprintf(z, sizeof z, "%.3f", clearance_z);
+    return std::string("the joint-space ") + segment + " would sweep the " + arm.group() +
+           " tool below both its ends and z = " + z + " m, even with a vertical detour";
+  };
+  const bool joint_space_carry = carry.step_m.size() == 1 && carry.step_m[0] == 0.0;
+  if (joint_space_carry && dips(pick.to_second.arm_rad.back(), drop.to_first.arm_rad.back())) {
+    plan.reason = sweep_reason("carry");
+    return plan;
+  }
+
   // --- waypoints of the three trajectories ---------------------------------------------
   using Waypoints = std::vector<Waypoint>;
   const auto append_line = [](Waypoints& out, const Line& line, bool reversed, bool stop_at_end) {
@@ -246,8 +279,18 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
       out.push_back({line.arm_rad[index], step, stop_at_end && k + 1 == n});
     }
   };
-  Waypoints descend;  // current -> above the pick (joint space) -> down to the grasp
-  descend.push_back({pick.to_first.arm_rad.back(), 0.0, true});
+  Waypoints descend;  // current (-> straight up) -> above the pick (joint space) -> down to the grasp
+  const std::vector<double> start_arm = arm.arm_joints(q0);
+  const std::vector<double>& above_pick = pick.to_first.arm_rad.back();
+  if (dips(start_arm, above_pick)) {
+    const Line up = raise(start_arm);
+    if (!up.ok || dips(up.arm_rad.back(), above_pick)) {
+      plan.reason = sweep_reason("approach") + (up.ok ? "" : " (" + up.reason + ")");
+      return plan;
+    }
+    append_line(descend, up, false, true);
+  }
+  descend.push_back({above_pick, 0.0, true});
   append_line(descend, pick.to_first, true, true);
   Waypoints carry_points;  // grasp -> lift -> carry -> above the drop -> down to the release
   append_line(carry_points, pick.to_second, false, true);
@@ -259,7 +302,18 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
     std::vector<double> home;
     const auto initial = model_->initial_positions_rad();
     for (auto i : group.joint_indices) home.push_back(initial[i]);
-    retreat.push_back({home, 0.0, true});
+    const std::vector<double>& above_drop = drop.to_second.arm_rad.back();
+    if (dips(above_drop, home)) {  // joint space to above home, then straight down
+      const Line up = raise(home);
+      if (!up.ok || dips(above_drop, up.arm_rad.back())) {
+        plan.reason = sweep_reason("return home") + (up.ok ? "" : " (" + up.reason + ")");
+        return plan;
+      }
+      retreat.push_back({up.arm_rad.back(), 0.0, true});
+      append_line(retreat, up, true, true);
+    } else {
+      retreat.push_back({home, 0.0, true});
+    }
   }
 
   // --- timing and validation -------------------------------------------------------------

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 
 #include "nuno/common/time.hpp"
 #include "nuno/common/topics.hpp"
@@ -67,8 +68,10 @@ SkillCall SkillClient::call(nuno_msgs::msg::SkillRequest request, std::chrono::m
       return call;
     }
     if (Clock::now() > deadline) {
-      call.error = "no result for request " + std::to_string(request.request_id()) + " within " +
-                   std::to_string(timeout.count() / 1000.0) + " s";
+      char seconds[32];
+      std::snprintf(seconds, sizeof seconds, "%.1f", timeout.count() / 1000.0);
+      call.error = "no result for request " + std::to_string(request.request_id()) + " within " + seconds +
+                   " s (is nuno-skills still running? a longer --timeout?)";
       return call;
     }
     changed_.wait_for(lock, std::chrono::milliseconds(20));

@@ -162,5 +162,82 @@ TEST(PickPlacePlanner, RefusesSettingsThatCannotWork) {
   EXPECT_THROW(PickPlacePlanner(nextage(), s), std::invalid_argument);
 }
 
+TEST(PickPlacePlanner, CheckSettingsNamesTheKeyToChange) {
+  EXPECT_TRUE(check_settings(PlannerSettings{}).ok());
+  PlannerSettings s;
+  s.approach_height_m = 0.04;  // below the release height (0.05)
+  const SettingsProblem approach = check_settings(s);
+  EXPECT_EQ(approach.key, "approach_height_m");
+  EXPECT_NE(approach.problem.find("fix"), std::string::npos) << approach.problem;
+  s = {};
+  s.right_group = s.left_group;
+  EXPECT_EQ(check_settings(s).key, "right_group");
+  // The constructor refuses exactly what check_settings refuses, naming the key.
+  try {
+    PickPlacePlanner planner(nextage(), s);
+    ADD_FAILURE() << "the planner took left_group = right_group";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("right_group"), std::string::npos) << e.what();
+  }
+}
+
+// Forward kinematics along every segment of the plan (straight in joint space between the
+// points: every joint-space segment starts and ends at rest): the tool never goes below
+// the table top.
+TEST(PickPlacePlanner, NoSegmentSweepsTheToolBelowTheTable) {
+  const auto& model = *nextage();
+  std::mt19937_64 random(11);
+  std::uniform_real_distribution<double> x(0.30, 0.48), y(-0.25, 0.25);
+  int planned = 0, detours = 0;
+  double lowest = 10;
+  for (int i = 0; i < 60; ++i) {
+    // Half the plans start from home, half with the tool low over the table (as after a
+    // failed request), where a joint-space approach is likelier to sweep low.
+    std::vector<double> start = model.initial_positions_rad();
+    if (i % 2 == 1) {
+      const ArmChoice side = y(random) > 0 ? ArmChoice::Left : ArmChoice::Right;
+      const Eigen::Vector3d low(x(random), side == ArmChoice::Left ? 0.15 : -0.15, 0.83);
+      const IkSolution s = planner().arm(side).solve_grasp(low, start);
+      if (s.ok) start = planner().arm(side).with_arm_joints(start, s.joints_rad);
+    }
+    const std::vector<double> q0 = start;
+    const PickPlacePlan plan = planner().plan(request(x(random), y(random), x(random), y(random)), q0);
+    if (!plan.ok) continue;
+    ++planned;
+    const std::string tool = plan.hand == "lhand" ? "LHAND_TOOL_FRAME" : "RHAND_TOOL_FRAME";
+    const auto& group = *model.group(plan.group);
+    std::vector<double> q = q0;
+    {  // a detour: the approach starts straight up from home
+      std::vector<double> first = q0;
+      for (std::size_t j = 0; j < group.joint_indices.size(); ++j)
+        first[group.joint_indices[j]] = plan.steps[0].trajectory.points[0].positions[j];
+      const Eigen::Vector3d home = hal::link_pose(model, tool, q0).translation();  // where it starts
+      const Eigen::Vector3d next = hal::link_pose(model, tool, first).translation();
+      if ((next - home).head<2>().norm() < 1e-3 && next.z() > home.z()) ++detours;
+    }
+    for (const PlanStep& step : plan.steps) {
+      if (step.kind == PlanStep::Kind::Trajectory) {
+        std::vector<double> from;
+        for (auto j : group.joint_indices) from.push_back(q[j]);
+        for (const auto& point : step.trajectory.points) {
+          for (int k = 1; k <= 20; ++k) {
+            std::vector<double> at = q;
+            for (std::size_t j = 0; j < from.size(); ++j)
+              at[group.joint_indices[j]] = from[j] + (point.positions[j] - from[j]) * k / 20.0;
+            const double z = hal::link_pose(model, tool, at).translation().z();
+            lowest = std::min(lowest, z);
+            EXPECT_GE(z, 0.80 + 0.005) << "plan " << i << ", " << step.name;
+          }
+          from = point.positions;
+        }
+      }
+      q = step.end_joints_rad;
+    }
+  }
+  EXPECT_GT(planned, 40);
+  RecordProperty("lowest_tool_z_m", std::to_string(lowest));
+  RecordProperty("approach_detours", detours);
+}
+
 }  // namespace
 }  // namespace nuno::skills

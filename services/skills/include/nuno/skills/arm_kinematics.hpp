@@ -17,6 +17,9 @@
 
 namespace nuno::skills {
 
+/// "(x, y, z)" in metres with 3 decimals, as the failure reasons print points.
+std::string format_point(const Eigen::Vector3d& p);
+
 /// The URDF lacks what the planner needs (an arm group, its gripper, a tool frame), or KDL
 /// could not parse it. what() names the element and the fix.
 class KinematicsError : public std::runtime_error {
@@ -24,7 +27,7 @@ class KinematicsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Settings of the IK search (the [skills] keys of docs/skills.md).
+/// Settings of the IK search (the [planner] keys of docs/skills.md).
 struct IkSettings {
   int max_iterations = 100;          // per LMA solve (a reachable pose converges in far fewer)
   double position_tolerance_m = 1e-4;     // accepted FK error of a solution
@@ -90,6 +93,8 @@ class ArmKinematics {
   /// All solutions at the smallest reachable tilt, nearest first (solve_grasp's candidates).
   std::vector<IkSolution> grasp_candidates(const Eigen::Vector3d& position_world,
                                            std::span<const double> model_joints_rad) const;
+  /// Why grasp_candidates() found nothing at `position_world` (without searching again).
+  std::string no_grasp_reason(const Eigen::Vector3d& position_world) const;
 
   /// Upper bound of the distance from the shoulder to the tool frame (sum of the link offsets).
   double reach_m() const;

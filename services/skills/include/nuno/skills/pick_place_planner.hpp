@@ -13,14 +13,12 @@
 
 #include "nuno/hal/robot_model.hpp"
 #include "nuno/hal/trajectory.hpp"
+#include "nuno/skills/arm_choice.hpp"
 #include "nuno/skills/arm_kinematics.hpp"
 
 namespace nuno::skills {
 
-/// Which arm a request asks for (SkillRequest ARM_* values).
-enum class ArmChoice { Auto = 0, Left = 1, Right = 2 };
-
-/// Heights, speeds and search settings of the pick-and-place (docs/skills.md, [skills] keys).
+/// Heights, speeds and search settings of the pick-and-place (docs/skills.md, [planner] keys).
 /// Heights are of the tool frame (between the fingertips) above the request's points.
 struct PlannerSettings {
   std::string left_group = "larm";
@@ -36,6 +34,15 @@ struct PlannerSettings {
   bool return_home = true;          // end at the arm's initial pose (else stay above the drop)
   IkSettings ik;
 };
+
+/// What is wrong with `settings`, or nothing: the one check of the planner's settings, run by
+/// the config parser (which names the file and line of `key`) and by PickPlacePlanner.
+struct SettingsProblem {
+  std::string key;      // the [planner] key to change
+  std::string problem;  // what is wrong and the fix; empty when the settings can be used
+  bool ok() const { return problem.empty(); }
+};
+SettingsProblem check_settings(const PlannerSettings& settings);
 
 /// A pick-and-place as asked: points in the world frame, metres.
 struct PickPlaceRequest {
@@ -72,7 +79,7 @@ struct PickPlacePlan {
 class PickPlacePlanner {
  public:
   /// Throws KinematicsError when the model lacks the arm groups, grippers or tool frames,
-  /// std::invalid_argument for settings out of range (naming the setting).
+  /// std::invalid_argument when check_settings() refuses `settings` (naming the setting).
   PickPlacePlanner(std::shared_ptr<const hal::RobotModel> model, PlannerSettings settings = {});
 
   const PlannerSettings& settings() const { return settings_; }
@@ -95,8 +102,5 @@ class PickPlacePlanner {
   std::unique_ptr<ArmKinematics> left_;
   std::unique_ptr<ArmKinematics> right_;
 };
-
-/// "left", "right", "auto".
-const char* to_string(ArmChoice arm);
 
 }  // namespace nuno::skills
