@@ -28,8 +28,12 @@ void add_robot_commands(CLI::App& app, Context& context);
 void add_demo_command(CLI::App& app, Context& context);
 /// nuno sim reset|state
 void add_sim_commands(CLI::App& app, Context& context);
+/// nuno skill pick-place|reset
+void add_skill_commands(CLI::App& app, Context& context);
 /// nuno perception show
 void add_perception_commands(CLI::App& app, Context& context);
+/// nuno experiment ... (execs nuno-experiment, which links torch; experiment_command.cpp)
+void add_experiment_command(CLI::App& app, Context& context);
 
 /// "/nextage/joint_states" (a ROS name) or "rt/nextage/joint_states" (a DDS name) -> the DDS name.
 std::string to_dds_topic_name(const std::string& name);

@@ -8,9 +8,6 @@
 
 namespace nuno::cli {
 
-/// nuno skill pick-place|reset (skill_command.cpp)
-void add_skill_commands(CLI::App& app, Context& context);
-
 std::string to_dds_topic_name(const std::string& name) {
   if (!name.empty() && name.front() == '/') return "rt" + name;
   return name;
@@ -40,6 +37,7 @@ int main(int argc, char** argv) {
   nuno::cli::add_skill_commands(app, context);
   nuno::cli::add_perception_commands(app, context);
   nuno::cli::add_sim_commands(app, context);
+  nuno::cli::add_experiment_command(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

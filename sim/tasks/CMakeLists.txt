@@ -1,6 +1,6 @@
 # The paper's simulation benchmarks (section "Simulation") as in-process learner
 # environments: the 2-DoF twice-reaching task and the pick-and-place task. They need only the learner's environment
-# interface (nuno_learner_env, no torch); the experiment program links nuno_learner.
+# interface (nuno_learner_env, no torch); nuno_sim_experiment and nuno-experiment link nuno_learner.
 add_library(nuno_sim_tasks STATIC
   src/twice_reaching.cpp
   src/pick_and_place.cpp)
@@ -17,7 +17,29 @@ gtest_discover_tests(nuno_sim_tasks_tests DISCOVERY_TIMEOUT 30)
 add_executable(nuno_sim_tasks_bench bench/tasks_bench.cpp)
 target_link_libraries(nuno_sim_tasks_bench PRIVATE nuno_sim_tasks)
 
-# One learning run on a task (method, seed, demonstrations, CSV, checkpoints): how runs
-# are made until `nuno experiment run` exists.
-add_executable(nuno_sim_task_experiment apps/task_experiment.cpp)
-target_link_libraries(nuno_sim_task_experiment PRIVATE nuno_sim_tasks nuno_learner CLI11::CLI11)
+# Runs on the tasks (task_run.hpp: one run, the normalised score) and experiments of
+# methods x seeds from an INI config (experiment.hpp: CSVs, checkpoints, curves.png). Links
+# torch through nuno_learner and nuno_common for ConfigFile; the nuno CLI does not link
+# this: `nuno experiment` execs nuno-experiment.
+add_library(nuno_sim_experiment STATIC
+  src/task_run.cpp
+  src/experiment_config.cpp
+  src/experiment.cpp
+  src/learning_curves.cpp)
+target_include_directories(nuno_sim_experiment PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+target_link_libraries(nuno_sim_experiment
+  PUBLIC nuno_sim_tasks nuno_learner
+  PRIVATE nuno_common opencv_core opencv_imgproc opencv_imgcodecs)
+
+add_executable(nuno-experiment apps/nuno_experiment.cpp)
+target_link_libraries(nuno-experiment PRIVATE nuno_sim_experiment nuno_common CLI11::CLI11)
+
+add_executable(nuno_sim_experiment_tests tests/experiment_test.cpp)
+target_link_libraries(nuno_sim_experiment_tests PRIVATE nuno_sim_experiment nuno_common opencv_core opencv_imgcodecs GTest::gtest_main)
+target_compile_definitions(nuno_sim_experiment_tests PRIVATE NUNO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(nuno_sim_experiment_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+
+# `nuno experiment ...` execs nuno-experiment from nuno's own folder with the arguments as given.
+add_test(NAME nuno_experiment_command_passes_arguments_through COMMAND $<TARGET_FILE:nuno> experiment run /nonexistent.conf)
+set_tests_properties(nuno_experiment_command_passes_arguments_through PROPERTIES
+  PASS_REGULAR_EXPRESSION "nuno-experiment: /nonexistent.conf: no such experiment config \\(fix:")

@@ -1,0 +1,169 @@
+// nuno-experiment: the paper's comparisons on its simulation tasks (`nuno experiment ...`
+// execs this program, so the nuno command itself does not link torch).
+//
+//   nuno-experiment run CONFIG [--resume]   methods x seeds from an INI config: per-run
+//                                           metrics.csv and checkpoint, curves.png, summary.csv
+//   nuno-experiment single --task ... --method ... --seed ... [--csv F] [--checkpoint D [--resume]]
+//                                           one run from flags, a line per iteration
+//
+// Both make their runs with sim::tasks::TaskRun (task_run.hpp). Run with OPENBLAS_NUM_THREADS=1.
+
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "nuno/common/config.hpp"
+#include "nuno/learner/runtime.hpp"
+#include "nuno/sim/tasks/experiment.hpp"
+#include "nuno/sim/tasks/task_run.hpp"
+
+using namespace nuno;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+// The first Ctrl-C stops after the running iteration (its checkpoint written); a second one
+// ends the program at once.
+void on_signal(int signal) {
+  static const char message[] = "\nnuno-experiment: stopping after this iteration (Ctrl-C again to quit at once)\n";
+  if (g_stop.exchange(true)) {
+    std::signal(signal, SIG_DFL);
+    std::raise(signal);
+    return;
+  }
+  [[maybe_unused]] const auto written = write(STDERR_FILENO, message, sizeof message - 1);
+}
+
+int run_config(const std::string& config_path, bool resume) {
+  const auto config = sim::tasks::load_experiment_config(config_path);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  sim::tasks::ExperimentOptions options;
+  options.resume = resume;
+  options.progress = &std::cerr;
+  options.progress_in_place = isatty(STDERR_FILENO) != 0;
+  options.log = &std::cout;
+  options.keep_going = [] { return !g_stop.load(); };
+  const auto report = sim::tasks::run_experiment(config, options);
+  if (g_stop) {
+    std::printf("stopped after %d iterations; continue with: nuno experiment run %s --resume\n", report.iterations_run,
+                config_path.c_str());
+    return 130;
+  }
+  std::printf("%d runs (%d finished before, %d resumed), %d iterations run; curves: %s, summary: %s\n", report.runs,
+              report.runs_skipped, report.runs_resumed, report.iterations_run,
+              (config.out / "curves.png").string().c_str(), (config.out / "summary.csv").string().c_str());
+  return 0;
+}
+
+struct SingleOptions {
+  std::string task = "twice-reaching", method = "ga-gail", demonstrations = "imperfect", goal_labels = "all-goal-states";
+  std::string csv, checkpoint;
+  int iterations = 50, threads = 1, environments = 0, episodes = 0, steps = 0;
+  unsigned long long seed = 1;
+  double imperfect_mistakes = -1, eta = 0, sigma = -1;
+  bool resume = false;
+};
+
+int run_single(const SingleOptions& o) {
+  learner::set_compute_threads(o.threads, 1);
+  sim::tasks::RunSpec spec;
+  spec.task = o.task;
+  spec.settings = sim::tasks::paper_task(o.task).table_settings;
+  if (o.episodes > 0) spec.settings.episodes_per_iteration = o.episodes;
+  if (o.steps > 0) spec.settings.steps_per_episode = o.steps;
+  if (o.eta > 0) spec.settings.temperature.eta = o.eta;
+  if (o.sigma >= 0) spec.settings.temperature.sigma = o.sigma;
+  spec.settings.method = learner::parse_method(o.method);
+  spec.settings.random_seed = o.seed;
+  spec.perfect_demonstrations = o.demonstrations == "perfect";
+  spec.imperfect_mistakes = o.imperfect_mistakes;
+  spec.goal_labels = learner::parse_goal_label_selection(o.goal_labels);
+  spec.environments = o.environments;
+  if (o.resume && o.checkpoint.empty()) throw std::invalid_argument("--resume needs --checkpoint DIR");
+
+  const auto normalisation = sim::tasks::normalisation_for(spec);
+  sim::tasks::TaskRun run(spec, normalisation);
+  std::printf("%s on %s, %s demonstrations (%d of 5 reach the goal, %zu goal labels), seed %llu\n",
+              learner::method_name(spec.settings.method), o.task.c_str(), o.demonstrations.c_str(),
+              run.demonstrations_reaching_goal(), run.goal_label_count(), o.seed);
+  std::printf("T-step returns: random %.2f, demonstrator %.2f\n", normalisation.random_return,
+              normalisation.demonstrator_return);
+  if (o.resume) {
+    run.load_checkpoint(o.checkpoint);
+    std::printf("resumed at iteration %d\n", run.iteration());
+  }
+  std::ofstream csv;
+  if (!o.csv.empty()) {
+    const bool append = o.resume && std::filesystem::exists(o.csv);
+    csv.open(o.csv, append ? std::ios::app : std::ios::trunc);
+    if (!csv) throw std::runtime_error("cannot write " + o.csv);
+    if (!append) csv << sim::tasks::metrics_csv_header() << '\n';
+  }
+  while (run.iteration() < o.iterations) {
+    const auto it = run.run_iteration();
+    const auto& log = it.log;
+    std::printf("iter %4d  return %9.2f  score %6.3f  D_D acc %.2f/%.2f  D_G acc %.2f/%.2f  reward %.3f  "
+                "loss %.4f  %.1f s (episodes %.1f, D %.1f, P %.1f)\n",
+                log.iteration, log.mean_evaluation_return, it.normalised_score, log.demonstration_accuracy,
+                log.demonstration_generated_accuracy, log.goal_accuracy, log.goal_generated_accuracy, log.mean_reward,
+                log.generator_loss, log.seconds, log.generation_seconds, log.discriminator_seconds,
+                log.generator_seconds);
+    std::fflush(stdout);
+    if (csv.is_open()) csv << sim::tasks::metrics_csv_row(it) << '\n' << std::flush;
+    if (!o.checkpoint.empty()) run.save_checkpoint(o.checkpoint);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"nuno-experiment: GA-GAIL and its baselines on the paper's simulation tasks (docs/learner.md)"};
+  app.require_subcommand(1);
+
+  std::string config_path;
+  bool resume_config = false;
+  auto* run = app.add_subcommand("run", "run methods x seeds from an experiment config (INI), resumable");
+  run->add_option("CONFIG", config_path, "the config, e.g. deploy/config/experiments/twice-reaching.conf")->required();
+  run->add_flag("--resume", resume_config, "skip finished runs and continue partial ones from their checkpoints");
+
+  SingleOptions o;
+  auto* single = app.add_subcommand("single", "one run from flags, a line per iteration");
+  single->add_option("--task", o.task, "twice-reaching or pick-and-place (each with its table's eta, sigma, M, T)")
+      ->check(CLI::IsMember({"twice-reaching", "pick-and-place"}));
+  single->add_option("--method", o.method, "ga-gail, gail-edpn, ga-gail-dqn, gail-dqn, bc, ga-gail-without-dd, ga-gail-fixed-dg");
+  single->add_option("--demonstrations", o.demonstrations, "imperfect or perfect")->check(CLI::IsMember({"imperfect", "perfect"}));
+  single->add_option("--imperfect-mistakes", o.imperfect_mistakes,
+                     "the imperfect demonstrator's random-action rate (default: the task's, about 2 of 5 reach the goal)")
+      ->check(CLI::Range(0.0, 1.0));
+  single->add_option("--goal-labels", o.goal_labels, "all-goal-states, last-frames-of-best, one-best-goal-state");
+  single->add_option("--iterations", o.iterations, "GA-GAIL iterations I")->check(CLI::PositiveNumber);
+  single->add_option("--seed", o.seed, "random seed of the run");
+  single->add_option("--episodes", o.episodes, "M (default: the task's table, 10 or 30)");
+  single->add_option("--steps", o.steps, "T (default: the task's table, 300 or 150)");
+  single->add_option("--eta", o.eta, "eta (default: the task's table, 0.25 or 0.2)");
+  single->add_option("--sigma", o.sigma, "sigma (default: the task's table, 0.04 or 0.05)");
+  single->add_option("--environments", o.environments,
+                     "task instances whose episodes run in lockstep, one policy batch per step (default: M)");
+  single->add_option("--threads", o.threads, "torch threads (OpenBLAS stays at 1)")->check(CLI::PositiveNumber);
+  single->add_option("--csv", o.csv, "per-iteration CSV to write (the columns of metrics.csv)");
+  single->add_option("--checkpoint", o.checkpoint, "checkpoint directory, written after every iteration");
+  single->add_flag("--resume", o.resume, "continue from --checkpoint");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (run->parsed()) return run_config(config_path, resume_config);
+    return run_single(o);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "nuno-experiment: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,115 @@
+#pragma once
+// One learning run on one of the paper's simulation tasks: a method of its comparisons, one
+// seed, imperfect or perfect demonstrations, every iteration scored on the paper's
+// normalised scale. The one way a run is made: `nuno-experiment run CONFIG` runs methods x
+// seeds of these, `nuno-experiment single` one of them from flags.
+//
+// The normalised score of the paper's figures is (return - random) / (demonstrator -
+// random): "return" the mean evaluation return of the iteration's M episodes, "random" the
+// uniform policy's and "demonstrator" the policy that recorded the demonstrations (the
+// task's scripted demonstrator with its mistake rate), each the mean of T-step episode
+// returns under the evaluation reward, so random = 0 and the demonstrations used = 1.
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "nuno/learner/demonstrations.hpp"
+#include "nuno/learner/environment.hpp"
+#include "nuno/learner/ga_gail.hpp"
+
+namespace nuno::sim::tasks {
+
+/// One of the paper's simulation tasks with its table and its demonstrator.
+struct PaperTask {
+  std::string name;  // "twice-reaching", "pick-and-place"
+  std::function<std::unique_ptr<learner::Environment>()> make;
+  /// The scripted demonstrator's action in `env`'s current state (env made by make()).
+  std::function<int(const learner::Environment& env)> scripted_action;
+  /// The table's 5 demonstrations of 30 steps, with the given random-action rate.
+  std::function<learner::Demonstrations(double mistake_probability, std::uint64_t seed)> demonstrations;
+  /// The random-action rate of the "imperfect" demonstrations: about 2 of 5 reach the goal.
+  double imperfect_mistakes = 0;
+  /// The task's GA-GAIL table (eta, sigma, M, T) applied to the defaults.
+  learner::GaGailSettings table_settings;
+};
+
+/// "twice-reaching", "pick-and-place".
+std::vector<std::string> paper_task_names();
+/// The task of that name; throws std::invalid_argument listing the names.
+const PaperTask& paper_task(const std::string& name);
+
+/// Everything one run is given.
+struct RunSpec {
+  std::string task = "twice-reaching";
+  /// Settings: the task's table_settings with any overrides; method and random_seed are
+  /// this run's.
+  learner::GaGailSettings settings = paper_task("twice-reaching").table_settings;
+  bool perfect_demonstrations = false;  // imperfect by default
+  double imperfect_mistakes = -1;       // < 0: the task's rate
+  learner::GoalLabelSelection goal_labels = learner::GoalLabelSelection::kAllGoalStates;
+  /// Task instances whose episodes run in lockstep (one policy batch per step); 0: M.
+  int environments = 0;
+  int normalisation_episodes = 20;  // T-step episodes for the random and demonstrator returns
+
+  /// The demonstrator's random-action rate (0 for perfect demonstrations).
+  double mistakes() const;
+  /// "key = value" lines of everything that fixes the run's results (not the iteration
+  /// count): a resumed run must match them.
+  std::string describe() const;
+};
+
+/// The 0 and 1 of the normalised score.
+struct Normalisation {
+  double random_return = 0;
+  double demonstrator_return = 0;
+  double score(double evaluation_return) const;
+};
+
+/// The random and demonstrator returns of `spec` (its task, T, demonstrator mistake rate,
+/// normalisation_episodes; seeded, the same for every method and seed).
+Normalisation normalisation_for(const RunSpec& spec);
+
+/// What one iteration did, with its normalised score.
+struct ScoredIteration {
+  learner::IterationLog log;
+  double normalised_score = 0;
+};
+
+/// A run: its demonstrations (seed 1000 + random_seed), goal labels, task instances and
+/// trainer. Not copyable.
+class TaskRun {
+ public:
+  /// Throws std::invalid_argument for a bad spec (settings, an unknown task, demonstrations
+  /// without a goal state for a method with D_G).
+  TaskRun(const RunSpec& spec, const Normalisation& normalisation);
+  ~TaskRun();
+  TaskRun(const TaskRun&) = delete;
+  TaskRun& operator=(const TaskRun&) = delete;
+
+  const RunSpec& spec() const { return spec_; }
+  const Normalisation& normalisation() const { return normalisation_; }
+  int demonstrations_reaching_goal() const { return demonstrations_reaching_goal_; }
+  std::size_t goal_label_count() const { return goal_label_count_; }
+  int iteration() const;
+  ScoredIteration run_iteration();
+  void save_checkpoint(const std::filesystem::path& directory) const;
+  void load_checkpoint(const std::filesystem::path& directory);
+
+ private:
+  RunSpec spec_;
+  Normalisation normalisation_;
+  int demonstrations_reaching_goal_ = 0;
+  std::size_t goal_label_count_ = 0;
+  std::vector<std::unique_ptr<learner::Environment>> instances_;
+  std::unique_ptr<learner::GaGailTrainer> trainer_;
+};
+
+/// The per-iteration CSV of a run (metrics.csv): the header, and one row.
+std::string metrics_csv_header();
+std::string metrics_csv_row(const ScoredIteration& iteration);
+
+}  // namespace nuno::sim::tasks

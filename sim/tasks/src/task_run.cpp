@@ -1,0 +1,192 @@
+#include "nuno/sim/tasks/task_run.hpp"
+
+#include <algorithm>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include "nuno/sim/tasks/pick_and_place.hpp"
+#include "nuno/sim/tasks/twice_reaching.hpp"
+
+namespace nuno::sim::tasks {
+namespace {
+
+template <typename Task>
+int scripted_of(const learner::Environment& env) {
+  return dynamic_cast<const Task&>(env).scripted_action();
+}
+
+std::vector<PaperTask> make_paper_tasks() {
+  std::vector<PaperTask> tasks(2);
+  PaperTask& reaching = tasks[0];
+  reaching.name = "twice-reaching";
+  reaching.make = [] { return std::make_unique<TwiceReaching>(); };
+  reaching.scripted_action = scripted_of<TwiceReaching>;
+  reaching.demonstrations = [](double p, std::uint64_t seed) { return twice_reaching_demonstrations(p, 5, 30, seed); };
+  reaching.imperfect_mistakes = 0.35;
+  reaching.table_settings.temperature = {.eta = 0.25, .sigma = 0.04};
+  reaching.table_settings.episodes_per_iteration = 10;
+  reaching.table_settings.steps_per_episode = 300;
+
+  PaperTask& pick = tasks[1];
+  pick.name = "pick-and-place";
+  pick.make = [] { return std::make_unique<PickAndPlace>(); };
+  pick.scripted_action = scripted_of<PickAndPlace>;
+  pick.demonstrations = [](double p, std::uint64_t seed) { return pick_and_place_demonstrations(p, 5, 30, seed); };
+  pick.imperfect_mistakes = 0.6;
+  pick.table_settings.temperature = {.eta = 0.2, .sigma = 0.05};
+  pick.table_settings.episodes_per_iteration = 30;
+  pick.table_settings.steps_per_episode = 150;
+  return tasks;
+}
+
+const std::vector<PaperTask>& paper_tasks() {
+  static const std::vector<PaperTask> tasks = make_paper_tasks();
+  return tasks;
+}
+
+// The demonstrator's mean return over T-step episodes: the scripted policy with its mistakes.
+double demonstrator_return(const PaperTask& task, double mistake_probability, int episodes, int steps,
+                           std::uint64_t seed) {
+  auto env = task.make();
+  std::mt19937_64 rng(seed);
+  double total = 0.0;
+  const auto actions = static_cast<std::uint64_t>(env->action_count());
+  for (int e = 0; e < episodes; ++e) {
+    env->reset(rng());
+    for (int t = 0; t < steps; ++t) {
+      const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+      env->step(u < mistake_probability ? static_cast<int>(rng() % actions) : task.scripted_action(*env));
+      total += env->evaluation_reward();
+    }
+  }
+  return total / episodes;
+}
+
+}  // namespace
+
+std::vector<std::string> paper_task_names() {
+  std::vector<std::string> names;
+  for (const auto& t : paper_tasks()) names.push_back(t.name);
+  return names;
+}
+
+const PaperTask& paper_task(const std::string& name) {
+  for (const auto& t : paper_tasks())
+    if (t.name == name) return t;
+  throw std::invalid_argument("task '" + name + "' is unknown; use twice-reaching or pick-and-place");
+}
+
+double RunSpec::mistakes() const {
+  if (perfect_demonstrations) return 0.0;
+  return imperfect_mistakes >= 0 ? imperfect_mistakes : paper_task(task).imperfect_mistakes;
+}
+
+std::string RunSpec::describe() const {
+  const auto& s = settings;
+  std::ostringstream out;
+  out.precision(12);
+  const auto optimiser = [&](const char* name, const learner::RmsPropSettings& o) {
+    out << name << "_learning_rate = " << o.learning_rate << '\n'
+        << name << "_decay = " << o.decay << '\n'
+        << name << "_momentum = " << o.momentum << '\n'
+        << name << "_epsilon = " << o.epsilon << '\n'
+        << name << "_gradient_clip_norm = " << o.gradient_clip_norm << '\n';
+  };
+  out << "task = " << task << '\n'
+      << "method = " << learner::method_key(s.method) << '\n'
+      << "seed = " << s.random_seed << '\n'
+      << "demonstrations = " << (perfect_demonstrations ? "perfect" : "imperfect") << '\n'
+      << "demonstrator_mistakes = " << mistakes() << '\n'
+      << "goal_labels = " << learner::goal_label_selection_name(goal_labels) << '\n'
+      << "environments = " << environments << '\n'
+      << "normalisation_episodes = " << normalisation_episodes << '\n'
+      << "eta = " << s.temperature.eta << '\n'
+      << "sigma = " << s.temperature.sigma << '\n'
+      << "M = " << s.episodes_per_iteration << '\n'
+      << "T = " << s.steps_per_episode << '\n'
+      << "J = " << s.discriminator_epochs << '\n'
+      << "K = " << s.generator_epochs << '\n'
+      << "minibatch_size = " << s.minibatch_size << '\n'
+      << "memory_transitions = " << s.memory_transitions << '\n'
+      << "discount = " << s.discount << '\n'
+      << "dqn_exploration_epsilon = " << s.dqn_exploration_epsilon << '\n'
+      << "fixed_goal_random_states = " << s.fixed_goal_random_states << '\n'
+      << "fixed_goal_epochs = " << s.fixed_goal_epochs << '\n';
+  optimiser("discriminator", s.discriminator_optimiser);
+  optimiser("generator", s.generator_optimiser);
+  return out.str();
+}
+
+double Normalisation::score(double evaluation_return) const {
+  return (evaluation_return - random_return) / (demonstrator_return - random_return);
+}
+
+Normalisation normalisation_for(const RunSpec& spec) {
+  const PaperTask& task = paper_task(spec.task);
+  const int steps = spec.settings.steps_per_episode;
+  const int episodes = std::max(1, spec.normalisation_episodes);
+  auto env = task.make();
+  Normalisation n;
+  n.random_return = learner::random_policy_return(*env, episodes, steps, 7);
+  n.demonstrator_return = demonstrator_return(task, spec.mistakes(), episodes, steps, 7);
+  if (!(n.demonstrator_return != n.random_return)) {
+    throw std::invalid_argument("the demonstrator's return equals the random policy's (" +
+                                std::to_string(n.random_return) +
+                                "): the normalised score is undefined (fix: use fewer demonstrator mistakes or a longer T)");
+  }
+  return n;
+}
+
+TaskRun::TaskRun(const RunSpec& spec, const Normalisation& normalisation) : spec_(spec), normalisation_(normalisation) {
+  const PaperTask& task = paper_task(spec_.task);
+  spec_.settings.validate();
+  const auto demos = task.demonstrations(spec_.mistakes(), 1000 + spec_.settings.random_seed);
+  demonstrations_reaching_goal_ = static_cast<int>(std::count_if(
+      demos.trajectories.begin(), demos.trajectories.end(), [](const auto& t) { return t.goal.back() != 0; }));
+  std::vector<learner::Observation> goals;
+  if (learner::uses_goal_discriminator(spec_.settings.method)) goals = learner::select_goal_labels(demos, spec_.goal_labels);
+  goal_label_count_ = goals.size();
+  std::vector<learner::Environment*> envs;
+  const int count = spec_.environments > 0 ? spec_.environments : spec_.settings.episodes_per_iteration;
+  for (int i = 0; i < count; ++i) {
+    instances_.push_back(task.make());
+    envs.push_back(instances_.back().get());
+  }
+  trainer_ = std::make_unique<learner::GaGailTrainer>(envs, demos, std::move(goals), spec_.settings);
+}
+
+TaskRun::~TaskRun() = default;
+
+int TaskRun::iteration() const { return trainer_->iteration(); }
+
+ScoredIteration TaskRun::run_iteration() {
+  ScoredIteration result;
+  result.log = trainer_->run_iteration();
+  result.normalised_score = normalisation_.score(result.log.mean_evaluation_return);
+  return result;
+}
+
+void TaskRun::save_checkpoint(const std::filesystem::path& directory) const { trainer_->save_checkpoint(directory); }
+void TaskRun::load_checkpoint(const std::filesystem::path& directory) { trainer_->load_checkpoint(directory); }
+
+std::string metrics_csv_header() {
+  return "iteration,samples,normalised_score,evaluation_return,demonstration_accuracy,"
+         "demonstration_generated_accuracy,goal_accuracy,goal_generated_accuracy,demonstration_loss,goal_loss,"
+         "mean_reward,generator_loss,mean_teaching_signal,mean_episode_length,seconds,generation_seconds,"
+         "discriminator_seconds,generator_seconds";
+}
+
+std::string metrics_csv_row(const ScoredIteration& it) {
+  const auto& l = it.log;
+  std::ostringstream out;
+  out.precision(9);
+  out << l.iteration << ',' << l.environment_steps << ',' << it.normalised_score << ',' << l.mean_evaluation_return
+      << ',' << l.demonstration_accuracy << ',' << l.demonstration_generated_accuracy << ',' << l.goal_accuracy << ','
+      << l.goal_generated_accuracy << ',' << l.demonstration_loss << ',' << l.goal_loss << ',' << l.mean_reward << ','
+      << l.generator_loss << ',' << l.mean_teaching_signal << ',' << l.mean_episode_length << ',' << l.seconds << ','
+      << l.generation_seconds << ',' << l.discriminator_seconds << ',' << l.generator_seconds;
+  return out.str();
+}
+
+}  // namespace nuno::sim::tasks

@@ -1,0 +1,306 @@
+// nuno experiment run: a toy-sized experiment (2 methods x 2 seeds, 2 iterations of 2
+// episodes of 8 steps) writes its CSVs, checkpoints and curves; --resume finishes a stopped
+// one without redoing finished runs and gives the same numbers; bad configs name FILE:LINE.
+
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "nuno/common/config.hpp"
+#include "nuno/sim/tasks/experiment.hpp"
+
+namespace nuno::sim::tasks {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path scratch_root() { return fs::temp_directory_path() / ("nuno_experiment_test_" + std::to_string(::getpid())); }
+
+// Checkpoints take about 60 MB a run: the scratch folder goes when the tests end.
+class RemoveScratch : public ::testing::Environment {
+ public:
+  void TearDown() override { fs::remove_all(scratch_root()); }
+};
+[[maybe_unused]] ::testing::Environment* const remove_scratch = ::testing::AddGlobalTestEnvironment(new RemoveScratch);
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = scratch_root() / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string read(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::string> lines_of(const fs::path& path) {
+  std::vector<std::string> lines;
+  std::istringstream in(read(path));
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+// The columns that do not depend on timing (all but the four seconds columns at the end).
+std::vector<std::string> untimed_rows(const fs::path& csv) {
+  std::vector<std::string> rows;
+  for (const auto& line : lines_of(csv)) {
+    std::size_t cut = line.size();
+    for (int i = 0; i < 4; ++i) cut = line.rfind(',', cut - 1);
+    rows.push_back(line.substr(0, cut));
+  }
+  return rows;
+}
+
+fs::path write_config(const fs::path& dir, const std::string& out, const std::string& extra = "") {
+  fs::create_directories(dir);
+  const fs::path path = dir / "tiny.conf";
+  std::ofstream(path) << "# a toy-sized comparison\n"
+                         "[experiment]\n"
+                         "task = twice-reaching\n"
+                         "methods = ga-gail, bc\n"
+                         "seeds = 1, 2\n"
+                         "demonstrations = imperfect\n"
+                         "iterations = 2\n"
+                         "normalisation_episodes = 2\n"
+                         "out = " << out << "\n"
+                      << extra
+                      << "[learner]\n"
+                         "M = 2\n"
+                         "T = 8\n";
+  return path;
+}
+
+std::string config_error(const std::string& text) {
+  const fs::path dir = scratch("config_error");
+  const fs::path path = dir / "bad.conf";
+  std::ofstream(path) << text;
+  try {
+    load_experiment_config(path);
+  } catch (const common::ConfigError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// One straight experiment shared by the tests that compare against it.
+class TinyExperiment : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(scratch("straight"));
+    const auto config = load_experiment_config(write_config(*dir_, (*dir_ / "out").string()));
+    report_ = run_experiment(config, {});
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static fs::path* dir_;
+  static ExperimentReport report_;
+};
+fs::path* TinyExperiment::dir_ = nullptr;
+ExperimentReport TinyExperiment::report_;
+
+TEST_F(TinyExperiment, WritesMetricsCheckpointsCurvesAndSummary) {
+  EXPECT_EQ(report_.runs, 4);
+  EXPECT_EQ(report_.iterations_run, 8);
+  const fs::path out = *dir_ / "out";
+  for (const char* method : {"ga-gail", "bc"}) {
+    for (const char* seed : {"seed-1", "seed-2"}) {
+      const fs::path run = out / method / seed;
+      const auto rows = lines_of(run / "metrics.csv");
+      ASSERT_EQ(rows.size(), 3u) << run;
+      EXPECT_EQ(rows[0], metrics_csv_header());
+      EXPECT_EQ(rows[1].substr(0, 5), "1,16,");  // iteration 1, 2 x 8 samples
+      EXPECT_EQ(rows[2].substr(0, 5), "2,32,");
+      const RunCurve curve = read_metrics(run / "metrics.csv");
+      ASSERT_EQ(curve.scores.size(), 2u);
+      EXPECT_TRUE(std::isfinite(curve.scores[0]) && std::isfinite(curve.scores[1]));
+      EXPECT_TRUE(fs::exists(run / "checkpoint" / "trainer.txt"));
+      EXPECT_NE(read(run / "run.txt").find("method = " + std::string(method)), std::string::npos);
+    }
+  }
+  const cv::Mat png = cv::imread((out / "curves.png").string());
+  ASSERT_FALSE(png.empty());
+  EXPECT_EQ(png.cols, 1200);
+  EXPECT_EQ(png.rows, 640);
+  const auto summary = lines_of(out / "summary.csv");
+  ASSERT_EQ(summary.size(), 3u);
+  EXPECT_EQ(summary[1].substr(0, 22), "ga-gail,\"GA-GAIL\",2,2,");
+  EXPECT_EQ(summary[2].substr(0, 14), "bc,\"BC\",2,2,2,");
+}
+
+TEST_F(TinyExperiment, SeedsGiveDifferentRunsAndTheSameSeedTheSameRun) {
+  const fs::path out = *dir_ / "out";
+  EXPECT_NE(untimed_rows(out / "ga-gail" / "seed-1" / "metrics.csv"),
+            untimed_rows(out / "ga-gail" / "seed-2" / "metrics.csv"));
+  const fs::path again = scratch("again");
+  run_experiment(load_experiment_config(write_config(again, (again / "out").string())), {});
+  EXPECT_EQ(untimed_rows(out / "ga-gail" / "seed-2" / "metrics.csv"),
+            untimed_rows(again / "out" / "ga-gail" / "seed-2" / "metrics.csv"));
+}
+
+TEST_F(TinyExperiment, ResumeFinishesAStoppedExperimentWithoutRedoingFinishedRuns) {
+  const fs::path dir = scratch("resumed");
+  const auto config = load_experiment_config(write_config(dir, (dir / "out").string()));
+  int iterations = 0;
+  ExperimentOptions stop_early;
+  stop_early.keep_going = [&] { return ++iterations < 3; };  // run 1 finished, run 2 at iteration 1
+  const auto first = run_experiment(config, stop_early);
+  EXPECT_EQ(first.iterations_run, 3);
+  const fs::path finished = dir / "out" / "ga-gail" / "seed-1" / "metrics.csv";
+  const std::string finished_before = read(finished);
+  EXPECT_EQ(lines_of(dir / "out" / "bc" / "seed-1" / "metrics.csv").size(), 2u);
+
+  ExperimentOptions resume;
+  resume.resume = true;
+  const auto second = run_experiment(config, resume);
+  EXPECT_EQ(second.runs_skipped, 1);
+  EXPECT_EQ(second.runs_resumed, 1);
+  EXPECT_EQ(second.iterations_run, 5);
+  EXPECT_EQ(read(finished), finished_before);  // not run again
+  for (const char* method : {"ga-gail", "bc"})
+    for (const char* seed : {"seed-1", "seed-2"})
+      EXPECT_EQ(untimed_rows(dir / "out" / method / seed / "metrics.csv"),
+                untimed_rows(*dir_ / "out" / method / seed / "metrics.csv"))
+          << method << ' ' << seed;
+
+  const auto third = run_experiment(config, resume);  // nothing left
+  EXPECT_EQ(third.runs_skipped, 4);
+  EXPECT_EQ(third.iterations_run, 0);
+}
+
+TEST_F(TinyExperiment, RefusesAnOutFolderHoldingRunsWithoutResume) {
+  const auto config = load_experiment_config(write_config(*dir_ / "cfg", (*dir_ / "out").string()));
+  try {
+    run_experiment(config, {});
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("already holds a run (fix: add --resume"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(TinyExperiment, ResumeRefusesARunMadeWithOtherSettings) {
+  const fs::path dir = *dir_ / "changed";
+  fs::create_directories(dir);
+  const std::string text = read(write_config(dir, (*dir_ / "out").string()));
+  const fs::path path = dir / "changed.conf";
+  std::ofstream(path) << text << "eta = 0.5\n";
+  ExperimentOptions resume;
+  resume.resume = true;
+  try {
+    run_experiment(load_experiment_config(path), resume);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("run.txt was made with other settings"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Experiment, RemovesFinishedCheckpointsWhenAsked) {
+  const fs::path dir = scratch("no_checkpoints");
+  const fs::path path = write_config(dir, (dir / "out").string(), "keep_checkpoints = false\n");
+  const auto config = load_experiment_config(path);
+  EXPECT_FALSE(config.keep_checkpoints);
+  run_experiment(config, {});
+  EXPECT_EQ(lines_of(dir / "out" / "bc" / "seed-2" / "metrics.csv").size(), 3u);
+  EXPECT_FALSE(fs::exists(dir / "out" / "bc" / "seed-2" / "checkpoint"));
+  ExperimentOptions resume;
+  resume.resume = true;
+  EXPECT_EQ(run_experiment(config, resume).runs_skipped, 4);  // finished runs need no checkpoint
+}
+
+TEST(ExperimentConfig, ReadsTheExampleConfig) {
+  const auto config = load_experiment_config(fs::path(NUNO_SOURCE_DIR) / "deploy/config/experiments/twice-reaching.conf");
+  EXPECT_EQ(config.base.task, "twice-reaching");
+  EXPECT_EQ(config.methods.size(), 4u);
+  EXPECT_EQ(config.seeds.size(), 3u);
+  EXPECT_EQ(config.base.settings.steps_per_episode, 300);  // the table's T
+  EXPECT_DOUBLE_EQ(config.base.settings.temperature.sigma, 0.04);
+}
+
+TEST(ExperimentConfig, AppliesLearnerOverridesOverTheTaskTable) {
+  const fs::path dir = scratch("overrides");
+  const auto config = load_experiment_config(write_config(dir, "runs/x"));
+  EXPECT_EQ(config.base.settings.episodes_per_iteration, 2);
+  EXPECT_EQ(config.base.settings.steps_per_episode, 8);
+  EXPECT_DOUBLE_EQ(config.base.settings.temperature.eta, 0.25);  // the table's, not overridden
+  const auto spec = config.run_spec(learner::Method::kBehaviouralCloning, 2);
+  EXPECT_EQ(spec.settings.method, learner::Method::kBehaviouralCloning);
+  EXPECT_EQ(spec.settings.random_seed, 2u);
+}
+
+TEST(ExperimentConfig, BadLinesNameFileLineAndFix) {
+  const std::string head = "[experiment]\ntask = twice-reaching\nmethods = ga-gail\nseeds = 1\nout = x\n";
+  const std::string file = (scratch_root() / "config_error" / "bad.conf").string();
+  struct Case {
+    std::string text, where, says;
+  };
+  const std::vector<Case> cases = {
+      {head + "iteratons = 5\n", ":6:", "key 'iteratons': unknown key (fix:"},
+      {head + "iterations = many\n", ":6:", "'many' is not a whole number (fix:"},
+      {head + "iterations = 0\n", ":6:", "outside [1,"},
+      {"[experiment]\ntask = twice-reaching\nmethods = ga-gail, gial\nseeds = 1\nout = x\n", ":3:",
+       "'gial' is not a method (fix: use some of ga-gail, gail-edpn"},
+      {"[experiment]\ntask = twice-reaching\nmethods = bc\nseeds = 1, x\nout = x\n", ":4:", "'x' is not a whole number"},
+      {"[experiment]\ntask = twice-reaching\nmethods = bc\nseeds = 1, 1\nout = x\n", ":4:", "appears twice (fix:"},
+      {"[experiment]\ntask = twice-reachin\n", ":2:", "is not one of: twice-reaching, pick-and-place"},
+      {"[experiment]\ntask = twice-reaching\nseeds = 1\nout = x\n", ":1:", "has no 'methods' (fix: add e.g."},
+      {head + "demonstrations = perfekt\n", ":6:", "is not one of: imperfect, perfect"},
+      {head + "[learner]\nT = 8\nsigma = -1\n", ":8:", "outside [0"},
+      {head + "[learner]\nE = 4\nT = 8\n", ":6:", "[learner]: GA-GAIL setting memory_transitions (E) = 4"},
+      {head + "[lerner]\n", ":6:", "unknown section [lerner] (fix: use one of: experiment, learner)"},
+  };
+  for (const auto& c : cases) {
+    const std::string error = config_error(c.text);
+    EXPECT_NE(error.find(file + c.where), std::string::npos) << c.text << "\n-> " << error;
+    EXPECT_NE(error.find(c.says), std::string::npos) << c.text << "\n-> " << error;
+  }
+  try {
+    load_experiment_config("/nonexistent/experiment.conf");
+    FAIL() << "no error";
+  } catch (const common::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/experiment.conf: no such experiment config (fix:"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(LearningCurves, DrawsOneColouredBandPerMethod) {
+  std::vector<RunCurve> curves;
+  for (unsigned long long seed : {1, 2, 3}) {
+    RunCurve c;
+    c.method = learner::Method::kGaGail;
+    c.seed = seed;
+    for (int i = 1; i <= 20; ++i) {
+      c.iterations.push_back(i);
+      c.scores.push_back(0.06 * i + 0.05 * static_cast<double>(seed));
+    }
+    curves.push_back(c);
+    c.method = learner::Method::kBehaviouralCloning;
+    for (auto& s : c.scores) s = 0.3 - 0.02 * static_cast<double>(seed);
+    curves.push_back(c);
+  }
+  const fs::path png = scratch("plot") / "curves.png";
+  plot_learning_curves(curves, {learner::Method::kGaGail, learner::Method::kBehaviouralCloning}, "test", png);
+  const cv::Mat img = cv::imread(png.string());
+  ASSERT_FALSE(img.empty());
+  // Pure mean-line colours of both methods are there (BGR: red, blue).
+  int red = 0, blue = 0;
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) {
+      const auto p = img.at<cv::Vec3b>(y, x);
+      red += p == cv::Vec3b(40, 40, 214);
+      blue += p == cv::Vec3b(180, 119, 31);
+    }
+  EXPECT_GT(red, 100);
+  EXPECT_GT(blue, 100);
+  EXPECT_FALSE(fs::exists(png.string() + ".partial"));
+}
+
+}  // namespace
+}  // namespace nuno::sim::tasks
