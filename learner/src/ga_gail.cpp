@@ -14,7 +14,7 @@ namespace nuno::learner {
 namespace {
 
 constexpr const char* kCheckpointFormat = "nuno-ga-gail-checkpoint";
-constexpr int kCheckpointVersion = 1;
+constexpr int kCheckpointVersion = 2;  // 2: the networks and memory in the subfolder trainer.txt names
 
 constexpr Method kMethods[] = {Method::kGaGail,    Method::kGailEdpn,           Method::kGaGailDqn,
                                Method::kGailDqn,   Method::kBehaviouralCloning, Method::kGaGailWithoutDd,
@@ -542,32 +542,46 @@ IterationLog GaGailTrainer::run_iteration() {
   return log;
 }
 
+namespace {
+
+/// The subfolder of `directory` that its trainer.txt names ("files ..."); empty without one.
+std::string checkpoint_files_of(const std::filesystem::path& directory) {
+  std::ifstream in(directory / "trainer.txt");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("files ", 0) == 0) return line.substr(6);
+  return {};
+}
+
+}  // namespace
+
 void GaGailTrainer::save_checkpoint(const std::filesystem::path& directory) const {
+  // All or nothing: the networks and the memory go into a fresh subfolder, then trainer.txt,
+  // which names it, is replaced by a rename (atomic); only then is the previous subfolder
+  // removed. A save killed at any point leaves the previous checkpoint whole.
   const auto& m = *impl_;
+  const std::string what = "GaGailTrainer::save_checkpoint: ";
   std::error_code ec;
-  std::filesystem::create_directories(directory, ec);
-  if (ec) {
-    throw std::runtime_error("GaGailTrainer::save_checkpoint: cannot create " + directory.string() + ": " + ec.message());
-  }
-  m.generator->save(directory / "generator.pt");
-  if (m.discriminators) m.discriminators->save(directory / "discriminators.pt");
-  if (m.fixed_goal) m.fixed_goal->save(directory / "fixed_goal.pt");
-  const auto memory_file = directory / "memory.bin";
-  if (m.memory.empty()) {
-    std::filesystem::remove(memory_file, ec);
-  } else {
-    save_demonstrations(Demonstrations{{m.memory.begin(), m.memory.end()}}, memory_file);
-  }
-  // trainer.txt last: a checkpoint without it (a save that stopped half-way) is refused.
+  const std::string previous = checkpoint_files_of(directory);
+  std::string files = "iteration-" + std::to_string(m.iteration);
+  if (files == previous) files += "-again";
+  const auto folder = directory / files;
+  std::filesystem::remove_all(folder, ec);  // what a killed save left
+  std::filesystem::create_directories(folder, ec);
+  if (ec) throw std::runtime_error(what + "cannot create " + folder.string() + ": " + ec.message());
+  m.generator->save(folder / "generator.pt");
+  if (m.discriminators) m.discriminators->save(folder / "discriminators.pt");
+  if (m.fixed_goal) m.fixed_goal->save(folder / "fixed_goal.pt");
+  if (!m.memory.empty()) save_demonstrations(Demonstrations{{m.memory.begin(), m.memory.end()}}, folder / "memory.bin");
   const auto state_file = directory / "trainer.txt";
   const auto partial = directory / "trainer.txt.partial";
   {
     std::ofstream out(partial, std::ios::trunc);
-    out << m.state_text();
-    if (!out.flush()) throw std::runtime_error("GaGailTrainer::save_checkpoint: cannot write " + partial.string());
+    out << m.state_text() << "files " << files << '\n';
+    if (!out.flush()) throw std::runtime_error(what + "cannot write " + partial.string());
   }
   std::filesystem::rename(partial, state_file, ec);
-  if (ec) throw std::runtime_error("GaGailTrainer::save_checkpoint: cannot replace " + state_file.string() + ": " + ec.message());
+  if (ec) throw std::runtime_error(what + "cannot replace " + state_file.string() + ": " + ec.message());
+  if (!previous.empty() && previous != files) std::filesystem::remove_all(directory / previous, ec);
 }
 
 void GaGailTrainer::load_checkpoint(const std::filesystem::path& directory) {
@@ -592,7 +606,7 @@ void GaGailTrainer::load_checkpoint(const std::filesystem::path& directory) {
     const auto space = line.find(' ');
     if (space != std::string::npos) fields[line.substr(0, space)] = line.substr(space + 1);
   }
-  for (const char* key : {"method", "action_count", "iteration", "environment_steps", "rng"}) {
+  for (const char* key : {"method", "action_count", "iteration", "environment_steps", "rng", "files"}) {
     if (!fields.count(key)) throw std::runtime_error(what + ": " + state_file.string() + " has no '" + key + "' line");
   }
   if (fields["method"] != method_key(m.settings.method)) {
@@ -605,10 +619,11 @@ void GaGailTrainer::load_checkpoint(const std::filesystem::path& directory) {
   }
   std::mt19937_64 rng;
   std::istringstream(fields["rng"]) >> rng;
-  m.generator->load(directory / "generator.pt");
-  if (m.discriminators) m.discriminators->load(directory / "discriminators.pt");
-  if (m.fixed_goal) m.fixed_goal->load(directory / "fixed_goal.pt");
-  const auto memory_file = directory / "memory.bin";
+  const auto folder = directory / fields["files"];
+  m.generator->load(folder / "generator.pt");
+  if (m.discriminators) m.discriminators->load(folder / "discriminators.pt");
+  if (m.fixed_goal) m.fixed_goal->load(folder / "fixed_goal.pt");
+  const auto memory_file = folder / "memory.bin";
   std::deque<Trajectory> memory;
   if (std::filesystem::exists(memory_file)) {
     auto stored = load_demonstrations(memory_file);

@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
@@ -124,8 +125,16 @@ TEST_F(GaGailTest, CheckpointContinuesExactlyAsWithoutStopping) {
   settings.memory_transitions = 2 * 4 * kSteps;  // two iterations' episodes: the memory must travel too
   GaGailTrainer straight(env, demos, goals, settings);
   straight.run_iteration();
+  straight.save_checkpoint(dir / "ckpt");  // replaced by the next save
   straight.run_iteration();
   straight.save_checkpoint(dir / "ckpt");
+  EXPECT_TRUE(std::filesystem::exists(dir / "ckpt" / "iteration-2" / "generator.pt"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "ckpt" / "iteration-1"));
+  // A save killed half-way (its files partly written, trainer.txt not yet replaced) leaves
+  // the checkpoint before it whole.
+  std::filesystem::create_directories(dir / "ckpt" / "iteration-3");
+  std::ofstream(dir / "ckpt" / "iteration-3" / "generator.pt") << "half a torch archive";
+  std::ofstream(dir / "ckpt" / "trainer.txt.partial") << "nuno-ga-gail-checkpoint 2\nmethod";
   const auto expected = straight.run_iteration();
 
   ToyCorridor env2({.cell_count = kCells});

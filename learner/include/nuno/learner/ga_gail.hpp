@@ -158,12 +158,13 @@ class GaGailTrainer {
   /// The discriminators; nullptr for behavioural cloning.
   const Discriminators* discriminators() const;
 
-  /// Writes a checkpoint directory (created if needed): generator.pt, discriminators.pt
-  /// (torch archives of the networks and optimiser states; fixed_goal.pt for the fixed D_G
-  /// variant), memory.bin (the local memory)
-  /// and trainer.txt (method, iteration, step count, random generator state). Continuing
-  /// from it with load_checkpoint() gives the same iterations as not stopping. Each file
-  /// is replaced whole. Throws std::runtime_error naming the file that cannot be written.
+  /// Writes a checkpoint directory (created if needed): trainer.txt (method, iteration, step
+  /// count, random generator state, and the subfolder holding the rest) and that subfolder
+  /// with generator.pt, discriminators.pt (torch archives of the networks and optimiser
+  /// states; fixed_goal.pt for the fixed D_G variant) and memory.bin (the local memory).
+  /// All or nothing: a save killed half-way leaves the previous checkpoint whole. Continuing
+  /// from it with load_checkpoint() gives the same iterations as not stopping. Throws
+  /// std::runtime_error naming the file that cannot be written.
   void save_checkpoint(const std::filesystem::path& directory) const;
   /// Reads what save_checkpoint() wrote into a trainer built with the same settings.
   /// Throws std::runtime_error naming the file and the fix when a file is missing or
