@@ -5,3 +5,4 @@ target_include_directories(nuno_sim_bench PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/.
 target_include_directories(nuno_sim_bench SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})
 target_compile_options(nuno_sim_bench PRIVATE -UNDEBUG)
 target_compile_definitions(nuno_sim_bench PRIVATE NUNO_URDF_PATH="${CMAKE_SOURCE_DIR}/deploy/urdf/nextage.urdf")
+target_include_directories(nuno_sim_bench PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/../tests")

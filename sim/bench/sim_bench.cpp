@@ -32,6 +32,7 @@
 #include "nuno/sim/cloth_view.hpp"
 #include "nuno/sim/renderer.hpp"
 #include "sim_driver_impl.hpp"
+#include "tool_pose_search.hpp"
 
 namespace {
 
@@ -181,39 +182,6 @@ nuno::hal::TrajectoryRequest swing(const nuno::hal::RobotModel& model, const nun
 
 // --- 4. one pick-and-drop of the cloth through the Driver API, fast clock ---------------------
 
-// Joint positions (every model joint) putting `tool_link` at `target_m` with the rotation
-// `world_from_tool`, moving only `group`: damped least squares on the URDF kinematics.
-std::vector<double> solve_tool_pose(const nuno::hal::RobotModel& model, const nuno::hal::JointGroup& group,
-                                    const std::string& tool_link, const Eigen::Vector3d& target_m,
-                                    const Eigen::Matrix3d& world_from_tool, std::vector<double> q) {
-  auto error_of = [&](const std::vector<double>& joints) {
-    const Eigen::Isometry3d pose = nuno::hal::link_pose(model, tool_link, joints, 0.04);
-    const Eigen::AngleAxisd turn(world_from_tool * pose.linear().transpose());
-    Eigen::Matrix<double, 6, 1> e;
-    e << target_m - pose.translation(), turn.angle() * turn.axis();
-    return e;
-  };
-  const std::size_t n = group.joint_indices.size();
-  for (int iteration = 0; iteration < 200; ++iteration) {
-    const Eigen::Matrix<double, 6, 1> e = error_of(q);
-    if (e.norm() < 1e-7) break;
-    Eigen::MatrixXd jacobian(6, static_cast<Eigen::Index>(n));
-    for (std::size_t k = 0; k < n; ++k) {
-      std::vector<double> moved = q;
-      moved[group.joint_indices[k]] += 1e-6;
-      jacobian.col(static_cast<Eigen::Index>(k)) = (e - error_of(moved)) / 1e-6;
-    }
-    const Eigen::MatrixXd jjt = jacobian * jacobian.transpose() + 1e-6 * Eigen::MatrixXd::Identity(6, 6);
-    const Eigen::VectorXd dq = jacobian.transpose() * jjt.ldlt().solve(e);
-    for (std::size_t k = 0; k < n; ++k) {
-      const auto& limits = model.joints()[group.joint_indices[k]].limits;
-      double& value = q[group.joint_indices[k]];
-      value = std::clamp(value + dq[static_cast<Eigen::Index>(k)], limits.lower_rad, limits.upper_rad);
-    }
-  }
-  return q;
-}
-
 // Picks the flat green-up cloth by its left edge with the left hand, carries it over past its
 // right edge and lets go (approach, descend, close, lift, carry, open, retreat: 4.5 s of
 // motion), then waits until the cloth has settled and the fast clock rests. Prints the wall
@@ -235,7 +203,7 @@ int bench_pick_and_drop(const std::shared_ptr<const nuno::hal::RobotModel>& mode
     // In small steps from where the tool is, so that the solution stays on one branch.
     const Eigen::Vector3d from = nuno::hal::link_pose(*model, "LHAND_TOOL_FRAME", q, 0.04).translation();
     for (int k = 1; k <= 20; ++k)
-      q = solve_tool_pose(*model, larm, "LHAND_TOOL_FRAME", from + (Eigen::Vector3d(x, y, z) - from) * (k / 20.0), down, q);
+      q = nuno::sim::testing::solve_tool_pose(*model, larm, "LHAND_TOOL_FRAME", from + (Eigen::Vector3d(x, y, z) - from) * (k / 20.0), down, q);
     const Eigen::Vector3d reached = nuno::hal::link_pose(*model, "LHAND_TOOL_FRAME", q, 0.04).translation();
     if ((reached - Eigen::Vector3d(x, y, z)).norm() > 1e-3)
       std::printf("pick-and-drop: the left tool cannot reach %.3f %.3f %.3f pointing down (%.3f m off)\n", x, y, z,

@@ -15,6 +15,7 @@
 #include "nuno/hal/kinematics.hpp"
 #include "nuno/hal/registry.hpp"
 #include "nuno/sim/sim_driver.hpp"
+#include "tool_pose_search.hpp"
 #include "sim_driver_impl.hpp"
 
 namespace nuno::sim {
@@ -365,43 +366,6 @@ TEST_F(SimDriverTest, HeadCameraSeesTheTableAndTheArmMove) {
 namespace nuno::sim {
 namespace {
 
-// Joint positions (every model joint) that put `tool_link` at `target_m` with orientation
-// `world_from_tool_rotation`, moving only `group`'s joints from `q`: damped least squares on
-// the URDF forward kinematics with a numerical Jacobian (a test's search, not the skills' IK).
-std::vector<double> solve_tool_pose(const hal::RobotModel& model, const hal::JointGroup& group,
-                                    const std::string& tool_link, const Eigen::Vector3d& target_m,
-                                    const Eigen::Matrix3d& world_from_tool_rotation, std::vector<double> q) {
-  const double finger_m = 0.04;
-  auto error_of = [&](const std::vector<double>& joints) {
-    const Eigen::Isometry3d pose = hal::link_pose(model, tool_link, joints, finger_m);
-    const Eigen::AngleAxisd turn(world_from_tool_rotation * pose.linear().transpose());
-    Eigen::Matrix<double, 6, 1> e;
-    e.head<3>() = target_m - pose.translation();
-    e.tail<3>() = turn.angle() * turn.axis();
-    return e;
-  };
-  const std::size_t n = group.joint_indices.size();
-  for (int iteration = 0; iteration < 200; ++iteration) {
-    const Eigen::Matrix<double, 6, 1> e = error_of(q);
-    if (e.norm() < 1e-7) break;
-    Eigen::MatrixXd jacobian(6, static_cast<Eigen::Index>(n));
-    for (std::size_t k = 0; k < n; ++k) {
-      std::vector<double> moved = q;
-      constexpr double kStep = 1e-6;
-      moved[group.joint_indices[k]] += kStep;
-      jacobian.col(static_cast<Eigen::Index>(k)) = (e - error_of(moved)) / kStep;  // d(pose)/dq
-    }
-    const Eigen::MatrixXd jjt = jacobian * jacobian.transpose() + 1e-6 * Eigen::MatrixXd::Identity(6, 6);
-    const Eigen::VectorXd dq = jacobian.transpose() * jjt.ldlt().solve(e);
-    for (std::size_t k = 0; k < n; ++k) {
-      const hal::Joint& joint = model.joints()[group.joint_indices[k]];
-      double& value = q[group.joint_indices[k]];
-      value = std::clamp(value + dq[static_cast<Eigen::Index>(k)], joint.limits.lower_rad, joint.limits.upper_rad);
-    }
-  }
-  return q;
-}
-
 std::vector<double> group_values(const hal::JointGroup& group, const std::vector<double>& q) {
   std::vector<double> values;
   for (std::size_t index : group.joint_indices) values.push_back(q[index]);
@@ -465,7 +429,7 @@ class SimClothTest : public ::testing::Test {
     const std::vector<double> example = {0.02, -0.56, -0.82, -0.27, -0.18, -0.06};
     for (std::size_t k = 0; k < larm.joint_indices.size(); ++k) q[larm.joint_indices[k]] = example[k];
     const Eigen::Matrix3d down = hal::link_pose(*model_, "LHAND_TOOL_FRAME", q, 0.04).linear();
-    q = solve_tool_pose(*model_, larm, "LHAND_TOOL_FRAME", target_m, down, q);
+    q = testing::solve_tool_pose(*model_, larm, "LHAND_TOOL_FRAME", target_m, down, q);
     const Eigen::Vector3d reached = hal::link_pose(*model_, "LHAND_TOOL_FRAME", q, 0.04).translation();
     EXPECT_LT((reached - target_m).norm(), 1e-4) << "no joint solution for " << target_m.transpose();
     return q;
