@@ -8,18 +8,12 @@
 
 #include "nuno/learner/demonstrations.hpp"
 #include "nuno/learner/toy_corridor.hpp"
+#include "error_message.hpp"
 
 namespace nuno::learner {
 namespace {
 
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::message_of;
 
 class DemonstrationsTest : public ::testing::Test {
  protected:

@@ -12,18 +12,12 @@
 #include "nuno/learner/ga_gail.hpp"
 #include "nuno/learner/runtime.hpp"
 #include "nuno/learner/toy_corridor.hpp"
+#include "error_message.hpp"
 
 namespace nuno::learner {
 namespace {
 
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::message_of;
 
 constexpr int kCells = 5;
 constexpr int kSteps = 12;  // T of the toy runs
