@@ -9,8 +9,10 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <thread>
+#include <utility>
 
 #include <signal.h>
 
@@ -65,6 +67,17 @@ struct GripperTrace {
   };
   std::mutex mutex;
   std::vector<Event> events;
+
+  /// The first `first` event and the first `then` event after it (nullptr where none), under mutex.
+  std::pair<const Event*, const Event*> first_then(std::uint8_t first, std::uint8_t then) {
+    const Event* a = nullptr;
+    const Event* b = nullptr;
+    for (const auto& e : events) {
+      if (e.state == first && !a) a = &e;
+      else if (e.state == then && a && !b) b = &e;
+    }
+    return {a, b};
+  }
 };
 
 class SkillsServiceTest : public ::testing::Test {
@@ -106,6 +119,19 @@ class SkillsServiceTest : public ::testing::Test {
       if (const auto index = model.joint_index(state->name()[i])) q[*index] = state->position()[i];
     return q;
   }
+  using GripperStateReader = common::Reader<nuno_msgs::msg::GripperState, nuno_msgs::msg::GripperStatePubSubType>;
+  /// Records, at each change of the left gripper's state, where the left tool frame was.
+  static std::unique_ptr<GripperStateReader> trace_left_hand(GripperTrace& trace) {
+    return std::make_unique<GripperStateReader>(
+        *node_, common::topics::gripper_state("nextage", "lhand"), common::topics::kCommand,
+        [&trace](const nuno_msgs::msg::GripperState& msg) {
+          std::lock_guard lock(trace.mutex);
+          if (!trace.events.empty() && trace.events.back().state == msg.state()) return;
+          trace.events.push_back(
+              {msg.state(), hal::link_pose(robot_->model(), "LHAND_TOOL_FRAME", joints()).translation()});
+        });
+  }
+
 
   /// Sends `request`, expects a failure whose reason contains `word`, and that nothing moved.
   static void expect_refused_without_motion(const nuno_msgs::msg::SkillRequest& request, const std::string& word) {
@@ -179,14 +205,7 @@ class SkillsServiceTest : public ::testing::Test {
 TEST_F(SkillsServiceTest, PickPlaceClosesAtThePickOpensAtTheDropAndReturnsHome) {
   const auto& model = robot_->model();
   GripperTrace trace;
-  common::Reader<nuno_msgs::msg::GripperState, nuno_msgs::msg::GripperStatePubSubType> reader(
-      *node_, common::topics::gripper_state("nextage", "lhand"), common::topics::kCommand,
-      [&](const nuno_msgs::msg::GripperState& msg) {
-        std::lock_guard lock(trace.mutex);
-        if (!trace.events.empty() && trace.events.back().state == msg.state()) return;
-        const auto q = joints();
-        trace.events.push_back({msg.state(), hal::link_pose(model, "LHAND_TOOL_FRAME", q).translation()});
-      });
+  const auto reader = trace_left_hand(trace);
   std::this_thread::sleep_for(300ms);  // matched, and the first periodic state is in
 
   const auto call = skill_->call(pick_place(0.40, 0.15, 0.45, 0.05), 60s);
@@ -199,12 +218,7 @@ TEST_F(SkillsServiceTest, PickPlaceClosesAtThePickOpensAtTheDropAndReturnsHome) 
   EXPECT_GT(call.result.execution_s(), 0.2);  // the motion plus the settle wait, robot time
 
   std::lock_guard lock(trace.mutex);
-  const GripperTrace::Event* closed = nullptr;
-  const GripperTrace::Event* opened = nullptr;
-  for (const auto& e : trace.events) {
-    if (e.state == GS::CLOSED && !closed) closed = &e;
-    if (e.state == GS::OPEN && closed && !opened) opened = &e;
-  }
+  const auto [closed, opened] = trace.first_then(GS::CLOSED, GS::OPEN);
   ASSERT_NE(closed, nullptr) << "the left gripper never closed";
   ASSERT_NE(opened, nullptr) << "the left gripper never opened after closing";
   // Tool frame between the fingertips: at the pick, 1 cm above the table; at the drop, 5 cm above.
@@ -291,15 +305,8 @@ TEST_F(SkillsServiceTest, PickPlaceOpensAClosedHandBeforeTheApproach) {
   // As if an earlier request had failed between close and open.
   const auto closed = robot_->gripper("lhand", true, 20s);
   ASSERT_TRUE(closed.ok) << closed.outcome << ": " << closed.reason;
-  const auto& model = robot_->model();
   GripperTrace trace;
-  common::Reader<nuno_msgs::msg::GripperState, nuno_msgs::msg::GripperStatePubSubType> reader(
-      *node_, common::topics::gripper_state("nextage", "lhand"), common::topics::kCommand,
-      [&](const nuno_msgs::msg::GripperState& msg) {
-        std::lock_guard lock(trace.mutex);
-        if (!trace.events.empty() && trace.events.back().state == msg.state()) return;
-        trace.events.push_back({msg.state(), hal::link_pose(model, "LHAND_TOOL_FRAME", joints()).translation()});
-      });
+  const auto reader = trace_left_hand(trace);
   std::this_thread::sleep_for(300ms);
 
   const auto call = skill_->call(pick_place(0.40, 0.15, 0.45, 0.05, SR::ARM_LEFT), 60s);
@@ -307,12 +314,7 @@ TEST_F(SkillsServiceTest, PickPlaceOpensAClosedHandBeforeTheApproach) {
   ASSERT_TRUE(call.result.success()) << call.result.reason();
   std::lock_guard lock(trace.mutex);
   // Open first (still near home, high above the pick), then closed at the pick.
-  const GripperTrace::Event* opened = nullptr;
-  const GripperTrace::Event* closed_at_pick = nullptr;
-  for (const auto& e : trace.events) {
-    if (e.state == GS::OPEN && !opened) opened = &e;
-    if (e.state == GS::CLOSED && opened && !closed_at_pick) closed_at_pick = &e;
-  }
+  const auto [opened, closed_at_pick] = trace.first_then(GS::OPEN, GS::CLOSED);
   ASSERT_NE(opened, nullptr) << "the left gripper never opened";
   ASSERT_NE(closed_at_pick, nullptr) << "the left gripper did not close after opening";
   EXPECT_NEAR(closed_at_pick->tool.x(), 0.40, 0.01);
