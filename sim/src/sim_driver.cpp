@@ -932,14 +932,7 @@ hal::Status SimDriver::do_capture_image(const hal::CameraSpec& camera, hal::Came
     version = scene_version_;
   }
   const hal::CameraIntrinsics intrinsics = hal::intrinsics_of(camera);
-  PinholeCamera pinhole;
-  pinhole.world_from_optical = render_poses_[static_cast<std::size_t>(frame)];
-  pinhole.width_px = intrinsics.width_px;
-  pinhole.height_px = intrinsics.height_px;
-  pinhole.fx_px = intrinsics.fx_px;
-  pinhole.fy_px = intrinsics.fy_px;
-  pinhole.cx_px = intrinsics.cx_px;
-  pinhole.cy_px = intrinsics.cy_px;
+  const PinholeCamera pinhole = pinhole_camera(intrinsics, render_poses_[static_cast<std::size_t>(frame)]);
   // The cloth is world mesh 0: its label image gives the red shares (docs/simulation.md).
   const TriangleMesh* const world_meshes[] = {&cloth_mesh_};
   const bool truth = truth_camera_ && camera.name == truth_camera_->name;

@@ -228,13 +228,7 @@ class HeadCameraScene {
     }
     renderer_.add_urdf_visuals(model_->urdf(), links);
     const hal::CameraIntrinsics k = hal::intrinsics_of(*spec);
-    camera_.world_from_optical = hal::link_pose(*model_, spec->optical_frame, q);
-    camera_.width_px = k.width_px;
-    camera_.height_px = k.height_px;
-    camera_.fx_px = k.fx_px;
-    camera_.fy_px = k.fy_px;
-    camera_.cx_px = k.cx_px;
-    camera_.cy_px = k.cy_px;
+    camera_ = pinhole_camera(k, hal::link_pose(*model_, spec->optical_frame, q));
   }
 
   /// The red share of the cloth in the head camera's image.

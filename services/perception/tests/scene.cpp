@@ -20,13 +20,7 @@ HeadCameraScene::HeadCameraScene() : model_(hal::RobotModel::from_urdf_file(NUNO
 
   const hal::CameraSpec& spec = *model_->camera("head_camera");
   const hal::CameraIntrinsics k = hal::intrinsics_of(spec);
-  pinhole_.world_from_optical = hal::link_pose(*model_, spec.optical_frame, q, kOpenFinger_m);
-  pinhole_.width_px = k.width_px;
-  pinhole_.height_px = k.height_px;
-  pinhole_.fx_px = k.fx_px;
-  pinhole_.fy_px = k.fy_px;
-  pinhole_.cx_px = k.cx_px;
-  pinhole_.cy_px = k.cy_px;
+  pinhole_ = sim::pinhole_camera(k, hal::link_pose(*model_, spec.optical_frame, q, kOpenFinger_m));
   set_intrinsics(camera_, k.width_px, k.height_px, {k.fx_px, 0, k.cx_px, 0, k.fy_px, k.cy_px, 0, 0, 1});
   camera_.world_from_optical = pinhole_.world_from_optical;
 }

@@ -11,6 +11,8 @@
 
 #include <Eigen/Geometry>
 
+#include "nuno/hal/driver.hpp"
+
 namespace urdf {
 class ModelInterface;
 }
@@ -43,6 +45,20 @@ struct PinholeCamera {
   double fx_px = 0, fy_px = 0, cx_px = 0, cy_px = 0;
   double near_m = 0.03;  // nearer geometry is clipped
 };
+
+/// The pinhole of a URDF camera (hal::intrinsics_of) whose optical frame is at `world_from_optical`.
+inline PinholeCamera pinhole_camera(const hal::CameraIntrinsics& intrinsics,
+                                    const Eigen::Isometry3d& world_from_optical) {
+  PinholeCamera pinhole;
+  pinhole.world_from_optical = world_from_optical;
+  pinhole.width_px = intrinsics.width_px;
+  pinhole.height_px = intrinsics.height_px;
+  pinhole.fx_px = intrinsics.fx_px;
+  pinhole.fy_px = intrinsics.fy_px;
+  pinhole.cx_px = intrinsics.cx_px;
+  pinhole.cy_px = intrinsics.cy_px;
+  return pinhole;
+}
 
 /// Scene-wide appearance.
 struct RenderOptions {
