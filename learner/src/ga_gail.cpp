@@ -81,13 +81,17 @@ const char* method_key(Method m) {
   return "?";
 }
 
+std::string method_keys() {
+  std::string keys;
+  for (Method m : kMethods) keys += std::string(keys.empty() ? "" : ", ") + method_key(m);
+  return keys;
+}
+
 Method parse_method(const std::string& text) {
   for (Method m : kMethods) {
     if (text == method_key(m) || text == method_name(m)) return m;
   }
-  std::string keys;
-  for (Method m : kMethods) keys += std::string(keys.empty() ? "" : ", ") + method_key(m);
-  throw std::invalid_argument("method '" + text + "' is unknown; use one of " + keys);
+  throw std::invalid_argument("method '" + text + "' is unknown; use one of " + method_keys());
 }
 
 bool uses_demonstration_discriminator(Method m) {

@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
   auto* single = app.add_subcommand("single", "one run from flags, a line per iteration");
   single->add_option("--task", o.task, "twice-reaching or pick-and-place (each with its table's eta, sigma, M, T)")
       ->check(CLI::IsMember({"twice-reaching", "pick-and-place"}));
-  single->add_option("--method", o.method, "ga-gail, gail-edpn, ga-gail-dqn, gail-dqn, bc, ga-gail-without-dd, ga-gail-fixed-dg");
+  single->add_option("--method", o.method, nuno::learner::method_keys());
   single->add_option("--demonstrator", o.demonstrator,
                      "rl (the paper's: a Q-learning policy on the evaluation reward, mid-learning for imperfect "
                      "demonstrations) or scripted (the task's scripted action with random mistakes)")

@@ -62,6 +62,8 @@ const char* method_name(Method method);
 /// The same names in config spelling: ga-gail, gail-edpn, ga-gail-dqn, gail-dqn, bc,
 /// ga-gail-without-dd, ga-gail-fixed-dg, ga-gail-state-action-dd, dqfd, nac.
 const char* method_key(Method method);
+/// Every method_key(), comma-separated, in the order above (for --help and error messages).
+std::string method_keys();
 /// Parses a method_key() or a method_name(); throws std::invalid_argument listing the keys.
 Method parse_method(const std::string& text);
 
