@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <deque>
 #include <fstream>
 #include <map>
@@ -154,7 +155,7 @@ std::string IterationLog::csv_header() {
   return "iteration,environment_steps,episodes,mean_evaluation_return,mean_episode_length,memory_transitions,"
          "demonstration_loss,goal_loss,demonstration_accuracy,demonstration_generated_accuracy,goal_accuracy,"
          "goal_generated_accuracy,mean_reward,generator_loss,mean_teaching_signal,seconds,generation_seconds,"
-         "discriminator_seconds,generator_seconds";
+         "discriminator_seconds,generator_seconds,mean_policy_entropy";
 }
 
 std::string IterationLog::csv_row() const {
@@ -164,7 +165,8 @@ std::string IterationLog::csv_row() const {
       << mean_episode_length << ',' << memory_transitions << ',' << demonstration_loss << ',' << goal_loss << ','
       << demonstration_accuracy << ',' << demonstration_generated_accuracy << ',' << goal_accuracy << ','
       << goal_generated_accuracy << ',' << mean_reward << ',' << generator_loss << ',' << mean_teaching_signal << ','
-      << seconds << ',' << generation_seconds << ',' << discriminator_seconds << ',' << generator_seconds;
+      << seconds << ',' << generation_seconds << ',' << discriminator_seconds << ',' << generator_seconds << ','
+      << mean_policy_entropy;
   return out.str();
 }
 
@@ -342,7 +344,7 @@ struct GaGailTrainer::Impl {
     const auto capacity = static_cast<std::size_t>(settings.memory_capacity());
     std::size_t stored = 0;
     for (const auto& t : memory) stored += t.step_count();
-    double returns = 0.0, lengths = 0.0;
+    double returns = 0.0, lengths = 0.0, entropy = 0.0;
     const auto n_actions = static_cast<std::size_t>(envs.front()->action_count());
     std::vector<const Observation*> batch;
     std::vector<float> pi;
@@ -368,7 +370,10 @@ struct GaGailTrainer::Impl {
         for (std::size_t i = 0; i < n; ++i) {
           Trajectory& t = episodes[i];
           if (t.terminal) continue;
-          const int a = sample(std::span<const float>(pi).subspan(row++ * n_actions, n_actions));
+          const auto pi_s = std::span<const float>(pi).subspan(row++ * n_actions, n_actions);
+          // The collapse the paper warns of shows here too: a policy back at uniform.
+          for (const float p : pi_s) entropy -= p > 0 ? p * std::log(static_cast<double>(p)) : 0.0;
+          const int a = sample(pi_s);
           t.terminal = envs[i]->step(a).terminal;
           t.actions.push_back(a);
           t.states.push_back(envs[i]->observation());
@@ -393,6 +398,7 @@ struct GaGailTrainer::Impl {
     log.episodes = settings.episodes_per_iteration;
     log.mean_evaluation_return = returns / settings.episodes_per_iteration;
     log.mean_episode_length = lengths / settings.episodes_per_iteration;
+    log.mean_policy_entropy = lengths > 0 ? entropy / lengths : 0.0;
     log.memory_transitions = static_cast<int>(memory_size());
   }
 

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -91,6 +92,10 @@ TEST_F(GaGailTest, LogsEveryDiscriminatorFigureInRangeAndOneCsvColumnEach) {
   EXPECT_GT(log.demonstration_loss, 0.0);
   EXPECT_GT(log.goal_loss, 0.0);
   EXPECT_GT(log.mean_reward, 0.0);  // softplus terms are positive
+  // An untrained P-network's softmax is close to uniform, and no policy is above uniform.
+  const double uniform = std::log(static_cast<double>(env.action_count()));
+  EXPECT_GT(log.mean_policy_entropy, 0.9 * uniform);
+  EXPECT_LE(log.mean_policy_entropy, uniform + 1e-6);
   auto columns = [](const std::string& s) { return std::count(s.begin(), s.end(), ',') + 1; };
   EXPECT_EQ(columns(IterationLog::csv_header()), columns(log.csv_row()));
   EXPECT_EQ(trainer.iteration(), 1);

@@ -114,10 +114,10 @@ int run_single(const SingleOptions& o) {
     const auto it = run.run_iteration();
     const auto& log = it.log;
     std::printf("iter %4d  return %9.2f  score %6.3f  D_D acc %.2f/%.2f  D_G acc %.2f/%.2f  reward %.3f  "
-                "loss %.4f  %.1f s (episodes %.1f, D %.1f, P %.1f)\n",
+                "loss %.4f  entropy %.2f  %.1f s (episodes %.1f, D %.1f, P %.1f)\n",
                 log.iteration, log.mean_evaluation_return, it.normalised_score, log.demonstration_accuracy,
                 log.demonstration_generated_accuracy, log.goal_accuracy, log.goal_generated_accuracy, log.mean_reward,
-                log.generator_loss, log.seconds, log.generation_seconds, log.discriminator_seconds,
+                log.generator_loss, log.mean_policy_entropy, log.seconds, log.generation_seconds, log.discriminator_seconds,
                 log.generator_seconds);
     std::fflush(stdout);
     if (csv.is_open()) csv << sim::tasks::metrics_csv_row(it) << '\n' << std::flush;

@@ -125,14 +125,14 @@ RunCurve read_metrics(const fs::path& csv) {
     std::string field;
     while (std::getline(row, field, ',')) fields.push_back(field);
     try {
-      if (fields.size() != 18) throw std::invalid_argument("field count");
+      if (fields.size() != 19) throw std::invalid_argument("field count");
       const int iteration = std::stoi(fields[0]);
       if (iteration != static_cast<int>(curve.iterations.size()) + 1) throw std::invalid_argument("iteration order");
       curve.iterations.push_back(iteration);
       curve.samples.push_back(std::stoll(fields[1]));
       curve.scores.push_back(std::stod(fields[2]));
       curve.evaluation_returns.push_back(std::stod(fields[3]));
-      curve.seconds.push_back(std::stod(fields[14]));
+      curve.seconds.push_back(std::stod(fields[15]));
     } catch (const std::exception&) {
       // A row cut short by a crash: the run continues from its checkpoint, which rewrites it.
       if (in.peek() == std::char_traits<char>::eof()) break;

@@ -246,8 +246,8 @@ void TaskRun::load_checkpoint(const std::filesystem::path& directory) { trainer_
 std::string metrics_csv_header() {
   return "iteration,samples,normalised_score,evaluation_return,demonstration_accuracy,"
          "demonstration_generated_accuracy,goal_accuracy,goal_generated_accuracy,demonstration_loss,goal_loss,"
-         "mean_reward,generator_loss,mean_teaching_signal,mean_episode_length,seconds,generation_seconds,"
-         "discriminator_seconds,generator_seconds";
+         "mean_reward,generator_loss,mean_teaching_signal,mean_episode_length,policy_entropy,seconds,"
+         "generation_seconds,discriminator_seconds,generator_seconds";
 }
 
 std::string metrics_csv_row(const ScoredIteration& it) {
@@ -257,8 +257,9 @@ std::string metrics_csv_row(const ScoredIteration& it) {
   out << l.iteration << ',' << l.environment_steps << ',' << it.normalised_score << ',' << l.mean_evaluation_return
       << ',' << l.demonstration_accuracy << ',' << l.demonstration_generated_accuracy << ',' << l.goal_accuracy << ','
       << l.goal_generated_accuracy << ',' << l.demonstration_loss << ',' << l.goal_loss << ',' << l.mean_reward << ','
-      << l.generator_loss << ',' << l.mean_teaching_signal << ',' << l.mean_episode_length << ',' << l.seconds << ','
-      << l.generation_seconds << ',' << l.discriminator_seconds << ',' << l.generator_seconds;
+      << l.generator_loss << ',' << l.mean_teaching_signal << ',' << l.mean_episode_length << ','
+      << l.mean_policy_entropy << ',' << l.seconds << ',' << l.generation_seconds << ',' << l.discriminator_seconds
+      << ',' << l.generator_seconds;
   return out.str();
 }
 

@@ -122,6 +122,7 @@ struct IterationLog {
   int episodes = 0;             // this iteration's
   double mean_evaluation_return = 0;  // mean over this iteration's episodes of the summed evaluation reward (evaluation only)
   double mean_episode_length = 0;
+  double mean_policy_entropy = 0;  // nats, the behaviour policy's at every generated step (uniform: log of the action count)
   int memory_transitions = 0;
   double demonstration_loss = 0;                 // J_D
   double goal_loss = 0;                          // J_G
