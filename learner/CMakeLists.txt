@@ -16,6 +16,13 @@ add_library(nuno_learner_env STATIC
 target_include_directories(nuno_learner_env PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 set_target_properties(nuno_learner_env PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# nuno_dataset: datasets recorded on the robot (PNG + JSON), for nuno teach, nuno dataset,
+# nuno train and the learner service; no torch, so the nuno command links it.
+add_library(nuno_dataset STATIC src/dataset.cpp)
+target_link_libraries(nuno_dataset PUBLIC nuno_learner_env opencv_core PRIVATE opencv_imgproc opencv_imgcodecs
+                      nlohmann_json::nlohmann_json)
+set_target_properties(nuno_dataset PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 add_library(nuno_learner STATIC
   src/edpn_math.cpp
   src/tabular_edpn.cpp

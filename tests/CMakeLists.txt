@@ -46,3 +46,10 @@ target_compile_definitions(nuno_dds_bench PRIVATE NUNO_BIN_DIR="${NUNO_BINARY_BI
 add_dependencies(nuno_dds_bench nuno-hal)
 
 add_subdirectory(interop)
+
+# The nuno command on files only (no DDS): runs in a second.
+add_executable(dataset_cli_test cli/dataset_cli_test.cpp)
+target_link_libraries(dataset_cli_test PRIVATE nuno_dataset nuno_test_support opencv_core GTest::gtest_main)
+target_compile_definitions(dataset_cli_test PRIVATE NUNO_BIN_DIR="${NUNO_BINARY_BIN_DIR}")
+add_dependencies(dataset_cli_test nuno)
+add_test(NAME dataset_cli_test COMMAND dataset_cli_test)

@@ -211,15 +211,15 @@ GoalLabelSelection parse_goal_label_selection(const std::string& name) {
                               "' is unknown; use all-goal-states, last-frames-of-best or one-best-goal-state");
 }
 
-std::vector<Observation> select_goal_labels(const Demonstrations& demonstrations, GoalLabelSelection selection,
-                                            int best_count) {
-  std::vector<Observation> out;
+std::vector<StateIndex> select_goal_states(const Demonstrations& demonstrations, GoalLabelSelection selection,
+                                           int best_count) {
+  std::vector<StateIndex> out;
   const auto& ts = demonstrations.trajectories;
   switch (selection) {
     case GoalLabelSelection::kAllGoalStates:
-      for (const auto& t : ts) {
-        for (std::size_t i = 0; i < t.states.size(); ++i) {
-          if (t.goal[i]) out.push_back(t.states[i]);
+      for (std::size_t t = 0; t < ts.size(); ++t) {
+        for (std::size_t i = 0; i < ts[t].goal.size(); ++i) {
+          if (ts[t].goal[i]) out.push_back({t, i});
         }
       }
       break;
@@ -232,24 +232,26 @@ std::vector<Observation> select_goal_labels(const Demonstrations& demonstrations
       std::stable_sort(order.begin(), order.end(),
                        [&](std::size_t a, std::size_t b) { return ts[a].evaluation_return() > ts[b].evaluation_return(); });
       order.resize(std::min(order.size(), static_cast<std::size_t>(best_count)));
-      for (std::size_t i : order) {
-        const auto& s = ts[i].states;
-        for (std::size_t k = s.size() >= 2 ? s.size() - 2 : 0; k < s.size(); ++k) out.push_back(s[k]);
+      for (std::size_t t : order) {
+        const std::size_t n = ts[t].goal.size();
+        for (std::size_t k = n >= 2 ? n - 2 : 0; k < n; ++k) out.push_back({t, k});
       }
       break;
     }
     case GoalLabelSelection::kOneBestGoalState: {
-      const Observation* best = nullptr;
+      bool found = false;
+      StateIndex best;
       double best_reward = 0.0;
-      for (const auto& t : ts) {
-        for (std::size_t i = 0; i < t.states.size(); ++i) {
-          if (t.goal[i] && (!best || t.evaluation_reward[i] > best_reward)) {
-            best = &t.states[i];
-            best_reward = t.evaluation_reward[i];
+      for (std::size_t t = 0; t < ts.size(); ++t) {
+        for (std::size_t i = 0; i < ts[t].goal.size(); ++i) {
+          if (ts[t].goal[i] && (!found || ts[t].evaluation_reward[i] > best_reward)) {
+            found = true;
+            best = {t, i};
+            best_reward = ts[t].evaluation_reward[i];
           }
         }
       }
-      if (best) out.push_back(*best);
+      if (found) out.push_back(best);
       break;
     }
   }
@@ -257,6 +259,15 @@ std::vector<Observation> select_goal_labels(const Demonstrations& demonstrations
     throw std::invalid_argument(std::string("select_goal_labels(") + goal_label_selection_name(selection) +
                                 "): no demonstration reaches a goal state, so there is no goal label; record "
                                 "demonstrations of which at least one reaches the goal");
+  }
+  return out;
+}
+
+std::vector<Observation> select_goal_labels(const Demonstrations& demonstrations, GoalLabelSelection selection,
+                                            int best_count) {
+  std::vector<Observation> out;
+  for (const StateIndex& s : select_goal_states(demonstrations, selection, best_count)) {
+    out.push_back(demonstrations.trajectories[s.trajectory].states[s.state]);
   }
   return out;
 }

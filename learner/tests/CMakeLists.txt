@@ -10,3 +10,8 @@ add_executable(nuno_learner_tests
 target_link_libraries(nuno_learner_tests PRIVATE nuno_learner GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(nuno_learner_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+
+# The dataset library has no torch: its tests build and run in seconds.
+add_executable(nuno_dataset_tests dataset_test.cpp)
+target_link_libraries(nuno_dataset_tests PRIVATE nuno_dataset opencv_core GTest::gtest_main)
+gtest_discover_tests(nuno_dataset_tests DISCOVERY_TIMEOUT 60)

@@ -80,9 +80,22 @@ const char* goal_label_selection_name(GoalLabelSelection selection);
 /// Parses a goal_label_selection_name(); throws std::invalid_argument listing the names.
 GoalLabelSelection parse_goal_label_selection(const std::string& name);
 
-/// The goal labels chosen by `selection`. Throws std::invalid_argument when the rule picks
-/// nothing (no demonstration reached a goal state), naming the fix (better demonstrations).
+/// A state of the demonstrations: trajectories[trajectory].states[state].
+struct StateIndex {
+  std::size_t trajectory = 0;
+  std::size_t state = 0;
+  bool operator==(const StateIndex&) const = default;
+};
+
+/// The states `selection` picks, in trajectory order (kLastFramesOfBest: best trajectory
+/// first). Reads only the goal flags and evaluation rewards, so `demonstrations` may hold
+/// blank observations. Throws std::invalid_argument when the rule picks nothing (no
+/// demonstration reached a goal state), naming the fix (better demonstrations).
 /// `best_count` is how many best trajectories kLastFramesOfBest takes (at least 1).
+std::vector<StateIndex> select_goal_states(const Demonstrations& demonstrations, GoalLabelSelection selection,
+                                           int best_count = 2);
+
+/// The observations of select_goal_states(): the goal labels M_G.
 std::vector<Observation> select_goal_labels(const Demonstrations& demonstrations, GoalLabelSelection selection,
                                             int best_count = 2);
 
