@@ -184,11 +184,13 @@ Demonstrations record_demonstrations(Environment& env, const RecordingPolicy& po
     note();
     for (int step = 0; step < steps && !t.terminal; ++step) {
       const int a = policy(env);
+      const StepResult r = env.step(a);
+      if (r.aborted) break;  // the trajectory ends at its last good state
       t.actions.push_back(a);
-      t.terminal = env.step(a).terminal;
+      t.terminal = r.terminal;
       note();
     }
-    out.trajectories.push_back(std::move(t));
+    if (t.step_count() > 0) out.trajectories.push_back(std::move(t));
   }
   return out;
 }

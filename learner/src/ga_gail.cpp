@@ -155,7 +155,7 @@ std::string IterationLog::csv_header() {
   return "iteration,environment_steps,episodes,mean_evaluation_return,mean_episode_length,memory_transitions,"
          "demonstration_loss,goal_loss,demonstration_accuracy,demonstration_generated_accuracy,goal_accuracy,"
          "goal_generated_accuracy,mean_reward,generator_loss,mean_teaching_signal,seconds,generation_seconds,"
-         "discriminator_seconds,generator_seconds,mean_policy_entropy";
+         "discriminator_seconds,generator_seconds,mean_policy_entropy,aborted_episodes";
 }
 
 std::string IterationLog::csv_row() const {
@@ -166,7 +166,7 @@ std::string IterationLog::csv_row() const {
       << demonstration_accuracy << ',' << demonstration_generated_accuracy << ',' << goal_accuracy << ','
       << goal_generated_accuracy << ',' << mean_reward << ',' << generator_loss << ',' << mean_teaching_signal << ','
       << seconds << ',' << generation_seconds << ',' << discriminator_seconds << ',' << generator_seconds << ','
-      << mean_policy_entropy;
+      << mean_policy_entropy << ',' << aborted_episodes;
   return out.str();
 }
 
@@ -178,9 +178,10 @@ double random_policy_return(Environment& env, int episodes, int steps, std::uint
   for (int e = 0; e < episodes; ++e) {
     env.reset(rng());
     for (int t = 0; t < steps; ++t) {
-      const bool done = env.step(static_cast<int>(below(rng, actions))).terminal;
+      const StepResult r = env.step(static_cast<int>(below(rng, actions)));
+      if (r.aborted) break;
       total += env.evaluation_reward();
-      if (done) break;
+      if (r.terminal) break;
     }
   }
   return total / episodes;
@@ -310,9 +311,10 @@ struct GaGailTrainer::Impl {
     while (random_states.size() < static_cast<std::size_t>(settings.fixed_goal_random_states)) {
       env.reset(rng());
       for (int t = 0; t < settings.steps_per_episode; ++t) {
-        const bool done = env.step(static_cast<int>(below(rng, actions))).terminal;
+        const StepResult r = env.step(static_cast<int>(below(rng, actions)));
+        if (r.aborted) break;
         random_states.push_back(env.observation());
-        if (done || random_states.size() == static_cast<std::size_t>(settings.fixed_goal_random_states)) break;
+        if (r.terminal || random_states.size() == static_cast<std::size_t>(settings.fixed_goal_random_states)) break;
       }
     }
     std::vector<const Observation*> generated;
@@ -352,6 +354,7 @@ struct GaGailTrainer::Impl {
       const auto n = std::min(envs.size(), static_cast<std::size_t>(settings.episodes_per_iteration - first));
       std::vector<Trajectory> episodes(n);
       std::vector<double> episode_return(n, 0.0);
+      std::vector<bool> ended(n, false);  // terminal or aborted
       for (std::size_t i = 0; i < n; ++i) {
         envs[i]->reset(rng());
         episodes[i].states.push_back(envs[i]->observation());
@@ -360,8 +363,8 @@ struct GaGailTrainer::Impl {
       }
       for (int step = 0; step < settings.steps_per_episode; ++step) {
         batch.clear();
-        for (const auto& t : episodes) {
-          if (!t.terminal) batch.push_back(&t.states.back());
+        for (std::size_t i = 0; i < n; ++i) {
+          if (!ended[i]) batch.push_back(&episodes[i].states.back());
         }
         if (batch.empty()) break;
         pi.resize(batch.size() * n_actions);
@@ -369,12 +372,20 @@ struct GaGailTrainer::Impl {
         std::size_t row = 0;
         for (std::size_t i = 0; i < n; ++i) {
           Trajectory& t = episodes[i];
-          if (t.terminal) continue;
+          if (ended[i]) continue;
           const auto pi_s = std::span<const float>(pi).subspan(row++ * n_actions, n_actions);
-          // The collapse the paper warns of shows here too: a policy back at uniform.
+          // Its mean shows a generator going back to the uniform policy (a collapse).
           for (const float p : pi_s) entropy -= p > 0 ? p * std::log(static_cast<double>(p)) : 0.0;
           const int a = sample(pi_s);
-          t.terminal = envs[i]->step(a).terminal;
+          const StepResult r = envs[i]->step(a);
+          if (r.aborted) {  // the episode ends at its last good state, cut like a time limit
+            ended[i] = true;
+            ++log.aborted_episodes;
+            log.abort_reasons.push_back(r.abort_reason);
+            continue;
+          }
+          t.terminal = r.terminal;
+          ended[i] = t.terminal;
           t.actions.push_back(a);
           t.states.push_back(envs[i]->observation());
           t.goal.push_back(0);
@@ -386,6 +397,7 @@ struct GaGailTrainer::Impl {
         returns += episode_return[i];
         lengths += static_cast<double>(episodes[i].step_count());
         environment_steps += static_cast<std::int64_t>(episodes[i].step_count());
+        if (episodes[i].step_count() == 0) continue;  // aborted at its first step: nothing to learn from
         stored += episodes[i].step_count();
         memory.push_back(std::move(episodes[i]));
         while (stored > capacity && memory.size() > 1) {

@@ -51,6 +51,36 @@ GaGailSettings tiny(Method method, unsigned long long seed = 1) {
 
 bool verbose() { return std::getenv("NUNO_TEST_VERBOSE") != nullptr; }
 
+// The corridor with a robot's failures: in episode k the step numbered abort_at[k % size]
+// (0-based; -1 never) does not happen and reports why.
+class AbortingCorridor final : public Environment {
+ public:
+  explicit AbortingCorridor(std::vector<int> abort_at) : abort_at_(std::move(abort_at)) {}
+  int episodes() const { return episode_; }
+
+ private:
+  int do_action_count() const override { return corridor_.action_count(); }
+  void do_reset(std::uint64_t seed) override {
+    corridor_.reset(seed);
+    ++episode_;
+    step_ = 0;
+  }
+  StepResult do_step(int action) override {
+    if (step_++ == abort_at_[static_cast<std::size_t>(episode_ - 1) % abort_at_.size()]) {
+      return {.aborted = true, .abort_reason = "no skill result within 30 s (episode " + std::to_string(episode_) + ")"};
+    }
+    return corridor_.step(action);
+  }
+  const Observation& do_observation() const override { return corridor_.observation(); }
+  bool do_is_goal() const override { return corridor_.is_goal(); }
+  double do_evaluation_reward() const override { return corridor_.evaluation_reward(); }
+
+  ToyCorridor corridor_{{.cell_count = kCells}};
+  std::vector<int> abort_at_;
+  int episode_ = 0;
+  int step_ = 0;
+};
+
 class GaGailTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() { set_compute_threads(1, 1); }
@@ -99,6 +129,27 @@ TEST_F(GaGailTest, LogsEveryDiscriminatorFigureInRangeAndOneCsvColumnEach) {
   auto columns = [](const std::string& s) { return std::count(s.begin(), s.end(), ',') + 1; };
   EXPECT_EQ(columns(IterationLog::csv_header()), columns(log.csv_row()));
   EXPECT_EQ(trainer.iteration(), 1);
+}
+
+TEST_F(GaGailTest, AnAbortedStepEndsOnlyItsEpisodeAndIsReported) {
+  // Of the 4 episodes: one aborted at step 5, one at its first step, two whole.
+  AbortingCorridor env({5, -1, 0, -1});
+  GaGailTrainer trainer(env, demos, goals, tiny(Method::kGaGail));
+  const auto log = trainer.run_iteration();
+  EXPECT_EQ(env.episodes(), 4);
+  EXPECT_EQ(log.aborted_episodes, 2);
+  ASSERT_EQ(log.abort_reasons.size(), 2u);
+  EXPECT_EQ(log.abort_reasons[0], "no skill result within 30 s (episode 1)");
+  // Steps 0-4 of the first, none of the third (nothing is stored for it), 12 of the others.
+  EXPECT_EQ(log.memory_transitions, 5 + 2 * kSteps);
+  EXPECT_EQ(log.environment_steps, 5 + 2 * kSteps);
+  EXPECT_EQ(trainer.run_iteration().iteration, 2);  // and the trainer goes on
+
+  AbortingCorridor recording({3, 0});
+  const auto d = record_demonstrations(recording, [](const Environment&) { return 2; }, 2, kSteps, 1);
+  ASSERT_EQ(d.trajectories.size(), 1u);  // the one aborted at its first step is left out
+  EXPECT_EQ(d.trajectories[0].step_count(), 3u);
+  EXPECT_FALSE(d.trajectories[0].terminal);
 }
 
 TEST_F(GaGailTest, EveryVariantRunsAnIterationWithTheDiscriminatorsItNames) {

@@ -61,7 +61,9 @@ Demonstrations load_demonstrations(const std::filesystem::path& path);
 using RecordingPolicy = std::function<int(const Environment&)>;
 
 /// Records `count` trajectories of at most `steps` steps each from `env` with `policy`,
-/// resetting with seeds seed, seed + 1, ... A trajectory stops early when the task ends it.
+/// resetting with seeds seed, seed + 1, ... A trajectory stops early when the task ends it,
+/// or at its last good state when a step is aborted (StepResult::aborted); one aborted at
+/// its first step is left out, so fewer than `count` may come back.
 Demonstrations record_demonstrations(Environment& env, const RecordingPolicy& policy, int count, int steps,
                                      std::uint64_t seed);
 

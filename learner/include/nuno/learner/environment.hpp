@@ -4,6 +4,7 @@
 // environment will implement it over topics. Discrete actions, image observations.
 
 #include <cstdint>
+#include <string>
 
 #include "nuno/learner/observation.hpp"
 
@@ -14,6 +15,12 @@ struct StepResult {
   /// The task itself ended the episode (a "stop" action, say). The learner's episode
   /// length T (Algorithm 1) is a separate time limit that the environment does not know.
   bool terminal = false;
+  /// The step could not be carried out (on the robot: a skill result that did not come in
+  /// time, a refused motion). The observation is then not a consequence of the action:
+  /// whoever steps ends the episode before this step, stores nothing of it and reports
+  /// `abort_reason`. Never set together with `terminal`.
+  bool aborted = false;
+  std::string abort_reason;
 };
 
 /// A task with discrete actions and 84 x 84 RGB observations.

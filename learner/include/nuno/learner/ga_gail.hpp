@@ -123,6 +123,8 @@ struct IterationLog {
   double mean_evaluation_return = 0;  // mean over this iteration's episodes of the summed evaluation reward (evaluation only)
   double mean_episode_length = 0;
   double mean_policy_entropy = 0;  // nats, the behaviour policy's at every generated step (uniform: log of the action count)
+  int aborted_episodes = 0;        // episodes an aborted step ended early (StepResult::aborted)
+  std::vector<std::string> abort_reasons;  // their StepResult::abort_reason, in order (not in the CSV)
   int memory_transitions = 0;
   double demonstration_loss = 0;                 // J_D
   double goal_loss = 0;                          // J_G
