@@ -5,8 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <deque>
-#include <mutex>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -16,14 +15,13 @@
 #include "cli.hpp"
 #include "nuno/common/dds.hpp"
 #include "nuno/common/time.hpp"
-#include "nuno/common/topics.hpp"
+#include "nuno/perception/scene_watch.hpp"
 #include "nuno_msgs/msg/GraspCandidatesPubSubTypes.h"
 #include "sensor_msgs/msg/ImagePubSubTypes.h"
 
 namespace nuno::cli {
 namespace {
 
-namespace topics = common::topics;
 using Candidates = nuno_msgs::msg::GraspCandidates;
 
 struct ShowOptions {
@@ -31,42 +29,6 @@ struct ShowOptions {
   std::string out;
   double wait_s = 5.0;
   bool json = false;
-};
-
-/// The newest few images and candidates, to pair them by stamp.
-class Pairing {
- public:
-  static constexpr std::size_t kKeep = 16;  // half a second of images at 30 Hz: perception answers within a frame or two
-
-  void add(const sensor_msgs::msg::Image& image) {
-    std::lock_guard lock(mutex_);
-    images_.push_back(image);
-    if (images_.size() > kKeep) images_.pop_front();
-  }
-  void add(const Candidates& candidates) {
-    std::lock_guard lock(mutex_);
-    candidates_.push_back(candidates);
-    if (candidates_.size() > kKeep) candidates_.pop_front();
-    ++candidates_seen_;
-  }
-  /// The newest candidates with an image of the same stamp.
-  std::optional<std::pair<sensor_msgs::msg::Image, Candidates>> newest_pair() const {
-    std::lock_guard lock(mutex_);
-    for (auto c = candidates_.rbegin(); c != candidates_.rend(); ++c)
-      for (const auto& image : images_)
-        if (image.header().stamp() == c->header().stamp()) return std::make_pair(image, *c);
-    return std::nullopt;
-  }
-  std::size_t candidates_seen() const {
-    std::lock_guard lock(mutex_);
-    return candidates_seen_;
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::deque<sensor_msgs::msg::Image> images_;
-  std::deque<Candidates> candidates_;
-  std::size_t candidates_seen_ = 0;
 };
 
 /// Text with a dark outline, readable on any background.
@@ -164,35 +126,28 @@ void print_json(const Candidates& c) {
 
 void run_show(Context& context, const ShowOptions& options) {
   common::DdsNode node("nuno-cli", context.domain_id);
-  Pairing pairing;
-  const std::string image_topic = topics::image_raw(context.robot, options.camera);
-  const std::string candidates_topic = topics::grasp_candidates(context.robot);
-  common::Reader<sensor_msgs::msg::Image, sensor_msgs::msg::ImagePubSubType> images(
-      node, image_topic, topics::kSensorData, [&](const sensor_msgs::msg::Image& m) { pairing.add(m); });
-  common::Reader<Candidates, nuno_msgs::msg::GraspCandidatesPubSubType> candidates(
-      node, candidates_topic, topics::kLatest, [&](const Candidates& m) { pairing.add(m); });
-
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(options.wait_s);
-  std::optional<std::pair<sensor_msgs::msg::Image, Candidates>> pair;
-  while (!(pair = pairing.newest_pair()) && std::chrono::steady_clock::now() < deadline) {
-    if (context.shutdown && context.shutdown->wait(std::chrono::milliseconds(20))) {
+  perception::SceneWatch watch(node, context.robot, options.camera, context.shutdown);
+  const auto pair = watch.wait_for_scene(std::numeric_limits<std::int64_t>::min(),
+                                         std::chrono::milliseconds(static_cast<long>(options.wait_s * 1000)));
+  if (!pair) {
+    if (context.shutdown && context.shutdown->received()) {
       context.exit_code = 130;
       return;
     }
-  }
-  if (!pair) {
-    if (pairing.candidates_seen() == 0)
+    if (watch.candidates_seen() == 0)
       std::fprintf(stderr, "nuno perception show: no GraspCandidates on %s within %.1f s (fix: start nuno-perception)\n",
-                   candidates_topic.c_str(), options.wait_s);
+                   watch.candidates_topic().c_str(), options.wait_s);
     else
       std::fprintf(stderr,
-                   "nuno perception show: %zu GraspCandidates but no image of the same stamp on %s within %.1f s "
+                   "nuno perception show: %llu GraspCandidates but no image of the same stamp on %s within %.1f s "
                    "(fix: check that nuno-hal's camera is on, camera_rate_hz > 0)\n",
-                   pairing.candidates_seen(), image_topic.c_str(), options.wait_s);
+                   static_cast<unsigned long long>(watch.candidates_seen()), watch.image_topic().c_str(),
+                   options.wait_s);
     context.exit_code = 1;
     return;
   }
-  const auto& [image, found] = *pair;
+  const auto& image = pair->image;
+  const auto& found = pair->candidates;
   if (options.json) print_json(found);
   else print_table(found);
   if (options.out.empty()) return;

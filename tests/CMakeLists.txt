@@ -1,8 +1,9 @@
 # Cross-module, service and CLI tests. Unit tests sit beside their module (hal/tests, sim/tests).
 add_subdirectory(hal_contract)
 
-add_library(nuno_test_support STATIC support/child_process.cpp)
+add_library(nuno_test_support STATIC support/child_process.cpp support/simulated_robot.cpp)
 target_include_directories(nuno_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/support")
+target_compile_definitions(nuno_test_support PRIVATE NUNO_BIN_DIR="${NUNO_BINARY_BIN_DIR}")
 
 # Each service test binary runs as one ctest test (not one per case): its cases share one
 # nuno-hal on one private DDS domain, and parallel ctest jobs never share a domain.
@@ -53,3 +54,7 @@ target_link_libraries(dataset_cli_test PRIVATE nuno_dataset nuno_test_support op
 target_compile_definitions(dataset_cli_test PRIVATE NUNO_BIN_DIR="${NUNO_BINARY_BIN_DIR}")
 add_dependencies(dataset_cli_test nuno)
 add_test(NAME dataset_cli_test COMMAND dataset_cli_test)
+
+nuno_service_test(handkerchief_environment_test service/handkerchief_environment_test.cpp)
+target_link_libraries(handkerchief_environment_test PRIVATE nuno_handkerchief_environment opencv_core)
+add_dependencies(handkerchief_environment_test nuno-hal nuno-perception nuno-skills)

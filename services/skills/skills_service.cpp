@@ -168,10 +168,24 @@ void SkillsService::stop() {
 }
 
 void SkillsService::on_request(const nuno_msgs::msg::SkillRequest& msg) {
+  // A repeat of a request already answered gets the same answer again; one queued or
+  // running is already on its way.
+  {
+    std::lock_guard lock(results_mutex_);
+    const auto it = std::find_if(answered_.begin(), answered_.end(),
+                                 [&](const auto& r) { return r.request_id() == msg.request_id(); });
+    if (it != answered_.end()) {
+      results_->write(*it);
+      return;
+    }
+  }
   // Queued, not refused, while busy: the learner and the CLI send one request after the
   // other's result, so a queue only ever holds a few; beyond max_queued it is refused.
   {
     std::unique_lock lock(mutex_);
+    if (running_id_ == msg.request_id() ||
+        std::any_of(queue_.begin(), queue_.end(), [&](const auto& q) { return q.request_id() == msg.request_id(); }))
+      return;
     if (queue_.size() < settings_.max_queued || (!busy_ && queue_.empty())) {
       const std::size_t ahead = queue_.size() + (busy_ ? 1 : 0);
       queue_.push_back(msg);
@@ -193,6 +207,8 @@ void SkillsService::on_request(const nuno_msgs::msg::SkillRequest& msg) {
 void SkillsService::publish(nuno_msgs::msg::SkillResult& result) {
   result.header().stamp(common::to_time_msg(robot_now_s().value_or(0.0)));
   std::lock_guard lock(results_mutex_);
+  answered_.push_back(result);
+  if (answered_.size() > kAnsweredKept) answered_.pop_front();
   results_->write(result);
 }
 
@@ -208,9 +224,10 @@ void SkillsService::worker_loop() {
       request = queue_.front();
       queue_.pop_front();
       busy_ = true;
+      running_id_ = request.request_id();
     }
     nuno_msgs::msg::SkillResult result = serve(request);
-    publish(result);
+    publish(result);  // into answered_ before running_id_ is cleared: a repeat meanwhile is never lost
     if (result.success())
       log->info("request {}: done ({} arm, {} actions, planning {:.1f} ms, execution {:.2f} s robot time)",
                 result.request_id(), skills::to_string(static_cast<skills::ArmChoice>(result.arm())), result.actions_done(),
@@ -219,6 +236,7 @@ void SkillsService::worker_loop() {
       log->warn("request {}: failed after {} actions: {}", result.request_id(), result.actions_done(), result.reason());
     std::lock_guard lock(mutex_);
     busy_ = false;
+    running_id_ = 0;
   }
 }
 

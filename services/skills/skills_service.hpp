@@ -92,12 +92,17 @@ class SkillsService {
   std::shared_ptr<const hal::RobotModel> model_;
   std::unique_ptr<skills::PickPlacePlanner> planner_;
   std::unique_ptr<common::Writer<nuno_msgs::msg::SkillResult, nuno_msgs::msg::SkillResultPubSubType>> results_;
-  std::mutex results_mutex_;
+  std::mutex results_mutex_;  // guards results_ and answered_
+  // The latest results by request id: a repeated request (requesters re-send until they
+  // hear back, SkillClient::call) is answered again from here, never executed twice.
+  std::deque<nuno_msgs::msg::SkillResult> answered_;
+  static constexpr std::size_t kAnsweredKept = 64;
 
   std::mutex mutex_;  // guards the queue, busy_ and candidates_
   std::condition_variable wake_;
   std::deque<nuno_msgs::msg::SkillRequest> queue_;
   bool busy_ = false;
+  std::uint64_t running_id_ = 0;  // the request being served (0: none)
   std::optional<nuno_msgs::msg::GraspCandidates> candidates_;
 
   std::atomic<bool> running_{false};

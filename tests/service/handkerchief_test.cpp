@@ -8,7 +8,6 @@
 
 #include <filesystem>
 #include <iostream>
-#include <map>
 #include <string>
 #include <vector>
 
@@ -17,6 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "child_process.hpp"
+#include "simulated_robot.hpp"
 
 namespace nuno {
 namespace {
@@ -24,9 +24,6 @@ namespace {
 using namespace std::chrono_literals;
 using nlohmann::json;
 
-constexpr const char* kHalBinary = NUNO_BIN_DIR "/nuno-hal";
-constexpr const char* kPerceptionBinary = NUNO_BIN_DIR "/nuno-perception";
-constexpr const char* kSkillsBinary = NUNO_BIN_DIR "/nuno-skills";
 constexpr const char* kNuno = NUNO_BIN_DIR "/nuno";
 // The farthest drop both arms reach pointing down at the table (nuno-skills refuses x >= 0.58).
 constexpr double kFarDropX_m = 0.55;
@@ -55,33 +52,19 @@ ColourCount count_cloth_colours(const std::filesystem::path& file) {
 class HandkerchiefTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    env_ = {{"ROS_DOMAIN_ID", std::to_string(testing::test_domain(7))}};
-    const auto hal_config = testing::write_temp_file(
-        "handkerchief-hal.conf", "[hal]\ndriver = sim\ncamera_rate_hz = 10\nrealtime_priority = 0\n[sim]\nclock = fast\n");
-    const auto perception_config = testing::write_temp_file("handkerchief-perception.conf", "[perception]\n");
-    const auto skills_config = testing::write_temp_file("handkerchief-skills.conf", "[skills]\n");
-    hal_ = new testing::ChildProcess(kHalBinary, {"--config", hal_config.string()}, env_);
-    perception_ = new testing::ChildProcess(kPerceptionBinary, {"--config", perception_config.string()}, env_);
-    skills_ = new testing::ChildProcess(kSkillsBinary, {"--config", skills_config.string()}, env_);
+    robot_ = new testing::SimulatedRobot(7, "handkerchief");
     std::filesystem::create_directories(kArtifacts);
   }
   static void TearDownTestSuite() {
-    EXPECT_EQ(skills_->stop(), 0) << skills_->stderr_text();
-    EXPECT_EQ(perception_->stop(), 0) << perception_->stderr_text();
-    EXPECT_EQ(hal_->stop(), 0) << hal_->stderr_text();
-    delete skills_;
-    delete perception_;
-    delete hal_;
+    std::string why;
+    EXPECT_TRUE(robot_->stop(why)) << why;
+    delete robot_;
   }
-
-  static std::string logs() {
-    return "\n--- nuno-hal:\n" + hal_->stderr_text() + "\n--- nuno-perception:\n" + perception_->stderr_text() +
-           "\n--- nuno-skills:\n" + skills_->stderr_text();
-  }
+  static std::string logs() { return robot_->logs(); }
 
   /// `nuno args...`; a non-zero exit fails the test with the command, its output and every service's log.
   static testing::RunResult nuno(const std::vector<std::string>& args) {
-    auto result = testing::run(kNuno, args, env_, 180s);
+    auto result = testing::run(kNuno, args, robot_->environment(), 180s);
     if (result.exit_code != 0) {
       std::string command = "nuno";
       for (const auto& a : args) command += " " + a;
@@ -113,10 +96,7 @@ class HandkerchiefTest : public ::testing::Test {
   }
 
   static inline const std::filesystem::path kArtifacts = std::filesystem::path(NUNO_ARTIFACT_DIR) / "handkerchief";
-  static inline std::map<std::string, std::string> env_;
-  static inline testing::ChildProcess* hal_ = nullptr;
-  static inline testing::ChildProcess* perception_ = nullptr;
-  static inline testing::ChildProcess* skills_ = nullptr;
+  static inline testing::SimulatedRobot* robot_ = nullptr;
 };
 
 TEST_F(HandkerchiefTest, ScriptedPickPlacesTurnTheHandkerchiefOverAndTheImagesShowIt) {

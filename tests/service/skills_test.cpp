@@ -237,6 +237,23 @@ TEST_F(SkillsServiceTest, PickPlaceClosesAtThePickOpensAtTheDropAndReturnsHome) 
   for (auto i : model.group("larm")->joint_indices) EXPECT_NEAR(q[i], initial[i], 0.02) << model.joints()[i].name;
 }
 
+TEST_F(SkillsServiceTest, ARepeatedRequestIdIsAnsweredAgainWithoutMovingTheRobotTwice) {
+  // What SkillClient does until it hears back: the same request id sent more than once.
+  auto request = pick_place(0.40, 0.15, 0.45, 0.05);
+  request.request_id(skills::SkillClient::fresh_request_id());
+  const auto first = skill_->call(request, 60s);
+  ASSERT_TRUE(first.answered) << first.error << "\n" << skills_->stderr_text();
+  ASSERT_TRUE(first.result.success()) << first.result.reason();
+  const auto lhand = robot_->gripper_state("lhand");
+  const auto again = skill_->call(request, 30s);
+  ASSERT_TRUE(again.answered) << again.error;
+  EXPECT_EQ(again.result.request_id(), first.result.request_id());
+  EXPECT_EQ(again.result.execution_s(), first.result.execution_s());  // the stored result, not a new run
+  EXPECT_TRUE(again.result.header().stamp() == first.result.header().stamp());
+  std::this_thread::sleep_for(100ms);
+  EXPECT_TRUE(robot_->gripper_state("lhand")->command_stamp() == lhand->command_stamp()) << "the gripper moved again";
+}
+
 TEST_F(SkillsServiceTest, RightArmPickPlaceOnTheRightSide) {
   const auto call = skill_->call(pick_place(0.38, -0.18, 0.44, -0.08), 60s);
   ASSERT_TRUE(call.answered) << call.error;

@@ -12,6 +12,7 @@ namespace nuno::skills {
 
 namespace topics = common::topics;
 using Clock = std::chrono::steady_clock;
+constexpr auto kResend = std::chrono::milliseconds(1000);  // how often an unanswered request is sent again
 
 SkillClient::SkillClient(common::DdsNode& node, std::string robot, common::ShutdownSignal* shutdown)
     : node_(node), robot_(std::move(robot)), shutdown_(shutdown) {
@@ -56,6 +57,10 @@ SkillCall SkillClient::call(nuno_msgs::msg::SkillRequest request, std::chrono::m
     request.header().stamp(common::to_time_msg(common::wall_time_s()));
   const auto sent = Clock::now();
   requests_->write(request);
+  // Re-sent until answered: just after discovery nuno-skills' reader may not yet know this
+  // writer and drops the first sample (seen about once in ten fresh participants). nuno-skills
+  // serves a request id once and answers a repeat with the same result.
+  auto next_send = sent + kResend;
   std::unique_lock lock(mutex_);
   while (true) {
     const auto it = std::find_if(results_.begin(), results_.end(),
@@ -73,6 +78,12 @@ SkillCall SkillClient::call(nuno_msgs::msg::SkillRequest request, std::chrono::m
       call.error = "no result for request " + std::to_string(request.request_id()) + " within " + seconds +
                    " s (is nuno-skills still running? a longer --timeout?)";
       return call;
+    }
+    if (Clock::now() >= next_send) {
+      lock.unlock();
+      requests_->write(request);
+      lock.lock();
+      next_send = Clock::now() + kResend;
     }
     changed_.wait_for(lock, std::chrono::milliseconds(20));
     if (shutdown_ && shutdown_->received()) {

@@ -1,0 +1,100 @@
+#include "nuno/learner_service/handkerchief_environment.hpp"
+
+#include <cstring>
+#include <stdexcept>
+
+#include <opencv2/core/mat.hpp>
+
+namespace nuno::learner_service {
+namespace {
+
+std::int64_t nanoseconds(const builtin_interfaces::msg::Time& t) {
+  return static_cast<std::int64_t>(t.sec()) * 1000000000 + t.nanosec();
+}
+
+}  // namespace
+
+HandkerchiefEnvironment::HandkerchiefEnvironment(common::DdsNode& node, HandkerchiefSettings settings,
+                                                 common::ShutdownSignal* shutdown)
+    : settings_(std::move(settings)),
+      shutdown_(shutdown),
+      skills_(node, settings_.robot, shutdown),
+      scenes_(node, settings_.robot, settings_.camera, shutdown) {}
+
+const perception::PerceivedScene& HandkerchiefEnvironment::scene() const {
+  if (!scene_) throw std::logic_error("HandkerchiefEnvironment::scene before reset(): call reset(seed) first");
+  return *scene_;
+}
+
+std::optional<std::string> HandkerchiefEnvironment::take_scene_after(const nuno_msgs::msg::SkillResult& result) {
+  auto scene = scenes_.wait_for_scene(nanoseconds(result.header().stamp()), settings_.scene_timeout);
+  const double wait_s = settings_.scene_timeout.count() / 1000.0;
+  if (!scene) {
+    if (shutdown_ && shutdown_->received()) return "interrupted";
+    if (scenes_.candidates_seen() == 0)
+      return "no GraspCandidates on " + scenes_.candidates_topic() + " within " + std::to_string(wait_s) +
+             " s (fix: start nuno-perception)";
+    return "no image stamped after the skill's end with its GraspCandidates within " + std::to_string(wait_s) +
+           " s (fix: check that nuno-hal's camera publishes on " + scenes_.image_topic() + ")";
+  }
+  const auto& image = scene->image;
+  if (image.encoding() != "rgb8" || image.width() == 0 || image.height() == 0 ||
+      image.data().size() != static_cast<std::size_t>(image.step()) * image.height() || image.step() < 3 * image.width()) {
+    return "the camera image is " + image.encoding() + " " + std::to_string(image.width()) + "x" +
+           std::to_string(image.height()) + " with " + std::to_string(image.data().size()) +
+           " bytes; the learner needs rgb8 (check nuno-hal's camera settings)";
+  }
+  const cv::Mat rgb(static_cast<int>(image.height()), static_cast<int>(image.width()), CV_8UC3,
+                    const_cast<std::uint8_t*>(image.data().data()), image.step());
+  const cv::Mat small = learner::observation_from_image(rgb);
+  std::memcpy(observation_.data(), small.data, learner::kObservationBytes);
+  scene_ = std::move(scene);
+  return std::nullopt;
+}
+
+void HandkerchiefEnvironment::do_reset(std::uint64_t seed) {
+  nuno_msgs::msg::SkillRequest request;
+  request.skill(nuno_msgs::msg::SkillRequest_Constants::RANDOM_PICK_PLACE);
+  request.arm(nuno_msgs::msg::SkillRequest_Constants::ARM_AUTO);
+  request.count(settings_.reset_pick_places);
+  request.seed(static_cast<std::uint32_t>(seed ^ (seed >> 32)));
+  const skills::SkillCall call = skills_.call(request, settings_.reset_timeout);
+  if (!call.answered) throw std::runtime_error("episode reset: " + call.error);
+  // A reset that did fewer pick-and-drops still leaves a scene to start from; one that
+  // did none on a cloth that is not in view cannot.
+  last_result_ = call.result;
+  if (const auto error = take_scene_after(call.result)) throw std::runtime_error("episode reset: " + *error);
+}
+
+learner::StepResult HandkerchiefEnvironment::do_step(int action) {
+  const auto& c = scene_->candidates;
+  const auto& a = settings_.actions;
+  if (!c.cloth_found() || static_cast<int>(c.picks().size()) != a.pick_count ||
+      static_cast<int>(c.drops().size()) != a.drop_count) {
+    return {.aborted = true,
+            .abort_reason = "the image holds " + std::to_string(c.picks().size()) + " picks and " +
+                            std::to_string(c.drops().size()) + " drops (cloth " +
+                            (c.cloth_found() ? "found" : "not in view") + "), not the " + std::to_string(a.pick_count) +
+                            " x " + std::to_string(a.drop_count) + " the actions need"};
+  }
+  nuno_msgs::msg::SkillRequest request;
+  request.skill(nuno_msgs::msg::SkillRequest_Constants::PICK_PLACE);
+  request.arm(nuno_msgs::msg::SkillRequest_Constants::ARM_AUTO);
+  request.pick(c.picks()[static_cast<std::size_t>(a.pick_of(action))].position());
+  request.drop(c.drops()[static_cast<std::size_t>(a.drop_of(action))].position());
+  const skills::SkillCall call = skills_.call(request, settings_.step_timeout);
+  if (!call.answered) return {.aborted = true, .abort_reason = "pick-and-drop " + std::to_string(action) + ": " + call.error};
+  last_result_ = call.result;
+  if (const auto error = take_scene_after(call.result)) {
+    return {.aborted = true, .abort_reason = "after pick-and-drop " + std::to_string(action) + ": " + *error};
+  }
+  return {};
+}
+
+bool HandkerchiefEnvironment::do_is_goal() const {
+  return scene().candidates.red_share_of_cloth() > settings_.goal_red_share_of_cloth;
+}
+
+double HandkerchiefEnvironment::do_evaluation_reward() const { return scene().candidates.red_share_of_image(); }
+
+}  // namespace nuno::learner_service

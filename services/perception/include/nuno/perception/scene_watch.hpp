@@ -1,0 +1,62 @@
+#pragma once
+// The consumer's side of nuno-perception (the CLI, the learner's DDS environment, nuno
+// teach): the newest head-camera image together with the GraspCandidates made from it,
+// paired by stamp (perception stamps its candidates with the image's stamp).
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "nuno/common/dds.hpp"
+#include "nuno/common/signals.hpp"
+#include "nuno_msgs/msg/GraspCandidatesPubSubTypes.h"
+#include "sensor_msgs/msg/ImagePubSubTypes.h"
+
+namespace nuno::perception {
+
+/// One image and what perception found in it.
+struct PerceivedScene {
+  sensor_msgs::msg::Image image;
+  nuno_msgs::msg::GraspCandidates candidates;
+  /// The shared stamp, nanoseconds of the robot's clock.
+  std::int64_t stamp_ns() const;
+};
+
+class SceneWatch {
+ public:
+  /// Subscribes to rt/<robot>/<camera>/image_raw and rt/<robot>/perception/grasp_candidates.
+  SceneWatch(common::DdsNode& node, const std::string& robot, const std::string& camera = "head_camera",
+             common::ShutdownSignal* shutdown = nullptr);
+  ~SceneWatch();
+
+  /// The newest pair whose stamp is after `after_ns` (robot clock, nanoseconds), waiting up
+  /// to `timeout`; nullopt on timeout or Ctrl-C.
+  std::optional<PerceivedScene> wait_for_scene(std::int64_t after_ns, std::chrono::milliseconds timeout);
+  /// How many GraspCandidates arrived, and images: to say which of the two is missing.
+  std::uint64_t candidates_seen() const;
+  std::uint64_t images_seen() const;
+  const std::string& image_topic() const { return image_topic_; }
+  const std::string& candidates_topic() const { return candidates_topic_; }
+
+ private:
+  std::optional<PerceivedScene> newest_pair_after(std::int64_t after_ns) const;  // with mutex_ held
+
+  static constexpr std::size_t kKeep = 16;  // half a second of images at 30 Hz: perception answers within a frame or two
+  std::string image_topic_, candidates_topic_;
+  common::ShutdownSignal* shutdown_;
+  mutable std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<sensor_msgs::msg::Image> images_;
+  std::deque<nuno_msgs::msg::GraspCandidates> candidates_;
+  std::uint64_t images_seen_ = 0, candidates_seen_ = 0;
+  std::unique_ptr<common::Reader<sensor_msgs::msg::Image, sensor_msgs::msg::ImagePubSubType>> image_reader_;
+  std::unique_ptr<common::Reader<nuno_msgs::msg::GraspCandidates, nuno_msgs::msg::GraspCandidatesPubSubType>>
+      candidates_reader_;
+};
+
+}  // namespace nuno::perception

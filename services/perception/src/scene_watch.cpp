@@ -1,0 +1,83 @@
+#include "nuno/perception/scene_watch.hpp"
+
+#include "nuno/common/topics.hpp"
+
+namespace nuno::perception {
+namespace {
+
+std::int64_t nanoseconds(const builtin_interfaces::msg::Time& t) {
+  return static_cast<std::int64_t>(t.sec()) * 1000000000 + t.nanosec();
+}
+
+}  // namespace
+
+std::int64_t PerceivedScene::stamp_ns() const { return nanoseconds(candidates.header().stamp()); }
+
+SceneWatch::SceneWatch(common::DdsNode& node, const std::string& robot, const std::string& camera,
+                       common::ShutdownSignal* shutdown)
+    : image_topic_(common::topics::image_raw(robot, camera)),
+      candidates_topic_(common::topics::grasp_candidates(robot)),
+      shutdown_(shutdown) {
+  image_reader_ = std::make_unique<common::Reader<sensor_msgs::msg::Image, sensor_msgs::msg::ImagePubSubType>>(
+      node, image_topic_, common::topics::kSensorData, [this](const sensor_msgs::msg::Image& m) {
+        std::lock_guard lock(mutex_);
+        images_.push_back(m);
+        if (images_.size() > kKeep) images_.pop_front();
+        ++images_seen_;
+        changed_.notify_all();
+      });
+  candidates_reader_ = std::make_unique<
+      common::Reader<nuno_msgs::msg::GraspCandidates, nuno_msgs::msg::GraspCandidatesPubSubType>>(
+      node, candidates_topic_, common::topics::kLatest, [this](const nuno_msgs::msg::GraspCandidates& m) {
+        std::lock_guard lock(mutex_);
+        candidates_.push_back(m);
+        if (candidates_.size() > kKeep) candidates_.pop_front();
+        ++candidates_seen_;
+        changed_.notify_all();
+      });
+}
+
+SceneWatch::~SceneWatch() {
+  // The readers first: their callbacks use the members below.
+  candidates_reader_.reset();
+  image_reader_.reset();
+}
+
+std::optional<PerceivedScene> SceneWatch::newest_pair_after(std::int64_t after_ns) const {
+  for (auto c = candidates_.rbegin(); c != candidates_.rend(); ++c) {
+    if (nanoseconds(c->header().stamp()) <= after_ns) break;  // older ones are older still
+    for (const auto& image : images_) {
+      if (image.header().stamp() == c->header().stamp()) return PerceivedScene{image, *c};
+    }
+  }
+  return std::nullopt;
+}
+
+std::optional<PerceivedScene> SceneWatch::wait_for_scene(std::int64_t after_ns, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (true) {
+    {
+      std::unique_lock lock(mutex_);
+      if (auto scene = newest_pair_after(after_ns)) return scene;
+      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+      if (!shutdown_) {
+        changed_.wait_for(lock, std::chrono::milliseconds(20));
+        continue;
+      }
+    }
+    // Signals are blocked in every thread: Ctrl-C is seen only by waiting for it.
+    if (shutdown_->wait(std::chrono::milliseconds(20))) return std::nullopt;
+  }
+}
+
+std::uint64_t SceneWatch::candidates_seen() const {
+  std::lock_guard lock(mutex_);
+  return candidates_seen_;
+}
+
+std::uint64_t SceneWatch::images_seen() const {
+  std::lock_guard lock(mutex_);
+  return images_seen_;
+}
+
+}  // namespace nuno::perception
