@@ -32,6 +32,8 @@ void add_sim_commands(CLI::App& app, Context& context);
 void add_skill_commands(CLI::App& app, Context& context);
 /// nuno perception show
 void add_perception_commands(CLI::App& app, Context& context);
+/// nuno teach (records demonstrations through the robot's topics; teach_command.cpp)
+void add_teach_command(CLI::App& app, Context& context);
 /// nuno dataset info|check|label (files only; dataset_command.cpp)
 void add_dataset_commands(CLI::App& app, Context& context);
 /// nuno experiment ... (execs nuno-experiment, which links torch; experiment_command.cpp)

@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   nuno::cli::add_skill_commands(app, context);
   nuno::cli::add_perception_commands(app, context);
   nuno::cli::add_sim_commands(app, context);
+  nuno::cli::add_teach_command(app, context);
   nuno::cli::add_dataset_commands(app, context);
   nuno::cli::add_experiment_command(app, context);
   try {

@@ -58,3 +58,7 @@ add_test(NAME dataset_cli_test COMMAND dataset_cli_test)
 nuno_service_test(handkerchief_environment_test service/handkerchief_environment_test.cpp)
 target_link_libraries(handkerchief_environment_test PRIVATE nuno_handkerchief_environment opencv_core)
 add_dependencies(handkerchief_environment_test nuno-hal nuno-perception nuno-skills)
+
+nuno_service_test(teach_test service/teach_test.cpp)
+target_link_libraries(teach_test PRIVATE nuno_dataset)
+add_dependencies(teach_test nuno-hal nuno-perception nuno-skills nuno)

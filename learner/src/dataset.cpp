@@ -183,6 +183,12 @@ DatasetEpisode episode_from(const json& j, const fs::path& file, const PickDropA
     frame.goal_label = field<bool>(f, "goal_label", file);
     e.frames.push_back(std::move(frame));
   }
+  for (std::size_t i = 0; i + 1 < e.frames.size(); ++i) {
+    if (e.frames[i].picks.empty()) {
+      throw std::runtime_error(file.string() + ": frame " + std::to_string(i) +
+                               " has no pick candidates but an action follows it");
+    }
+  }
   return e;
 }
 
@@ -199,7 +205,8 @@ void check_frame(const DatasetFrame& f, const DatasetInfo& info, const std::stri
       throw std::invalid_argument(what + ": the observation must be 84x84 RGB (CV_8UC3); make it with observation_from_image()");
     }
   }
-  if (static_cast<int>(f.picks.size()) != info.actions.pick_count ||
+  // No picks: the cloth is not in view; such a frame can only end an episode.
+  if ((!f.picks.empty() && static_cast<int>(f.picks.size()) != info.actions.pick_count) ||
       static_cast<int>(f.drops.size()) != info.actions.drop_count) {
     throw std::invalid_argument(what + ": " + std::to_string(f.picks.size()) + " picks and " +
                                 std::to_string(f.drops.size()) + " drops, but the dataset's actions need " +
@@ -354,6 +361,10 @@ void DatasetWriter::Episode::add_action(int action) {
   if (!open_) throw std::logic_error("episode " + std::to_string(index_) + " is already committed or discarded");
   if (frames_.size() != actions_.size() + 1) {
     throw std::invalid_argument("episode " + std::to_string(index_) + ": no frame awaits an action (add_frame first)");
+  }
+  if (frames_.back().picks.empty()) {
+    throw std::invalid_argument("episode " + std::to_string(index_) + ": frame " + std::to_string(frames_.size() - 1) +
+                                " has no pick candidates (the cloth is not in view); the episode must end there");
   }
   if (action < 0 || action >= writer_->info_.actions.size()) {
     throw std::invalid_argument("episode " + std::to_string(index_) + ": action " + std::to_string(action) +

@@ -195,6 +195,18 @@ TEST_F(DatasetTest, BadRecordingsAreRefusedNamingWhatIsWrong) {
   EXPECT_NE(message_of([&] { e.commit(); }).find("needs at least one step"), std::string::npos);
   EXPECT_NE(message_of([&] { DatasetWriter::create(dir_, small_info()); }).find("already holds a dataset"),
             std::string::npos);
+  e.discard();
+
+  // A frame without the cloth in view (no picks) may end an episode, but no action follows it.
+  auto lost = writer.begin_episode("human");
+  lost.add_frame(frame(2, 0.1));
+  lost.add_action(1);
+  f = frame(3, 0.0);
+  f.picks.clear();
+  lost.add_frame(f);
+  EXPECT_NE(message_of([&] { lost.add_action(0); }).find("has no pick candidates"), std::string::npos);
+  lost.commit();
+  EXPECT_TRUE(check_dataset(dir_).ok());
 }
 
 TEST_F(DatasetTest, BadDatasetsGiveErrorsThatNameTheFileAndTheFix) {

@@ -15,6 +15,7 @@
 #include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
 #include "rosgraph_msgs/msg/ClockPubSubTypes.h"
 #include "sensor_msgs/msg/CameraInfoPubSubTypes.h"
+#include "nuno/common/latest.hpp"
 #include "nuno/common/time.hpp"
 #include "nuno/hal/kinematics.hpp"
 #include "nuno_msgs/msg/HalCommandPubSubTypes.h"
@@ -39,24 +40,7 @@ bool eventually(const std::function<bool()>& condition, std::chrono::millisecond
 }
 
 /// The newest sample of a topic, read straight from DDS (not through RobotClient).
-template <typename Msg, typename MsgPubSubType>
-class Latest {
- public:
-  Latest(common::DdsNode& node, const std::string& topic, const std::string& qos_profile)
-      : reader_(node, topic, qos_profile, [this](const Msg& msg) {
-          std::lock_guard lock(mutex_);
-          latest_ = msg;
-        }) {}
-  std::optional<Msg> get() const {
-    std::lock_guard lock(mutex_);
-    return latest_;
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::optional<Msg> latest_;
-  common::Reader<Msg, MsgPubSubType> reader_;  // last: its callback uses the members above
-};
+using common::Latest;
 
 constexpr const char* kHalBinary = NUNO_BIN_DIR "/nuno-hal";
 

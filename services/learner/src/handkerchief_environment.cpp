@@ -1,5 +1,6 @@
 #include "nuno/learner_service/handkerchief_environment.hpp"
 
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
@@ -96,5 +97,21 @@ bool HandkerchiefEnvironment::do_is_goal() const {
 }
 
 double HandkerchiefEnvironment::do_evaluation_reward() const { return scene().candidates.red_share_of_image(); }
+
+int scripted_handkerchief_action(const nuno_msgs::msg::GraspCandidates& c, const learner::PickDropActions& actions) {
+  if (static_cast<int>(c.picks().size()) != actions.pick_count || static_cast<int>(c.drops().size()) != actions.drop_count)
+    throw std::invalid_argument("scripted_handkerchief_action: the candidates do not match the action space");
+  int pick = 0;
+  for (int k = 1; k < actions.pick_count; ++k)
+    if (c.picks()[k].position().x() < c.picks()[pick].position().x()) pick = k;
+  // Drops are row-major, 2 rows (near, far) x (drop_count / 2) columns.
+  const int columns = actions.drop_count / 2;
+  int drop = columns;
+  for (int k = columns + 1; k < actions.drop_count; ++k) {
+    const double y = c.picks()[pick].position().y();
+    if (std::abs(c.drops()[k].position().y() - y) < std::abs(c.drops()[drop].position().y() - y)) drop = k;
+  }
+  return actions.action(pick, drop);
+}
 
 }  // namespace nuno::learner_service

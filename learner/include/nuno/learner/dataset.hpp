@@ -77,7 +77,8 @@ struct DatasetFrame {
   double stamp_s = 0;   // the image's stamp (simulation or robot time)
   std::vector<std::string> joint_names;
   std::vector<double> joint_positions_rad;
-  std::vector<DatasetPoint> picks;  // PickDropActions::pick_count of them, in action order
+  std::vector<DatasetPoint> picks;  // PickDropActions::pick_count of them, in action order; none when
+                                    // the cloth is not in view (then the frame ends its episode)
   std::vector<DatasetPoint> drops;  // PickDropActions::drop_count of them
   double red_share_of_cloth = 0;    // both measured from the image by nuno-perception
   double red_share_of_image = 0;    // (the paper's evaluation reward)

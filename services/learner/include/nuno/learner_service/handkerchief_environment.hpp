@@ -82,4 +82,11 @@ class HandkerchiefEnvironment final : public learner::Environment {
   learner::Observation observation_{};
 };
 
+/// The scripted demonstrator's choice for turning the cloth over (what the end-to-end test's
+/// script does by hand): pick the candidate nearest the robot (the cloth's near edge) and
+/// drop it at the far drop point (row 1) nearest to it sideways, so the near edge is
+/// folded over the far one. Needs the full 10 x 6 candidates.
+int scripted_handkerchief_action(const nuno_msgs::msg::GraspCandidates& candidates,
+                                 const learner::PickDropActions& actions);
+
 }  // namespace nuno::learner_service

@@ -1,0 +1,270 @@
+// nuno teach: record demonstrations of the handkerchief task into a dataset
+// (docs/datasets.md, docs/handkerchief-task.md). Each episode starts with the paper's reset
+// (three random pick-and-drops); then a person types the actions (terminal mode) or the
+// scripted demonstrator chooses them with a configurable error rate (the paper's imperfect
+// human demonstrations, reproducibly). Every finished episode is on disk at once; Ctrl-C
+// loses only the episode being recorded.
+
+#include <poll.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include "cli.hpp"
+#include "nuno/common/dds.hpp"
+#include "nuno/common/latest.hpp"
+#include "nuno/common/time.hpp"
+#include "nuno/common/topics.hpp"
+#include "nuno/learner/dataset.hpp"
+#include "nuno/learner_service/handkerchief_environment.hpp"
+#include "sensor_msgs/msg/CameraInfoPubSubTypes.h"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
+
+namespace nuno::cli {
+namespace {
+
+namespace learner = nuno::learner;
+namespace topics = common::topics;
+using namespace std::chrono_literals;
+
+struct TeachOptions {
+  std::string dataset;
+  bool resume = false;
+  int episodes = 5;
+  int max_steps = 20;
+  bool scripted = false;
+  double error_rate = 0.3;
+  std::uint32_t seed = 1;
+};
+
+learner::DatasetFrame frame_of(const perception::PerceivedScene& scene,
+                               const std::optional<sensor_msgs::msg::JointState>& joints) {
+  learner::DatasetFrame f;
+  const auto& image = scene.image;
+  const cv::Mat view(static_cast<int>(image.height()), static_cast<int>(image.width()), CV_8UC3,
+                     const_cast<std::uint8_t*>(image.data().data()), image.step());
+  f.image = view.clone();
+  f.observation = learner::observation_from_image(f.image);
+  f.stamp_s = common::to_seconds(image.header().stamp());
+  if (joints) {
+    f.joint_names = joints->name();
+    f.joint_positions_rad.assign(joints->position().begin(), joints->position().end());
+  }
+  const auto point = [](const nuno_msgs::msg::GraspPoint& p) {
+    return learner::DatasetPoint{p.u_px(), p.v_px(), p.position().x(), p.position().y(), p.position().z()};
+  };
+  for (const auto& p : scene.candidates.picks()) f.picks.push_back(point(p));
+  for (const auto& p : scene.candidates.drops()) f.drops.push_back(point(p));
+  f.red_share_of_cloth = scene.candidates.red_share_of_cloth();
+  f.red_share_of_image = scene.candidates.red_share_of_image();
+  return f;
+}
+
+/// A line from stdin, or nullopt on end of input or Ctrl-C (signals are blocked: polled).
+std::optional<std::string> read_line(common::ShutdownSignal* shutdown) {
+  while (true) {
+    pollfd fd{STDIN_FILENO, POLLIN, 0};
+    if (::poll(&fd, 1, 100) > 0) {
+      std::string line;
+      if (!std::getline(std::cin, line)) return std::nullopt;
+      return line;
+    }
+    if (shutdown && shutdown->wait(0ms)) return std::nullopt;
+  }
+}
+
+void print_scene(const perception::PerceivedScene& scene) {
+  const auto& c = scene.candidates;
+  std::printf("  red share of the cloth %.2f (goal above 0.80), of the image %.3f\n", c.red_share_of_cloth(),
+              c.red_share_of_image());
+  std::printf("  picks:");
+  for (std::size_t k = 0; k < c.picks().size(); ++k)
+    std::printf(" %zu(%.2f,%.2f)", k, c.picks()[k].position().x(), c.picks()[k].position().y());
+  std::printf("\n  drops:");
+  for (std::size_t k = 0; k < c.drops().size(); ++k)
+    std::printf(" %zu(%.2f,%.2f)", k, c.drops()[k].position().x(), c.drops()[k].position().y());
+  std::printf("\n");
+}
+
+enum class Choice { kAction, kGoal, kEnd, kDiscard, kQuit };
+
+/// Terminal mode: "P D" (pick and drop numbers), g (this frame is a goal state), e (end and
+/// keep the episode), d (discard it), q (quit, keeping finished episodes).
+Choice ask(const learner::PickDropActions& actions, int& action, common::ShutdownSignal* shutdown) {
+  while (true) {
+    std::printf("pick drop (0-%d 0-%d), g = goal, e = end episode, d = discard episode, q = quit > ",
+                actions.pick_count - 1, actions.drop_count - 1);
+    std::fflush(stdout);
+    const auto line = read_line(shutdown);
+    if (!line) return Choice::kQuit;
+    std::istringstream in(*line);
+    std::string first;
+    in >> first;
+    if (first == "g") return Choice::kGoal;
+    if (first == "e") return Choice::kEnd;
+    if (first == "d") return Choice::kDiscard;
+    if (first == "q") return Choice::kQuit;
+    int pick = -1, drop = -1;
+    std::istringstream numbers(*line);
+    if (numbers >> pick >> drop && pick >= 0 && pick < actions.pick_count && drop >= 0 && drop < actions.drop_count) {
+      action = actions.action(pick, drop);
+      return Choice::kAction;
+    }
+    std::printf("  not understood: type a pick number and a drop number, e.g. \"3 4\", or g, e, d, q\n");
+  }
+}
+
+int run_teach(Context& context, const TeachOptions& o) {
+  common::DdsNode node("nuno-teach", context.domain_id);
+  learner_service::HandkerchiefSettings settings;
+  settings.robot = context.robot;
+  learner_service::HandkerchiefEnvironment env(node, settings, context.shutdown);
+  common::Latest<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> joints(
+      node, topics::joint_states(context.robot), topics::kSensorData);
+  common::Latest<sensor_msgs::msg::CameraInfo, sensor_msgs::msg::CameraInfoPubSubType> camera(
+      node, topics::camera_info(context.robot, settings.camera), topics::kLatched);
+
+  // The dataset's camera, from camera_info (latched by nuno-hal).
+  std::optional<sensor_msgs::msg::CameraInfo> info_msg;
+  for (int i = 0; i < 100 && !(info_msg = camera.get()); ++i) {
+    if (context.shutdown && context.shutdown->wait(50ms)) return 130;
+  }
+  if (!info_msg) {
+    std::fprintf(stderr, "nuno teach: no %s within 5 s (fix: start nuno-hal on domain %u with the camera on)\n",
+                 topics::camera_info(context.robot, settings.camera).c_str(), context.domain_id);
+    return 1;
+  }
+  learner::DatasetInfo info;
+  info.actions = settings.actions;
+  info.goal_red_share_of_cloth = settings.goal_red_share_of_cloth;
+  info.camera = {.width_px = static_cast<int>(info_msg->width()),
+                 .height_px = static_cast<int>(info_msg->height()),
+                 .frame_id = info_msg->header().frame_id(),
+                 .distortion_model = info_msg->distortion_model(),
+                 .d = std::vector<double>(info_msg->d().begin(), info_msg->d().end()),
+                 .k = info_msg->k()};
+  auto writer = o.resume ? learner::DatasetWriter::open_for_append(o.dataset, info)
+                         : learner::DatasetWriter::create(o.dataset, info);
+  std::mt19937_64 mistakes(o.seed);
+  const std::string demonstrator =
+      o.scripted ? "scripted error_rate=" + std::to_string(o.error_rate) + " seed=" + std::to_string(o.seed) : "human";
+  std::printf("recording %d episode(s) of at most %d steps into %s (episode %d on), demonstrator: %s\n", o.episodes,
+              o.max_steps, o.dataset.c_str(), writer.next_episode_index(), demonstrator.c_str());
+
+  for (int e = 0; e < o.episodes; ++e) {
+    const int index = writer.next_episode_index();
+    std::printf("episode %d: reset (three random pick-and-drops, seed %u)...\n", index, o.seed * 1000 + index);
+    std::fflush(stdout);
+    env.reset(o.seed * 1000 + static_cast<std::uint64_t>(index));
+    // Three random pick-and-drops sometimes leave the red side up already: nothing to show.
+    for (int again = 1; o.scripted && env.is_goal() && again <= 10; ++again) {
+      std::printf("  the reset left the cloth red side up (%.2f); resetting again\n",
+                  env.scene().candidates.red_share_of_cloth());
+      env.reset(o.seed * 1000 + static_cast<std::uint64_t>(index) + 100000 * static_cast<std::uint64_t>(again));
+    }
+    auto episode = writer.begin_episode(demonstrator);
+    episode.add_frame(frame_of(env.scene(), joints.get()));
+    bool quit = false, keep = true;
+    for (int step = 0; step < o.max_steps; ++step) {
+      int action = 0;
+      if (o.scripted) {
+        if (env.is_goal()) {  // the demonstrator marks the goal state and ends the episode
+          episode.set_goal_label(episode.frame_count() - 1, true);
+          break;
+        }
+        const bool mistake = std::uniform_real_distribution<double>(0, 1)(mistakes) < o.error_rate;
+        action = mistake ? static_cast<int>(mistakes() % static_cast<std::uint64_t>(settings.actions.size()))
+                         : learner_service::scripted_handkerchief_action(env.scene().candidates, settings.actions);
+      } else {
+        print_scene(env.scene());
+        const Choice choice = ask(settings.actions, action, context.shutdown);
+        if (choice == Choice::kGoal) {
+          episode.set_goal_label(episode.frame_count() - 1, true);
+          std::printf("  frame %zu marked as a goal state\n", episode.frame_count() - 1);
+          --step;
+          continue;
+        }
+        if (choice == Choice::kEnd) break;
+        if (choice == Choice::kDiscard) keep = false;
+        if (choice == Choice::kDiscard || choice == Choice::kQuit) {
+          quit = choice == Choice::kQuit;
+          if (quit && episode.frame_count() < 2) keep = false;
+          break;
+        }
+      }
+      const learner::StepResult r = env.step(action);
+      if (r.aborted) {
+        std::printf("  step %d aborted: %s; the episode ends here\n", step, r.abort_reason.c_str());
+        break;
+      }
+      episode.add_action(action);
+      episode.add_frame(frame_of(env.scene(), joints.get()));
+      std::printf("  step %d: pick %d drop %d -> red share of the cloth %.2f%s\n", step,
+                  settings.actions.pick_of(action), settings.actions.drop_of(action),
+                  env.scene().candidates.red_share_of_cloth(), env.last_result().success() ? "" : " (skill failed)");
+      std::fflush(stdout);
+      if (!env.scene().candidates.cloth_found()) {
+        std::printf("  the cloth left the camera's view; the episode ends here\n");
+        break;
+      }
+      if (context.shutdown && context.shutdown->wait(0ms)) break;
+    }
+    if (context.shutdown && context.shutdown->received()) {
+      quit = true;
+      keep = false;  // Ctrl-C: the episode being recorded is lost, the finished ones stay
+    }
+    if (keep && episode.frame_count() >= 2) {
+      episode.commit();
+      std::printf("episode %d saved: %zu steps\n", index, episode.frame_count() - 1);
+    } else {
+      episode.discard();
+      std::printf("episode %d discarded\n", index);
+    }
+    if (quit) break;
+  }
+  std::printf("%s: %zu episodes (nuno dataset info %s)\n", o.dataset.c_str(),
+              learner::dataset_episode_indices(o.dataset).size(), o.dataset.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void add_teach_command(CLI::App& app, Context& context) {
+  auto options = std::make_shared<TeachOptions>();
+  auto* teach = app.add_subcommand(
+      "teach",
+      "record handkerchief demonstrations into a dataset: each episode starts with three random pick-and-drops; "
+      "type the pick and drop numbers, or let the scripted demonstrator choose (--scripted)");
+  teach->add_option("--dataset", options->dataset, "the dataset folder (new, or an existing one with --resume)")
+      ->required();
+  teach->add_flag("--resume", options->resume, "add episodes to the existing dataset");
+  teach->add_option("--episodes", options->episodes, "episodes to record")->check(CLI::PositiveNumber)->capture_default_str();
+  teach->add_option("--max-steps", options->max_steps, "pick-and-drops per episode at most")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  teach->add_flag("--scripted", options->scripted,
+                  "the scripted demonstrator: near edge over to the far side, a random action at --error-rate; it "
+                  "marks the first goal state (red share of the cloth above 0.8) and ends the episode there");
+  teach->add_option("--error-rate", options->error_rate, "--scripted: share of random actions (imperfect demonstrations)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  teach->add_option("--seed", options->seed, "resets (seed x 1000 + episode) and the scripted demonstrator's mistakes")
+      ->capture_default_str();
+  teach->callback([&context, options] {
+    try {
+      context.exit_code = run_teach(context, *options);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "nuno teach: %s\n", e.what());
+      context.exit_code = 1;
+    }
+  });
+}
+
+}  // namespace nuno::cli

@@ -1,0 +1,88 @@
+// nuno teach as a user runs it, against the simulated robot's services on a private domain:
+// scripted imperfect demonstrations land in a dataset that nuno dataset check accepts, and
+// kill -9 in the middle of an episode leaves every finished episode intact.
+
+#include <signal.h>
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "child_process.hpp"
+#include "nuno/learner/dataset.hpp"
+#include "simulated_robot.hpp"
+
+namespace nuno {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+constexpr const char* kNuno = NUNO_BIN_DIR "/nuno";
+
+class TeachTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { robot_ = new testing::SimulatedRobot(12, "teach"); }
+  static void TearDownTestSuite() {
+    std::string why;
+    EXPECT_TRUE(robot_->stop(why)) << why;
+    delete robot_;
+  }
+  void SetUp() override {
+    dataset_ = fs::temp_directory_path() / ("nuno_teach_test_" + std::to_string(::getpid()));
+    fs::remove_all(dataset_);
+  }
+  void TearDown() override { fs::remove_all(dataset_); }
+  static testing::RunResult nuno(const std::vector<std::string>& args) {
+    return testing::run(kNuno, args, robot_->environment(), 300s);
+  }
+  static inline testing::SimulatedRobot* robot_ = nullptr;
+  fs::path dataset_;
+};
+
+TEST_F(TeachTest, ScriptedDemonstrationsMakeADatasetThatChecksAndKillNineLosesOnlyTheRunningEpisode) {
+  auto r = nuno({"teach", "--dataset", dataset_.string(), "--scripted", "--error-rate", "0.3", "--seed", "3",
+                 "--episodes", "2", "--max-steps", "3"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
+  EXPECT_NE(r.out.find("episode 1 saved"), std::string::npos) << r.out;
+  ASSERT_EQ(learner::dataset_episode_indices(dataset_), (std::vector<int>{0, 1}));
+  const auto info = learner::read_dataset_info(dataset_);
+  EXPECT_EQ(info.actions.size(), 60);
+  EXPECT_EQ(info.camera.width_px, 640);
+  const auto episode = learner::read_dataset_episode(dataset_, 0);
+  EXPECT_EQ(episode.demonstrator.find("scripted error_rate=0.3"), 0u) << episode.demonstrator;
+  ASSERT_GE(episode.frames.size(), 2u);
+  EXPECT_EQ(episode.frames[0].picks.size(), 10u);
+  EXPECT_EQ(episode.frames[0].joint_names.size(), 15u);  // NEXTAGE's joints, from joint_states
+
+  r = nuno({"dataset", "check", dataset_.string()});
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+
+  // Resume, and kill -9 once the third episode is being recorded.
+  testing::ChildProcess teach(kNuno,
+                              {"teach", "--dataset", dataset_.string(), "--resume", "--scripted", "--error-rate", "1",
+                               "--seed", "4", "--episodes", "3", "--max-steps", "3"},
+                              robot_->environment());
+  bool recording = false;
+  for (int i = 0; i < 1200 && !recording && teach.running(); ++i) {
+    std::this_thread::sleep_for(100ms);
+    recording = fs::exists(dataset_ / "episodes" / ".partial-000002" / "frame-001.png");
+  }
+  ASSERT_TRUE(recording) << teach.stdout_text() << teach.stderr_text();
+  ::kill(teach.pid(), SIGKILL);
+  teach.wait(10s);
+
+  const auto check = learner::check_dataset(dataset_);
+  EXPECT_TRUE(check.ok()) << (check.problems.empty() ? "" : check.problems.front());
+  EXPECT_EQ(check.episodes, 2);
+  r = nuno({"dataset", "check", dataset_.string()});
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("an unfinished recording"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace nuno
