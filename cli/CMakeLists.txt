@@ -17,6 +17,6 @@ add_executable(nuno
   sim_command.cpp
   teach_command.cpp
   dataset_command.cpp
-  experiment_command.cpp)
+  torch_commands.cpp)
 target_link_libraries(nuno PRIVATE nuno_robot_client nuno_skill_client nuno_common nuno_dataset nuno_scene_watch nuno_handkerchief_environment CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(nuno PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")

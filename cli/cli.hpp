@@ -36,8 +36,10 @@ void add_perception_commands(CLI::App& app, Context& context);
 void add_teach_command(CLI::App& app, Context& context);
 /// nuno dataset info|check|label (files only; dataset_command.cpp)
 void add_dataset_commands(CLI::App& app, Context& context);
-/// nuno experiment ... (execs nuno-experiment, which links torch; experiment_command.cpp)
+/// nuno experiment ... (execs nuno-experiment, which links torch; torch_commands.cpp)
 void add_experiment_command(CLI::App& app, Context& context);
+/// nuno train ... (execs nuno-train, which links torch; torch_commands.cpp)
+void add_train_command(CLI::App& app, Context& context);
 
 /// "/nextage/joint_states" (a ROS name) or "rt/nextage/joint_states" (a DDS name) -> the DDS name.
 std::string to_dds_topic_name(const std::string& name);

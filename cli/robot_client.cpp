@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 #include <ranges>
+#include <thread>
 
 #include "nuno/common/time.hpp"
 #include "nuno/common/topics.hpp"
@@ -108,6 +109,15 @@ bool RobotClient::wait_until(const std::function<bool()>& condition, Duration ti
   }
 }
 
+bool RobotClient::wait_until_matched(const std::function<bool()>& matched, Duration timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!matched()) {  // without mutex_: see the header
+    if (shutdown_ ? shutdown_->wait(Duration(5)) : (std::this_thread::sleep_for(Duration(5)), false)) return false;
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+  }
+  return true;
+}
+
 std::string RobotClient::connect(Duration timeout) {
   const std::string where = " on DDS domain " + std::to_string(node_.domain_id()) +
                             " (is nuno-hal running? same --domain / ROS_DOMAIN_ID and --robot?)";
@@ -207,7 +217,8 @@ CommandResult RobotClient::execute(const std::string& group, trajectory_msgs::ms
   }
   Group& g = *it->second;
   // A volatile reliable sample reaches only readers matched when it is written.
-  if (!wait_until([&] { return g.trajectories->matched_readers() > 0 && g.status->matched_writers() > 0; }, timeout))
+  if (!wait_until_matched([&] { return g.trajectories->matched_readers() > 0 && g.status->matched_writers() > 0; },
+                          timeout))
     return {false, "TIMEOUT", "nuno-hal does not serve " + topics::joint_trajectory(robot_, group)};
   const auto stamp = common::to_time_msg(common::wall_time_s());
   trajectory.header().stamp(stamp);
@@ -264,7 +275,8 @@ CommandResult RobotClient::gripper(const std::string& hand, bool close, Duration
     return {false, "REJECTED", "unknown hand '" + hand + "' (fix: one of " + hal::text::join(std::views::keys(hands_)) + ")"};
   }
   Hand& h = *it->second;
-  if (!wait_until([&] { return h.commands->matched_readers() > 0 && h.state_reader->matched_writers() > 0; }, timeout))
+  if (!wait_until_matched([&] { return h.commands->matched_readers() > 0 && h.state_reader->matched_writers() > 0; },
+                          timeout))
     return {false, "TIMEOUT", "nuno-hal does not serve " + topics::gripper_command(robot_, hand)};
   const std::uint32_t rejected_before = [&] {
     std::lock_guard lock(mutex_);
@@ -297,7 +309,7 @@ CommandResult RobotClient::gripper(const std::string& hand, bool close, Duration
 CommandResult RobotClient::set_active(bool active, Duration timeout) {
   namespace HC = nuno_msgs::msg::HalCommand_Constants;
   namespace HS = nuno_msgs::msg::HalState_Constants;
-  if (!wait_until([&] { return hal_command_writer_->matched_readers() > 0; }, timeout))
+  if (!wait_until_matched([&] { return hal_command_writer_->matched_readers() > 0; }, timeout))
     return {false, "TIMEOUT", "nuno-hal does not serve " + topics::hal_command(robot_)};
   nuno_msgs::msg::HalCommand command;
   command.header().stamp(common::to_time_msg(common::wall_time_s()));

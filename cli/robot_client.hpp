@@ -76,6 +76,10 @@ class RobotClient {
   struct Hand;
   struct Camera;
   bool wait_until(const std::function<bool()>& condition, Duration timeout);
+  /// Polls `matched` (DDS match counts) without holding mutex_: a reader's match status takes
+  /// the reader's own lock, which Fast DDS holds while it runs our listener, and the listener
+  /// takes mutex_; asking under mutex_ deadlocked nuno-skills (seen in 2 of about 30 runs).
+  bool wait_until_matched(const std::function<bool()>& matched, Duration timeout);
 
   common::DdsNode& node_;
   std::string robot_;

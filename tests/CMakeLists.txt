@@ -62,3 +62,6 @@ add_dependencies(handkerchief_environment_test nuno-hal nuno-perception nuno-ski
 nuno_service_test(teach_test service/teach_test.cpp)
 target_link_libraries(teach_test PRIVATE nuno_dataset)
 add_dependencies(teach_test nuno-hal nuno-perception nuno-skills nuno)
+
+nuno_service_test(train_test service/train_test.cpp)
+add_dependencies(train_test nuno-hal nuno-perception nuno-skills nuno nuno-train)

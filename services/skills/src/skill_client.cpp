@@ -58,7 +58,7 @@ SkillCall SkillClient::call(nuno_msgs::msg::SkillRequest request, std::chrono::m
   const auto sent = Clock::now();
   requests_->write(request);
   // Re-sent until answered: just after discovery nuno-skills' reader may not yet know this
-  // writer and drops the first sample (seen about once in ten fresh participants). nuno-skills
+  // writer and drop the first sample (a volatile reliable writer's known race). nuno-skills
   // serves a request id once and answers a repeat with the same result.
   auto next_send = sent + kResend;
   std::unique_lock lock(mutex_);

@@ -1,0 +1,78 @@
+// The commands whose work needs torch, done by companion programs that link it (nuno itself
+// does not): nuno experiment -> nuno-experiment (the paper's comparisons on its simulation
+// tasks, sim/tasks/apps/), nuno train -> nuno-train (the handkerchief task on the robot's
+// topics, services/learner/). Each is exec'd from the folder nuno itself is in, as git runs
+// its subcommands, with every argument passed through.
+
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <vector>
+
+#include <unistd.h>
+
+#include "cli.hpp"
+#include "nuno/common/paths.hpp"
+
+namespace nuno::cli {
+namespace {
+
+// Replaces this process with the companion `program`; returns only when that fails (with the exit code).
+int exec_companion(const std::string& command, const std::string& program, const std::vector<std::string>& arguments) {
+  const std::filesystem::path binary = common::executable_dir() / program;
+  if (!std::filesystem::exists(binary)) {
+    std::fprintf(stderr,
+                 "nuno %s: %s is missing (fix: build it beside nuno with "
+                 "cmake --build <build-dir> --target %s, or install it)\n",
+                 command.c_str(), binary.c_str(), program.c_str());
+    return 127;
+  }
+  std::vector<std::string> args{binary.string()};
+  args.insert(args.end(), arguments.begin(), arguments.end());
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  sigset_t all;
+  sigfillset(&all);
+  pthread_sigmask(SIG_UNBLOCK, &all, nullptr);  // main() blocked SIGINT/SIGTERM; nuno-experiment handles them
+  setenv("OPENBLAS_NUM_THREADS", "1", 0);       // the measured best with torch; before OpenBLAS starts its threads
+  execv(binary.c_str(), argv.data());
+  std::fprintf(stderr, "nuno %s: cannot run %s: %s\n", command.c_str(), binary.c_str(), std::strerror(errno));
+  return 126;
+}
+
+}  // namespace
+
+void add_experiment_command(CLI::App& app, Context& context) {
+  auto* experiment = app.add_subcommand(
+      "experiment",
+      "the paper's comparisons on its simulation tasks: nuno experiment run CONFIG [--resume] "
+      "(runs nuno-experiment; see nuno experiment --help and docs/learner.md)");
+  experiment->set_help_flag();  // --help goes to nuno-experiment
+  experiment->prefix_command();
+  experiment->allow_extras();
+  experiment->callback([experiment, &context] {
+    context.exit_code = exec_companion("experiment", "nuno-experiment", experiment->remaining());
+  });
+}
+
+void add_train_command(CLI::App& app, Context& context) {
+  auto* train = app.add_subcommand(
+      "train",
+      "learn the handkerchief task through the robot's topics from a dataset: nuno train --demos DIR --method "
+      "ga-gail --iterations 14 --out RUN [--resume] (runs nuno-train; see nuno train --help)");
+  train->set_help_flag();  // --help goes to nuno-train
+  train->prefix_command();
+  train->allow_extras();
+  train->callback([train, &context] {
+    std::vector<std::string> args{"--domain", std::to_string(context.domain_id), "--robot", context.robot};
+    const auto rest = train->remaining();
+    args.insert(args.end(), rest.begin(), rest.end());
+    context.exit_code = exec_companion("train", "nuno-train", args);
+  });
+}
+
+}  // namespace nuno::cli

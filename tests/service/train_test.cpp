@@ -1,0 +1,90 @@
+// nuno train as a user runs it, against the simulated robot's services on a private domain:
+// a dataset from nuno teach, a goal label, two GA-GAIL iterations of 2 episodes x 2
+// pick-and-drops through the topics, a checkpoint and a resumed third iteration.
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "child_process.hpp"
+#include "simulated_robot.hpp"
+
+namespace nuno {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+constexpr const char* kNuno = NUNO_BIN_DIR "/nuno";
+
+std::vector<std::string> lines_of(const fs::path& file) {
+  std::ifstream in(file);
+  std::vector<std::string> out;
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+class TrainTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { robot_ = new testing::SimulatedRobot(13, "train"); }
+  static void TearDownTestSuite() {
+    std::string why;
+    EXPECT_TRUE(robot_->stop(why)) << why;
+    delete robot_;
+  }
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("nuno_train_test_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  static testing::RunResult nuno(const std::vector<std::string>& args) {
+    return testing::run(kNuno, args, robot_->environment(), 600s);
+  }
+  static inline testing::SimulatedRobot* robot_ = nullptr;
+  fs::path dir_;
+};
+
+TEST_F(TrainTest, TrainsThroughTheTopicsCheckpointsAndResumes) {
+  const std::string demos = (dir_ / "demos").string(), run = (dir_ / "run").string();
+  auto r = nuno({"teach", "--dataset", demos, "--scripted", "--seed", "5", "--episodes", "2", "--max-steps", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
+  r = nuno({"dataset", "label", demos, "--episode", "0", "--frame", "1"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+
+  const std::vector<std::string> train{"train", "--demos", demos, "--method", "ga-gail", "--episodes", "2", "--steps",
+                                       "2", "--threads", "1", "--out", run};
+  auto args = train;
+  args.insert(args.end(), {"--iterations", "2"});
+  r = nuno(args);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
+  EXPECT_NE(r.err.find("iteration 2/2:"), std::string::npos) << r.err;
+  auto rows = lines_of(fs::path(run) / "metrics.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_NE(rows[0].find("success_rate"), std::string::npos);
+  EXPECT_TRUE(fs::exists(fs::path(run) / "checkpoint" / "trainer.txt"));
+
+  args = train;
+  args.insert(args.end(), {"--iterations", "3", "--resume"});
+  r = nuno(args);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
+  EXPECT_NE(r.err.find("resumed"), std::string::npos) << r.err;
+  rows = lines_of(fs::path(run) / "metrics.csv");
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_EQ(rows[3].rfind("3,", 0), 0u) << rows[3];
+
+  // The same folder without --resume, and a dataset that is not there.
+  r = nuno(args = train);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("is not empty; continue it with --resume"), std::string::npos) << r.err;
+  r = nuno({"train", "--demos", (dir_ / "missing").string(), "--out", (dir_ / "other").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("does not exist; record one with nuno teach"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace nuno
