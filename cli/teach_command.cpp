@@ -179,7 +179,8 @@ int run_teach(Context& context, const TeachOptions& o) {
           episode.set_goal_label(episode.frame_count() - 1, true);
           break;
         }
-        const bool mistake = std::uniform_real_distribution<double>(0, 1)(mistakes) < o.error_rate;
+        // Raw bits, not std's distributions: those differ between standard libraries.
+        const bool mistake = static_cast<double>(mistakes() >> 11) * 0x1.0p-53 < o.error_rate;
         action = mistake ? static_cast<int>(mistakes() % static_cast<std::uint64_t>(settings.actions.size()))
                          : learner_service::scripted_handkerchief_action(env.scene().candidates, settings.actions);
       } else {
