@@ -7,13 +7,6 @@
 #include <opencv2/core/mat.hpp>
 
 namespace nuno::learner_service {
-namespace {
-
-std::int64_t nanoseconds(const builtin_interfaces::msg::Time& t) {
-  return static_cast<std::int64_t>(t.sec()) * 1000000000 + t.nanosec();
-}
-
-}  // namespace
 
 HandkerchiefEnvironment::HandkerchiefEnvironment(common::DdsNode& node, HandkerchiefSettings settings,
                                                  common::ShutdownSignal* shutdown)
@@ -28,7 +21,7 @@ const perception::PerceivedScene& HandkerchiefEnvironment::scene() const {
 }
 
 std::optional<std::string> HandkerchiefEnvironment::take_scene_after(const nuno_msgs::msg::SkillResult& result) {
-  auto scene = scenes_.wait_for_scene(nanoseconds(result.header().stamp()), settings_.scene_timeout);
+  auto scene = scenes_.wait_for_scene(perception::stamp_ns(result.header().stamp()), settings_.scene_timeout);
   const double wait_s = settings_.scene_timeout.count() / 1000.0;
   if (!scene) {
     if (shutdown_ && shutdown_->received()) return "interrupted";

@@ -3,15 +3,11 @@
 #include "nuno/common/topics.hpp"
 
 namespace nuno::perception {
-namespace {
-
-std::int64_t nanoseconds(const builtin_interfaces::msg::Time& t) {
-  return static_cast<std::int64_t>(t.sec()) * 1000000000 + t.nanosec();
+std::int64_t stamp_ns(const builtin_interfaces::msg::Time& stamp) {
+  return static_cast<std::int64_t>(stamp.sec()) * 1000000000 + stamp.nanosec();
 }
 
-}  // namespace
-
-std::int64_t PerceivedScene::stamp_ns() const { return nanoseconds(candidates.header().stamp()); }
+std::int64_t PerceivedScene::stamp_ns() const { return perception::stamp_ns(candidates.header().stamp()); }
 
 SceneWatch::SceneWatch(common::DdsNode& node, const std::string& robot, const std::string& camera,
                        common::ShutdownSignal* shutdown)
@@ -45,7 +41,7 @@ SceneWatch::~SceneWatch() {
 
 std::optional<PerceivedScene> SceneWatch::newest_pair_after(std::int64_t after_ns) const {
   for (auto c = candidates_.rbegin(); c != candidates_.rend(); ++c) {
-    if (nanoseconds(c->header().stamp()) <= after_ns) break;  // older ones are older still
+    if (stamp_ns(c->header().stamp()) <= after_ns) break;  // older ones are older still
     for (const auto& image : images_) {
       if (image.header().stamp() == c->header().stamp()) return PerceivedScene{image, *c};
     }

@@ -19,6 +19,9 @@
 
 namespace nuno::perception {
 
+/// A stamp in the unit wait_for_scene() takes: nanoseconds of the robot's clock.
+std::int64_t stamp_ns(const builtin_interfaces::msg::Time& stamp);
+
 /// One image and what perception found in it.
 struct PerceivedScene {
   sensor_msgs::msg::Image image;
