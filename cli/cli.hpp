@@ -38,8 +38,8 @@ void add_teach_command(CLI::App& app, Context& context);
 void add_dataset_commands(CLI::App& app, Context& context);
 /// nuno experiment ... (execs nuno-experiment, which links torch; torch_commands.cpp)
 void add_experiment_command(CLI::App& app, Context& context);
-/// nuno train ... (execs nuno-train, which links torch; torch_commands.cpp)
-void add_train_command(CLI::App& app, Context& context);
+/// nuno train ..., nuno eval ... (exec nuno-learner, which links torch; torch_commands.cpp)
+void add_learner_commands(CLI::App& app, Context& context);
 
 /// "/nextage/joint_states" (a ROS name) or "rt/nextage/joint_states" (a DDS name) -> the DDS name.
 std::string to_dds_topic_name(const std::string& name);

@@ -72,6 +72,8 @@ void print_state(const nuno_msgs::msg::ClothState& s) {
               s.red_share_of_image(), s.front_up_share());
   std::printf("covered area: %.4f m^2   max speed: %.4f m/s   %s%s\n", s.covered_area_m2(), s.max_speed_mps(),
               s.settled() ? "settled" : "moving", s.grasped() ? ", grasped" : "");
+  if (s.fallen_cloth_put_back() > 0)
+    std::printf("fell off the table and was put back: %u times\n", s.fallen_cloth_put_back());
 }
 
 std::string no_sim_message(const Context& context, double timeout_s) {

@@ -46,6 +46,8 @@
 #include "nuno_msgs/msg/GraspPointPubSubTypes.h"
 #include "nuno_msgs/msg/SkillRequest.h"
 #include "nuno_msgs/msg/SkillRequestPubSubTypes.h"
+#include "nuno_msgs/msg/LearnerStatus.h"
+#include "nuno_msgs/msg/LearnerStatusPubSubTypes.h"
 #include "nuno_msgs/msg/SkillResult.h"
 #include "nuno_msgs/msg/SkillResultPubSubTypes.h"
 #include "nuno_msgs/msg/TrajectoryStatus.h"
@@ -457,6 +459,33 @@ void print(Yaml& y, const nuno_msgs::msg::SkillResult& m) {
   y.field("planning_s", m.planning_s());
   y.field("execution_s", m.execution_s());
 }
+void print(Yaml& y, const nuno_msgs::msg::LearnerStatus& m) {
+  y.map("header", [&] { print(y, m.header()); });
+  y.field("run", m.run());
+  y.field("task", m.task());
+  y.field("method", m.method());
+  y.field("state", m.state());
+  y.field("message", m.message());
+  y.field("iteration", m.iteration());
+  y.field("iterations", m.iterations());
+  y.field("episode", m.episode());
+  y.field("episodes_per_iteration", m.episodes_per_iteration());
+  y.field("samples", m.samples());
+  y.field("samples_planned", m.samples_planned());
+  y.field("aborted_episodes", m.aborted_episodes());
+  y.field("success_rate", m.success_rate());
+  y.field("mean_final_red_share_of_cloth", m.mean_final_red_share_of_cloth());
+  y.field("policy_entropy", m.policy_entropy());
+  y.field("demonstration_loss", m.demonstration_loss());
+  y.field("goal_loss", m.goal_loss());
+  y.field("generator_loss", m.generator_loss());
+  y.field("demonstration_accuracy", m.demonstration_accuracy());
+  y.field("demonstration_generated_accuracy", m.demonstration_generated_accuracy());
+  y.field("goal_accuracy", m.goal_accuracy());
+  y.field("goal_generated_accuracy", m.goal_generated_accuracy());
+  y.field("elapsed_s", m.elapsed_s());
+  y.field("remaining_s", m.remaining_s());
+}
 void print(Yaml& y, const nuno_msgs::msg::ClothState& m) {
   y.map("header", [&] { print(y, m.header()); });
   y.field("scene", m.scene());
@@ -471,6 +500,7 @@ void print(Yaml& y, const nuno_msgs::msg::ClothState& m) {
   y.field("settled", m.settled());
   y.field("grasped", m.grasped());
   y.list("grasped_by", m.grasped_by(), "string");
+  y.field("fallen_cloth_put_back", m.fallen_cloth_put_back());
   y.field("particles_per_side", m.particles_per_side());
   y.list("positions_m", m.positions_m(), "float");
 }
@@ -532,6 +562,7 @@ const std::map<std::string, Decoder>& decoders() {
       entry<nuno_msgs::msg::SkillRequest, nuno_msgs::msg::SkillRequestPubSubType>(),
       entry<nuno_msgs::msg::SkillResult, nuno_msgs::msg::SkillResultPubSubType>(),
       entry<nuno_msgs::msg::ClothState, nuno_msgs::msg::ClothStatePubSubType>(),
+      entry<nuno_msgs::msg::LearnerStatus, nuno_msgs::msg::LearnerStatusPubSubType>(),
   };
   return table;
 }

@@ -1,8 +1,8 @@
 // The commands whose work needs torch, done by companion programs that link it (nuno itself
 // does not): nuno experiment -> nuno-experiment (the paper's comparisons on its simulation
-// tasks, sim/tasks/apps/), nuno train -> nuno-train (the handkerchief task on the robot's
-// topics, services/learner/). Each is exec'd from the folder nuno itself is in, as git runs
-// its subcommands, with every argument passed through.
+// tasks, sim/tasks/apps/), nuno train and nuno eval -> nuno-learner train / eval (the
+// handkerchief task on the robot's topics, services/learner/). Each is exec'd from the folder
+// nuno itself is in, as git runs its subcommands, with every argument passed through.
 
 #include <cerrno>
 #include <csignal>
@@ -59,20 +59,31 @@ void add_experiment_command(CLI::App& app, Context& context) {
   });
 }
 
-void add_train_command(CLI::App& app, Context& context) {
-  auto* train = app.add_subcommand(
-      "train",
-      "learn the handkerchief task through the robot's topics from a dataset: nuno train --demos DIR --method "
-      "ga-gail --iterations 14 --out RUN [--resume] (runs nuno-train; see nuno train --help)");
-  train->set_help_flag();  // --help goes to nuno-train
-  train->prefix_command();
-  train->allow_extras();
-  train->callback([train, &context] {
-    std::vector<std::string> args{"--domain", std::to_string(context.domain_id), "--robot", context.robot};
-    const auto rest = train->remaining();
+namespace {
+
+// nuno COMMAND ARGS -> nuno-learner --domain D --robot R COMMAND ARGS
+void add_learner_command(CLI::App& app, Context& context, const std::string& command, const std::string& description) {
+  auto* sub = app.add_subcommand(command, description);
+  sub->set_help_flag();  // --help goes to nuno-learner
+  sub->prefix_command();
+  sub->allow_extras();
+  sub->callback([sub, &context, command] {
+    std::vector<std::string> args{"--domain", std::to_string(context.domain_id), "--robot", context.robot, command};
+    const auto rest = sub->remaining();
     args.insert(args.end(), rest.begin(), rest.end());
-    context.exit_code = exec_companion("train", "nuno-train", args);
+    context.exit_code = exec_companion(command, "nuno-learner", args);
   });
+}
+
+}  // namespace
+
+void add_learner_commands(CLI::App& app, Context& context) {
+  add_learner_command(app, context, "train",
+                      "learn the handkerchief task through the robot's topics from a dataset: nuno train --demos DIR "
+                      "--method ga-gail --iterations 14 --out RUN [--resume] (runs nuno-learner; see nuno train --help)");
+  add_learner_command(app, context, "eval",
+                      "try a trained policy: nuno eval RUN --init random,flat-green,crumpled --trials 5 (the success "
+                      "table and image strips; runs nuno-learner; see nuno eval --help)");
 }
 
 }  // namespace nuno::cli

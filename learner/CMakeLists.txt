@@ -23,6 +23,11 @@ target_link_libraries(nuno_dataset PUBLIC nuno_learner_env opencv_core PRIVATE o
                       nlohmann_json::nlohmann_json)
 set_target_properties(nuno_dataset PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# nuno_curve_plot: learning curves as PNG (OpenCV drawing), for nuno-experiment and nuno train.
+add_library(nuno_curve_plot STATIC src/curve_plot.cpp)
+target_include_directories(nuno_curve_plot PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+target_link_libraries(nuno_curve_plot PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+
 add_library(nuno_learner STATIC
   src/edpn_math.cpp
   src/tabular_edpn.cpp

@@ -64,4 +64,4 @@ target_link_libraries(teach_test PRIVATE nuno_dataset)
 add_dependencies(teach_test nuno-hal nuno-perception nuno-skills nuno)
 
 nuno_service_test(train_test service/train_test.cpp)
-add_dependencies(train_test nuno-hal nuno-perception nuno-skills nuno nuno-train)
+add_dependencies(train_test nuno-hal nuno-perception nuno-skills nuno nuno-learner)

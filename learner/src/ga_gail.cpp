@@ -664,6 +664,13 @@ IterationLog GaGailTrainer::run_iteration() {
   const auto generation_start = Clock::now();
   m.generate(log);
   log.generation_seconds = since(generation_start);
+  if (m.memory_size() == 0) {
+    // Nothing to learn from: every episode so far ended at its first step.
+    std::string reasons;
+    for (const auto& r : log.abort_reasons) reasons += "; " + r;
+    throw std::runtime_error("iteration " + std::to_string(log.iteration) + ": all " + std::to_string(log.episodes) +
+                             " episodes were aborted before their first step" + reasons);
+  }
   if (m.settings.method == Method::kBehaviouralCloning) {
     const auto t = Clock::now();
     m.clone(log);

@@ -476,6 +476,7 @@ void HalService::sim_state_loop() {
     msg.settled(sample.settled);
     msg.grasped(sample.grasped);
     msg.grasped_by(sample.grasped_by);
+    msg.fallen_cloth_put_back(sample.fallen_cloth_put_back);
     msg.particles_per_side(static_cast<std::uint32_t>(sample.particles_per_side));
     auto& positions = msg.positions_m();
     positions.resize(sample.positions_m.size());  // same size every cycle: no allocation after the first

@@ -5,6 +5,8 @@ target_include_directories(nuno_handkerchief_environment PUBLIC "${CMAKE_CURRENT
 target_link_libraries(nuno_handkerchief_environment PUBLIC nuno_learner_env nuno_dataset nuno_scene_watch
                       nuno_skill_client nuno_common)
 
-# nuno-train: the trainer on the robot's topics (links torch; `nuno train` runs it).
-add_executable(nuno-train train_main.cpp)
-target_link_libraries(nuno-train PRIVATE nuno_handkerchief_environment nuno_learner CLI11::CLI11)
+# nuno-learner: train, eval and plot on the robot's topics (links torch; `nuno train` and
+# `nuno eval` run it).
+add_executable(nuno-learner app/main.cpp app/run_support.cpp app/train.cpp app/eval.cpp)
+target_link_libraries(nuno-learner PRIVATE nuno_handkerchief_environment nuno_learner nuno_curve_plot
+                      opencv_core opencv_imgproc opencv_imgcodecs CLI11::CLI11)

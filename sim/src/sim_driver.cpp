@@ -427,10 +427,27 @@ bool SimDriver::step_cloth(bool robot_moving) {
   if (cloth_rest_s_ >= tuning_.cloth_rest_time_s || cloth_free_s_ >= tuning_.cloth_settle_timeout_s) {
     cloth_awake_ = false;
     steps_to_cloth_ = 0;  // step at once when woken
+    if (settings_.put_back_fallen_cloth && !grasped && fallen_off_table()) {
+      // What an assistant would do: lay it out again where the flat scenes put it.
+      cloth_.reset_flat(tuning_.flat_scene_center_m, 0.0, false);
+      cloth_awake_ = true;
+      cloth_rest_s_ = -1;
+      cloth_free_s_ = 0;
+      fallen_cloth_put_back_.fetch_add(1, std::memory_order_relaxed);
+    }
   }
   std::lock_guard lock(mutex_);
   write_cloth_snapshot_locked();
   return cloth_awake_;
+}
+
+bool SimDriver::fallen_off_table() const {
+  // Mostly below the table top: hanging over an edge it would not stay, on the floor it is gone.
+  const double below_z = cloth_settings_.table_height_m - tuning_.fallen_cloth_drop_m;
+  const auto x = cloth_.positions();
+  std::size_t below = 0;
+  for (const Eigen::Vector3d& p : x) below += p.z() < below_z;
+  return 2 * below > x.size();
 }
 
 void SimDriver::grasp_with(std::size_t hand, const Eigen::Isometry3d& world_from_tool) {
@@ -846,6 +863,7 @@ bool SimDriver::read_cloth_state(hal::ClothStateSample& out) {
     out.max_speed_mps = c.max_speed_mps;
     out.grasped = c.grasped;
     out.settled = c.asleep && !c.grasped;
+    out.fallen_cloth_put_back = fallen_cloth_put_back_.load(std::memory_order_relaxed);
     out.grasped_by.clear();
     for (std::size_t k = 0; k < grippers_.size(); ++k)
       if (!c.held[k].empty()) out.grasped_by.push_back(grippers_[k].gripper->hand);

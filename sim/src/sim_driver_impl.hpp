@@ -49,6 +49,9 @@ struct SimTuning {
   /// Flat scenes: the cloth's centre on the table top (world x, y). x = 0.43 puts its near edge
   /// 5 mm inside the table's near edge (x = 0.25) and most of it within the arms' reach.
   Eigen::Vector2d flat_scene_center_m{0.43, 0.0};
+  /// Fallen off the table (SimSettings::put_back_fallen_cloth): at rest with more than half
+  /// its particles this far below the table top.
+  double fallen_cloth_drop_m = 0.05;
 };
 
 /// The cloth's world from the URDF: the table top from the collision (or visual) box of a
@@ -182,6 +185,7 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
   /// The cloth part of step(): a cloth step when one is due and the cloth is awake.
   /// Physics thread, without mutex_. Returns whether the cloth still moves (is awake).
   bool step_cloth(bool robot_moving);
+  bool fallen_off_table() const;
   void grasp_with(std::size_t hand, const Eigen::Isometry3d& world_from_tool);
   void regrasp();                  // hands' particles -> cloth_.grasp()
   void release_cloth_locked();     // every hand lets go (reset)
@@ -248,6 +252,7 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
 
   std::atomic<std::uint64_t> step_count_{0};
   std::atomic<std::uint64_t> cloth_step_count_{0};
+  std::atomic<std::uint32_t> fallen_cloth_put_back_{0};
   std::thread physics_;
 
   // The camera, under render_mutex_.

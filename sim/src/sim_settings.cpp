@@ -59,9 +59,15 @@ SimSettings parse_sim_settings(const hal::DriverConfig& config) {
              "write e.g. rest_time_scale = 20, or 1 for a clock that runs with the wall clock at rest");
       }
       settings.rest_time_scale = scale;
+    } else if (key == "put_back_fallen_cloth") {
+      if (value != "true" && value != "false") {
+        fail(entry, key, "'" + value + "' is not true or false", "write put_back_fallen_cloth = true or false");
+      }
+      settings.put_back_fallen_cloth = value == "true";
     } else {
       fail(entry, key, "unknown setting of the sim driver",
-           "remove it, or use one of clock, physics_rate_hz, random_seed, realtime_priority, rest_time_scale");
+           "remove it, or use one of clock, physics_rate_hz, random_seed, realtime_priority, rest_time_scale, "
+           "put_back_fallen_cloth");
     }
   }
   return settings;

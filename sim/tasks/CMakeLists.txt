@@ -30,7 +30,7 @@ add_library(nuno_sim_experiment STATIC
 target_include_directories(nuno_sim_experiment PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(nuno_sim_experiment
   PUBLIC nuno_sim_tasks nuno_learner
-  PRIVATE nuno_common opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE nuno_common nuno_curve_plot)
 
 add_executable(nuno-experiment apps/nuno_experiment.cpp)
 target_link_libraries(nuno-experiment PRIVATE nuno_sim_experiment nuno_common CLI11::CLI11)

@@ -95,8 +95,10 @@ TEST_F(SimDriverTest, ParsesItsSettings) {
   EXPECT_DOUBLE_EQ(s.physics_rate_hz, 2000);
   EXPECT_EQ(s.random_seed, 42u);
   EXPECT_DOUBLE_EQ(parse_sim_settings(config_of({{"rest_time_scale", "1"}})).rest_time_scale, 1.0);
+  EXPECT_FALSE(parse_sim_settings(config_of({{"put_back_fallen_cloth", "false"}})).put_back_fallen_cloth);
   const SimSettings defaults = parse_sim_settings({});
   EXPECT_EQ(defaults.clock, "realtime");
+  EXPECT_TRUE(defaults.put_back_fallen_cloth);
   EXPECT_DOUBLE_EQ(defaults.physics_rate_hz, 1000);
 }
 
@@ -110,6 +112,7 @@ TEST_F(SimDriverTest, BadSettingsNameFileLineKeyAndFix) {
                         {"physics_rate_hz", "fast", "not a number"},
                         {"random_seed", "-3", "not a non-negative integer"},
                         {"rest_time_scale", "0.5", "not a number in 1..1000"},
+                        {"put_back_fallen_cloth", "yes", "not true or false"},
                         {"gravity", "9.81", "unknown setting"}};
   for (const Case& c : cases) {
     try {
@@ -640,6 +643,36 @@ TEST_F(SimClothTest, FastClockRunsUntilTheDroppedClothSettlesThenRests) {
   std::this_thread::sleep_for(100ms);
   EXPECT_EQ(driver_->step_count(), steps);
   EXPECT_EQ(driver_->cloth_step_count(), cloth_steps);
+}
+
+TEST_F(SimClothTest, AClothThatFellOffTheTableIsPutBackGreenUp) {
+  ASSERT_TRUE(wait_for([&] { return driver_->resting(); }));
+  EXPECT_EQ(cloth_state().fallen_cloth_put_back, 0u);
+  // Laid out in front of the table's near edge (x = 0.25): it falls to the floor.
+  ASSERT_TRUE(driver_->place_cloth_flat({0.0, 0.0}, 0.0, true, 0.10).ok);
+  ASSERT_TRUE(wait_for([&] { return driver_->resting() && cloth_state().fallen_cloth_put_back == 1; }, 60s));
+  ASSERT_TRUE(wait_until_settled());
+  const hal::ClothStateSample s = cloth_state();
+  EXPECT_EQ(s.fallen_cloth_put_back, 1u);
+  EXPECT_TRUE(finite_and_on_the_table(s, driver_->cloth_settings()));
+  EXPECT_LT(s.front_up_share, 0.05) << "put back green side up";
+}
+
+TEST(SimClothSettingsTest, AFallenClothStaysWhereItFellWhenPuttingBackIsOff) {
+  const auto model = hal::RobotModel::from_urdf_file(NUNO_URDF_PATH);
+  SimSettings settings;
+  settings.clock = "fast";
+  settings.put_back_fallen_cloth = false;
+  SimDriver driver(model, settings);
+  ASSERT_TRUE(driver.configure().ok);
+  ASSERT_TRUE(driver.activate().ok);
+  ASSERT_TRUE(driver.place_cloth_flat({0.0, 0.0}, 0.0, true, 0.10).ok);
+  hal::ClothStateSample s;
+  ASSERT_TRUE(wait_for([&] { return driver.resting() && driver.read_cloth_state(s) && s.settled; }, 60s));
+  EXPECT_EQ(s.fallen_cloth_put_back, 0u);
+  double mean_z = 0;
+  for (std::size_t k = 2; k < s.positions_m.size(); k += 3) mean_z += s.positions_m[k];
+  EXPECT_LT(mean_z / static_cast<double>(s.positions_m.size() / 3), 0.1) << "on the floor";
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
-// nuno train as a user runs it, against the simulated robot's services on a private domain:
-// a dataset from nuno teach, a goal label, two GA-GAIL iterations of 2 episodes x 2
-// pick-and-drops through the topics, a checkpoint and a resumed third iteration.
+// nuno train and nuno eval as a user runs them, against the simulated robot's services on a
+// private domain: a dataset from nuno teach, a goal label, two GA-GAIL iterations of 2
+// episodes x 2 pick-and-drops through the topics (followed on rt/nuno/learner/status), a
+// checkpoint, the learning curve, a resumed third iteration, and the policy's trials.
 
 #include <chrono>
 #include <filesystem>
@@ -60,6 +61,8 @@ TEST_F(TrainTest, TrainsThroughTheTopicsCheckpointsAndResumes) {
                                        "2", "--threads", "1", "--out", run};
   auto args = train;
   args.insert(args.end(), {"--iterations", "2"});
+  testing::ChildProcess status(kNuno, {"topic", "echo", "rt/nuno/learner/status", "--no-arr", "--wait", "120"},
+                               robot_->environment());
   r = nuno(args);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
   EXPECT_NE(r.err.find("iteration 2/2:"), std::string::npos) << r.err;
@@ -67,6 +70,13 @@ TEST_F(TrainTest, TrainsThroughTheTopicsCheckpointsAndResumes) {
   ASSERT_EQ(rows.size(), 3u);
   EXPECT_NE(rows[0].find("success_rate"), std::string::npos);
   EXPECT_TRUE(fs::exists(fs::path(run) / "checkpoint" / "trainer.txt"));
+  EXPECT_GT(fs::file_size(fs::path(run) / "curve.png"), 1000u);
+  status.stop();
+  const std::string seen = status.stdout_text();
+  EXPECT_NE(seen.find("method: GA-GAIL"), std::string::npos) << seen.substr(0, 2000);
+  EXPECT_NE(seen.find("state: collecting"), std::string::npos) << seen.substr(0, 2000);
+  EXPECT_NE(seen.find("state: done"), std::string::npos) << seen.substr(seen.size() > 2000 ? seen.size() - 2000 : 0);
+  EXPECT_NE(seen.find("samples_planned: 8"), std::string::npos);
 
   args = train;
   args.insert(args.end(), {"--iterations", "3", "--resume"});
@@ -84,6 +94,19 @@ TEST_F(TrainTest, TrainsThroughTheTopicsCheckpointsAndResumes) {
   r = nuno({"train", "--demos", (dir_ / "missing").string(), "--out", (dir_ / "other").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("does not exist; record one with nuno teach"), std::string::npos) << r.err;
+
+  // The policy tried from the paper's reset and from a flat green-up cloth, 2 steps each.
+  r = nuno({"eval", run, "--init", "random,flat-green", "--trials", "1", "--steps", "2", "--threads", "1"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
+  EXPECT_NE(r.out.find("flat-green"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("after 3 iterations"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(fs::path(run) / "eval" / "random-trial-1.png"));
+  EXPECT_TRUE(fs::exists(fs::path(run) / "eval" / "flat-green-trial-1.png"));
+  EXPECT_EQ(lines_of(fs::path(run) / "eval" / "trials.csv").size(), 3u);
+  r = nuno({"eval", (dir_ / "demos").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("run.txt cannot be read (fix: give the --out folder of a nuno train run)"), std::string::npos)
+      << r.err;
 }
 
 }  // namespace

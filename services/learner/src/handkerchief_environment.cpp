@@ -47,6 +47,17 @@ std::optional<std::string> HandkerchiefEnvironment::take_scene_after(const nuno_
 }
 
 void HandkerchiefEnvironment::do_reset(std::uint64_t seed) {
+  if (settings_.reset_pick_places == 0) {
+    // The scene as someone else left it: the first image taken after this call.
+    const std::int64_t newest_ns = scenes_.newest_image_stamp_ns();
+    last_result_ = {};
+    last_result_.header().stamp().sec(static_cast<std::int32_t>(newest_ns / 1000000000));
+    last_result_.header().stamp().nanosec(static_cast<std::uint32_t>(newest_ns % 1000000000));
+    if (const auto error = take_scene_after(last_result_)) throw std::runtime_error("episode start: " + *error);
+    if (!scene_->candidates.cloth_found())
+      throw std::runtime_error("episode start: the cloth is not in the head camera's view; put it on the table");
+    return;
+  }
   nuno_msgs::msg::SkillRequest request;
   request.skill(nuno_msgs::msg::SkillRequest_Constants::RANDOM_PICK_PLACE);
   request.arm(nuno_msgs::msg::SkillRequest_Constants::ARM_AUTO);
@@ -58,6 +69,11 @@ void HandkerchiefEnvironment::do_reset(std::uint64_t seed) {
   // did none on a cloth that is not in view cannot.
   last_result_ = call.result;
   if (const auto error = take_scene_after(call.result)) throw std::runtime_error("episode reset: " + *error);
+  if (!scene_->candidates.cloth_found()) {
+    throw std::runtime_error("episode reset: the cloth is not in the head camera's view" +
+                             (call.result.reason().empty() ? std::string() : " (" + call.result.reason() + ")") +
+                             "; put it back on the table in front of the robot, then start again");
+  }
 }
 
 learner::StepResult HandkerchiefEnvironment::do_step(int action) {

@@ -66,6 +66,11 @@ std::optional<PerceivedScene> SceneWatch::wait_for_scene(std::int64_t after_ns, 
   }
 }
 
+std::int64_t SceneWatch::newest_image_stamp_ns() const {
+  std::lock_guard lock(mutex_);
+  return images_.empty() ? 0 : stamp_ns(images_.back().header().stamp());
+}
+
 std::uint64_t SceneWatch::candidates_seen() const {
   std::lock_guard lock(mutex_);
   return candidates_seen_;

@@ -53,6 +53,7 @@ struct ClothStateSample {
   bool settled = false;            // at rest (asleep) and not grasped
   bool grasped = false;            // a gripper holds the cloth
   std::vector<std::string> grasped_by;  // the hands holding it (lhand, rhand)
+  std::uint32_t fallen_cloth_put_back = 0;  // times it came to rest off the table and was put back (SimSettings)
   int particles_per_side = 0;      // n
   std::vector<double> positions_m;  // particle positions, world frame, metres (n*n*3: x y z per particle)
 };

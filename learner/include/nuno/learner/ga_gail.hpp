@@ -175,7 +175,9 @@ class GaGailTrainer {
   /// Iterations done so far (0 before the first).
   int iteration() const;
 
-  /// One iteration of Algorithm 1 (see the file comment).
+  /// One iteration of Algorithm 1 (see the file comment). Throws std::runtime_error with
+  /// the abort reasons when the local memory is still empty after the episodes (every one
+  /// was aborted at its first step: the environment is broken, not the policy).
   IterationLog run_iteration();
 
   /// The generator being trained (its policy is the learnt policy).

@@ -25,6 +25,10 @@ struct SimSettings {
   /// step is computed, so the clock may run ahead for free; a client waiting on the robot
   /// clock for something to settle then waits 1/rest_time_scale of that in wall time.
   double rest_time_scale = 20;
+  /// A cloth that came to rest mostly off the table (dropped over an edge, fallen to the
+  /// floor) is put back flat, green side up, at the flat scenes' place, as a lab assistant
+  /// would: long runs go on without anyone watching. Counted in ClothState.
+  bool put_back_fallen_cloth = true;
 };
 
 /// Parses the [sim] section; throws hal::DriverConfigError naming file, line, key and fix.

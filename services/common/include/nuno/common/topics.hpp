@@ -47,5 +47,7 @@ inline std::string skill_result(const std::string& robot) { return ns(robot) + "
 inline std::string sim_control(const std::string& robot) { return ns(robot) + "sim/control"; }
 inline std::string sim_cloth_state(const std::string& robot) { return ns(robot) + "sim/cloth_state"; }
 inline std::string clock() { return "rt/clock"; }
+// The learner's progress (one learner per domain: not under a robot's namespace).
+inline std::string learner_status() { return "rt/nuno/learner/status"; }
 
 }  // namespace nuno::common::topics

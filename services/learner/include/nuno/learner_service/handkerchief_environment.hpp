@@ -37,7 +37,9 @@ struct HandkerchiefSettings {
   std::string robot = "nextage";
   std::string camera = "head_camera";
   learner::PickDropActions actions;  // must match perception's 10 picks and 6 drops
-  std::uint32_t reset_pick_places = 3;  // the paper's three random actions
+  /// The paper's three random actions; 0: reset() moves nothing and starts from the scene as
+  /// it is (the first image after the call), laid out by someone else (nuno eval's --init).
+  std::uint32_t reset_pick_places = 3;
   double goal_red_share_of_cloth = 0.8;  // the paper's "red area finally exceeds 80 %"
   /// One pick-and-drop, request to result (the carrying skill takes 5-8 s of robot time; on
   /// the real robot at velocity_scale 0.5 about that in wall time).
@@ -63,7 +65,8 @@ class HandkerchiefEnvironment final : public learner::Environment {
  private:
   int do_action_count() const override { return settings_.actions.size(); }
   /// Throws std::runtime_error naming what did not happen (no nuno-skills, the reset
-  /// failed, no image or candidates) and the fix: an episode cannot start without a scene.
+  /// failed, no image or candidates, the cloth out of view) and the fix: an episode cannot
+  /// start without a scene.
   void do_reset(std::uint64_t seed) override;
   learner::StepResult do_step(int action) override;
   const learner::Observation& do_observation() const override { return observation_; }

@@ -43,6 +43,8 @@ class SceneWatch {
   /// How many GraspCandidates arrived, and images: to say which of the two is missing.
   std::uint64_t candidates_seen() const;
   std::uint64_t images_seen() const;
+  /// The newest image's stamp (robot clock, nanoseconds); 0 before any image.
+  std::int64_t newest_image_stamp_ns() const;
   const std::string& image_topic() const { return image_topic_; }
   const std::string& candidates_topic() const { return candidates_topic_; }
 

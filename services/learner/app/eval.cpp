@@ -1,0 +1,184 @@
+// nuno-learner eval: a trained run's policy on the handkerchief task, the paper's success
+// table (success: the red share of the cloth above 0.8 at the end of the trial, measured
+// from the image by nuno-perception, as on the real robot) and an image strip per trial.
+//
+// Initial states: random = the paper's reset (three random pick-and-drops by the robot);
+// flat-green, flat-red and crumpled are laid out by the simulation (`nuno sim reset`, run as
+// a child process: only the simulation has rt/<robot>/sim/control).
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "learner_app.hpp"
+#include "nuno/common/paths.hpp"
+#include "nuno/learner/generators.hpp"
+#include "nuno/learner/runtime.hpp"
+#include "nuno/learner_service/handkerchief_environment.hpp"
+
+namespace nuno::learner_app {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> split_inits(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) {
+    if (item != "random" && item != "flat-green" && item != "flat-red" && item != "crumpled")
+      throw std::invalid_argument("--init " + item + ": not an initial state (fix: random, flat-green, flat-red or crumpled)");
+    out.push_back(item);
+  }
+  if (out.empty()) throw std::invalid_argument("--init is empty (fix: e.g. --init random,flat-green,crumpled)");
+  return out;
+}
+
+// `nuno sim reset` as a child process; throws with its exit status when it fails.
+void lay_out_scene(const std::string& scene, unsigned long long seed, const Connection& connection) {
+  const std::string nuno = (common::executable_dir() / "nuno").string();
+  std::vector<std::string> args{nuno, "--domain", std::to_string(connection.domain), "--robot", connection.robot,
+                                "sim", "reset", "--scene", scene, "--seed", std::to_string(seed % 4294967296ull)};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    sigset_t all;
+    sigfillset(&all);
+    pthread_sigmask(SIG_UNBLOCK, &all, nullptr);
+    execv(nuno.c_str(), argv.data());
+    std::fprintf(stderr, "nuno-learner eval: cannot run %s: %s\n", nuno.c_str(), std::strerror(errno));
+    _exit(127);
+  }
+  int status = 0;
+  if (pid < 0 || waitpid(pid, &status, 0) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("--init " + scene + ": `nuno sim reset --scene " + scene +
+                             "` failed (above); the simulation lays these scenes out, a real robot cannot: use --init random");
+  // Images in flight were taken before the cloth settled: the trial starts from a later one.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+}
+
+// The trial's frames in rows of 8, each 160 x 120 with its step and red share of the cloth.
+void write_strip(const std::vector<cv::Mat>& frames_rgb, const std::vector<double>& red, const fs::path& png) {
+  constexpr int kW = 160, kH = 120, kPerRow = 8;
+  const int n = static_cast<int>(frames_rgb.size());
+  const int rows = (n + kPerRow - 1) / kPerRow;
+  cv::Mat strip(rows * kH, std::min(n, kPerRow) * kW, CV_8UC3, cv::Scalar(255, 255, 255));
+  for (int i = 0; i < n; ++i) {
+    cv::Mat bgr, small;
+    cv::cvtColor(frames_rgb[static_cast<std::size_t>(i)], bgr, cv::COLOR_RGB2BGR);
+    cv::resize(bgr, small, {kW, kH}, 0, 0, cv::INTER_AREA);
+    char label[32];
+    std::snprintf(label, sizeof label, "%d: %.2f", i, red[static_cast<std::size_t>(i)]);
+    cv::rectangle(small, {0, 0}, {kW, 16}, cv::Scalar(255, 255, 255), cv::FILLED);
+    cv::putText(small, label, {3, 12}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    small.copyTo(strip(cv::Rect((i % kPerRow) * kW, (i / kPerRow) * kH, kW, kH)));
+  }
+  if (!cv::imwrite(png.string(), strip)) throw std::runtime_error("cannot write " + png.string());
+}
+
+cv::Mat image_of(const perception::PerceivedScene& scene) {
+  const auto& image = scene.image;
+  return cv::Mat(static_cast<int>(image.height()), static_cast<int>(image.width()), CV_8UC3,
+                 const_cast<std::uint8_t*>(image.data().data()), image.step())
+      .clone();
+}
+
+struct InitResult {
+  int trials = 0, successes = 0, aborted = 0;
+  double final_red_sum = 0;
+};
+
+}  // namespace
+
+int eval_command(const fs::path& run, const EvalOptions& o, const Connection& connection,
+                 common::ShutdownSignal& shutdown) {
+  const RunSpec spec = RunSpec::read(run);
+  const auto inits = split_inits(o.inits);
+  const int steps = o.steps > 0 ? o.steps : spec.steps;
+  if (!fs::exists(run / "checkpoint" / "trainer.txt"))
+    throw std::runtime_error(run.string() + " has no checkpoint yet (fix: let nuno train finish at least one iteration)");
+  const fs::path out = o.out.empty() ? run / "eval" : fs::path(o.out);
+  fs::create_directories(out);
+  learner::set_compute_threads(connection.threads, 1);
+
+  common::DdsNode node("nuno-learner", connection.domain);
+  learner_service::HandkerchiefSettings random_settings, as_laid_out;
+  random_settings.robot = as_laid_out.robot = connection.robot;
+  as_laid_out.reset_pick_places = 0;
+  learner_service::HandkerchiefEnvironment random_env(node, random_settings, &shutdown);
+  learner_service::HandkerchiefEnvironment laid_out_env(node, as_laid_out, &shutdown);
+  const auto trainer = make_trainer(spec, random_env);
+  trainer->load_checkpoint(run / "checkpoint");
+  const learner::Generator& policy = trainer->generator();
+  std::fprintf(stderr, "%s policy of %s after %d iterations: %d trial(s) of %d steps from %s\n",
+               learner::method_name(learner::parse_method(spec.method)), run.c_str(), trainer->iteration(), o.trials,
+               steps, o.inits.c_str());
+
+  std::mt19937_64 rng(o.seed);
+  std::vector<InitResult> results(inits.size());
+  std::ofstream csv(out / "trials.csv");
+  csv << "init,trial,seed,steps,aborted,final_red_share_of_cloth,success\n";
+  for (std::size_t k = 0; k < inits.size(); ++k) {
+    const std::string& init = inits[k];
+    for (int trial = 1; trial <= o.trials; ++trial) {
+      if (shutdown.received()) return 130;
+      const unsigned long long seed = o.seed * 1000 + static_cast<unsigned long long>(k * 100 + trial);
+      learner_service::HandkerchiefEnvironment& env = init == "random" ? random_env : laid_out_env;
+      if (init != "random") lay_out_scene(init, seed, connection);
+      env.reset(seed);
+      std::vector<cv::Mat> frames{image_of(env.scene())};
+      std::vector<double> red{env.scene().candidates.red_share_of_cloth()};
+      int taken = 0;
+      bool aborted = false;
+      for (; taken < steps; ++taken) {
+        const int action = policy.sample_action(env.observation(), rng);
+        const learner::StepResult r = env.step(action);
+        if (r.aborted) {
+          std::fprintf(stderr, "  %s trial %d: step %d aborted: %s\n", init.c_str(), trial, taken, r.abort_reason.c_str());
+          aborted = true;
+          break;
+        }
+        frames.push_back(image_of(env.scene()));
+        red.push_back(env.scene().candidates.red_share_of_cloth());
+      }
+      const bool success = !aborted && env.is_goal();
+      InitResult& result = results[k];
+      ++result.trials;
+      result.successes += success;
+      result.aborted += aborted;
+      result.final_red_sum += red.back();
+      const fs::path strip = out / (init + "-trial-" + std::to_string(trial) + ".png");
+      write_strip(frames, red, strip);
+      csv << init << ',' << trial << ',' << seed << ',' << taken << ',' << aborted << ',' << red.back() << ','
+          << success << "\n" << std::flush;
+      std::fprintf(stderr, "  %s trial %d/%d: red share of the cloth %.2f -> %.2f after %d steps: %s (%s)\n",
+                   init.c_str(), trial, o.trials, red.front(), red.back(), taken,
+                   success ? "success" : (aborted ? "aborted" : "failure"), strip.c_str());
+    }
+  }
+  std::printf("\n%s after %d iterations (%s), %d steps per trial; success: red share of the cloth > 0.80 at the end\n\n",
+              learner::method_name(learner::parse_method(spec.method)), trainer->iteration(), run.c_str(), steps);
+  std::printf("%-12s %8s %10s %14s %8s\n", "initial", "success", "rate", "final red mean", "aborted");
+  for (std::size_t k = 0; k < inits.size(); ++k) {
+    const InitResult& r = results[k];
+    char count[16];
+    std::snprintf(count, sizeof count, "%d/%d", r.successes, r.trials);
+    std::printf("%-12s %8s %9.0f%% %14.2f %8d\n", inits[k].c_str(), count, 100.0 * r.successes / r.trials,
+                r.final_red_sum / r.trials, r.aborted);
+  }
+  std::printf("\nimage strips and trials.csv in %s\n", out.c_str());
+  return 0;
+}
+
+}  // namespace nuno::learner_app

@@ -1,0 +1,90 @@
+#pragma once
+// nuno-learner's commands (`nuno train` and `nuno eval` run them): a run folder's settings,
+// the trainer built from them, the status it publishes while it works.
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "nuno/common/dds.hpp"
+#include "nuno/common/signals.hpp"
+#include "nuno/learner/ga_gail.hpp"
+#include "nuno_msgs/msg/LearnerStatus.h"
+#include "nuno_msgs/msg/LearnerStatusPubSubTypes.h"
+
+namespace nuno::learner_app {
+
+/// What a run is: written to RUN/run.txt by train, read back by --resume and eval.
+struct RunSpec {
+  std::string task = "handkerchief";
+  std::string demos;   // the dataset folder (absolute in run.txt)
+  std::string method = "ga-gail";
+  int episodes = 10;   // M; the paper's handkerchief table: M 10, T 30, eta 1, sigma 0.05, J 5, K 10
+  int steps = 30;      // T
+  unsigned long long seed = 1;
+
+  /// run.txt's text ("key = value" lines).
+  std::string describe() const;
+  /// Reads RUN/run.txt; throws std::runtime_error naming the file and the fix.
+  static RunSpec read(const std::filesystem::path& run);
+};
+
+/// Where the topics are.
+struct Connection {
+  std::uint32_t domain = 0;
+  std::string robot = "nextage";
+  int threads = 2;  // torch threads
+};
+
+/// The trainer for `spec` on `env`, with its demonstrations and goal labels from the
+/// dataset and the paper's handkerchief settings. Throws for a dataset it cannot use.
+std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, learner::Environment& env);
+
+/// The demonstrations' own success rate: share of the dataset's episodes whose last frame
+/// has a red share of the cloth above the dataset's goal threshold (the paper's
+/// "Imperfect demo" column).
+double demonstration_success_rate(const std::filesystem::path& demos);
+
+/// Publishes rt/nuno/learner/status (reliable, keep last 1) and draws the progress line on
+/// stderr: rewritten in place on a terminal, otherwise left to the callers' lines.
+class StatusBoard {
+ public:
+  StatusBoard(common::DdsNode& node, nuno_msgs::msg::LearnerStatus initial);
+  nuno_msgs::msg::LearnerStatus& status() { return status_; }
+  /// Stamps and writes the status, and redraws the progress line; `samples_this_process`
+  /// feeds the estimate of the time left.
+  void publish(std::int64_t samples_this_process = -1);
+  /// Ends the progress line (before other output).
+  void break_line();
+
+ private:
+  common::Writer<nuno_msgs::msg::LearnerStatus, nuno_msgs::msg::LearnerStatusPubSubType> writer_;
+  nuno_msgs::msg::LearnerStatus status_;
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
+  bool terminal_;
+  bool line_open_ = false;
+};
+
+int train_command(const RunSpec& spec, const std::filesystem::path& out, bool resume, int iterations,
+                  const Connection& connection, common::ShutdownSignal& shutdown);
+
+struct EvalOptions {
+  std::string inits = "flat-green";  // comma-separated: random, flat-green, flat-red, crumpled
+  int trials = 5;
+  int steps = 0;  // 0: the run's T
+  unsigned long long seed = 1;
+  std::string out;  // default RUN/eval
+};
+int eval_command(const std::filesystem::path& run, const EvalOptions& options, const Connection& connection,
+                 common::ShutdownSignal& shutdown);
+
+/// Draws the success rate against samples (iteration x M x T, the paper's axis) of the
+/// runs' metrics.csv into `png`, one band per method over its runs, with the first run's
+/// demonstrations' own success rate as a reference line; a single run also gets its final
+/// red share of the cloth. Throws std::runtime_error naming a missing or malformed file.
+void plot_runs(const std::vector<std::filesystem::path>& runs, const std::filesystem::path& png);
+
+}  // namespace nuno::learner_app

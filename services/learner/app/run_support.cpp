@@ -1,0 +1,214 @@
+// RunSpec, the trainer a run is built with, the status board and the run plots.
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "learner_app.hpp"
+#include "nuno/common/topics.hpp"
+#include "nuno/learner/curve_plot.hpp"
+#include "nuno/learner/dataset.hpp"
+
+namespace nuno::learner_app {
+
+namespace fs = std::filesystem;
+
+std::string RunSpec::describe() const {
+  std::ostringstream out;
+  out << "task = " << task << "\ndemos = " << fs::absolute(demos).string() << "\nmethod = " << method
+      << "\nM = " << episodes << "\nT = " << steps << "\nseed = " << seed << "\n";
+  return out.str();
+}
+
+RunSpec RunSpec::read(const fs::path& run) {
+  const fs::path file = run / "run.txt";
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(file.string() + " cannot be read (fix: give the --out folder of a nuno train run)");
+  std::map<std::string, std::string> values;
+  for (std::string line; std::getline(in, line);) {
+    const auto eq = line.find(" = ");
+    if (eq != std::string::npos) values[line.substr(0, eq)] = line.substr(eq + 3);
+  }
+  const auto get = [&](const std::string& key) {
+    const auto it = values.find(key);
+    if (it == values.end()) throw std::runtime_error(file.string() + " has no '" + key + " = ' line (fix: it was not written by nuno train)");
+    return it->second;
+  };
+  RunSpec spec;
+  try {
+    spec.task = get("task");
+    spec.demos = get("demos");
+    spec.method = get("method");
+    spec.episodes = std::stoi(get("M"));
+    spec.steps = std::stoi(get("T"));
+    spec.seed = std::stoull(get("seed"));
+  } catch (const std::invalid_argument&) {
+    throw std::runtime_error(file.string() + " holds a value that is not a number (fix: it was not written by nuno train)");
+  }
+  return spec;
+}
+
+std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, learner::Environment& env) {
+  learner::Demonstrations demos = learner::dataset_demonstrations(spec.demos);
+  const auto method = learner::parse_method(spec.method);
+  std::vector<learner::Observation> goals;
+  if (learner::uses_goal_discriminator(method)) {
+    goals = learner::dataset_goal_labels(spec.demos);
+    if (goals.empty())
+      throw std::runtime_error(spec.demos + " has no goal labels; mark them with nuno dataset label (by hand or --method)");
+  }
+  learner::GaGailSettings settings;
+  settings.method = method;
+  settings.episodes_per_iteration = spec.episodes;
+  settings.steps_per_episode = spec.steps;
+  settings.temperature = {.eta = 1.0, .sigma = 0.05};
+  settings.discriminator_epochs = 5;
+  settings.generator_epochs = 10;
+  settings.random_seed = spec.seed;
+  settings.validate();
+  return std::make_unique<learner::GaGailTrainer>(env, std::move(demos), std::move(goals), settings);
+}
+
+double demonstration_success_rate(const fs::path& demos) {
+  const learner::DatasetInfo info = learner::read_dataset_info(demos);
+  int episodes = 0, successes = 0;
+  for (int index : learner::dataset_episode_indices(demos)) {
+    const learner::DatasetEpisode e = learner::read_dataset_episode(demos, index, false);
+    ++episodes;
+    successes += !e.frames.empty() && e.frames.back().red_share_of_cloth > info.goal_red_share_of_cloth;
+  }
+  return episodes ? static_cast<double>(successes) / episodes : 0.0;
+}
+
+// ---- the status board ----------------------------------------------------------------------
+
+StatusBoard::StatusBoard(common::DdsNode& node, nuno_msgs::msg::LearnerStatus initial)
+    : writer_(node, common::topics::learner_status(), common::topics::kLatest),
+      status_(std::move(initial)),
+      terminal_(isatty(STDERR_FILENO) == 1) {}
+
+namespace {
+
+std::string minutes(double s) {
+  char text[32];
+  if (s < 0) return "?";
+  if (s < 60) std::snprintf(text, sizeof text, "%.0f s", s);
+  else std::snprintf(text, sizeof text, "%.0f min", s / 60);
+  return text;
+}
+
+}  // namespace
+
+void StatusBoard::publish(std::int64_t samples_this_process) {
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  status_.elapsed_s(elapsed);
+  const auto planned = static_cast<std::int64_t>(status_.samples_planned());
+  const auto done = static_cast<std::int64_t>(status_.samples());
+  if (samples_this_process > 0) status_.remaining_s(elapsed / samples_this_process * std::max<std::int64_t>(0, planned - done));
+  const auto now = std::chrono::system_clock::now().time_since_epoch();
+  status_.header().stamp().sec(static_cast<std::int32_t>(std::chrono::duration_cast<std::chrono::seconds>(now).count()));
+  status_.header().stamp().nanosec(static_cast<std::uint32_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(now).count() % 1000000000));
+  writer_.write(status_);
+  if (!terminal_) return;
+  constexpr int kBar = 30;
+  const int filled = planned > 0 ? static_cast<int>(kBar * std::min<std::int64_t>(done, planned) / planned) : 0;
+  std::fprintf(stderr, "\r[%s%s] %lld/%lld samples  iteration %u/%u  episode %u/%u  %s, %s left  ",
+               std::string(static_cast<std::size_t>(filled), '#').c_str(),
+               std::string(static_cast<std::size_t>(kBar - filled), '.').c_str(), static_cast<long long>(done),
+               static_cast<long long>(planned), std::min(status_.iteration() + 1, status_.iterations()),
+               status_.iterations(), status_.episode(), status_.episodes_per_iteration(), minutes(elapsed).c_str(),
+               minutes(status_.remaining_s()).c_str());
+  std::fflush(stderr);
+  line_open_ = true;
+}
+
+void StatusBoard::break_line() {
+  if (line_open_) std::fputc('\n', stderr);
+  line_open_ = false;
+}
+
+// ---- plots ---------------------------------------------------------------------------------
+
+namespace {
+
+struct RunMetrics {
+  std::vector<double> samples, success, red_share;
+};
+
+RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration) {
+  const fs::path csv = run / "metrics.csv";
+  std::ifstream in(csv);
+  std::string header;
+  if (!in || !std::getline(in, header)) throw std::runtime_error(csv.string() + " cannot be read (fix: is it a nuno train run?)");
+  std::vector<std::string> names;
+  {
+    std::stringstream h(header);
+    for (std::string name; std::getline(h, name, ',');) names.push_back(name);
+  }
+  const auto column = [&](const std::string& name) {
+    for (std::size_t i = 0; i < names.size(); ++i)
+      if (names[i] == name) return i;
+    throw std::runtime_error(csv.string() + " has no column " + name + " (fix: it was written by another version)");
+  };
+  const std::size_t it = column("iteration"), success = column("success_rate"),
+                    red = column("mean_final_red_share_of_cloth");
+  RunMetrics m;
+  int line_number = 1;
+  for (std::string line; std::getline(in, line);) {
+    ++line_number;
+    std::vector<std::string> cells;
+    std::stringstream l(line);
+    for (std::string cell; std::getline(l, cell, ',');) cells.push_back(cell);
+    if (cells.size() != names.size())
+      throw std::runtime_error(csv.string() + ":" + std::to_string(line_number) + ": " + std::to_string(cells.size()) +
+                               " cells, the header has " + std::to_string(names.size()));
+    m.samples.push_back(std::stod(cells[it]) * samples_per_iteration);
+    m.success.push_back(std::stod(cells[success]));
+    m.red_share.push_back(std::stod(cells[red]));
+  }
+  return m;
+}
+
+}  // namespace
+
+void plot_runs(const std::vector<fs::path>& runs, const fs::path& png) {
+  if (runs.empty()) throw std::invalid_argument("plot_runs: no runs");
+  std::vector<learner::CurveSeries> series;
+  std::map<std::string, std::size_t> series_of_method;
+  RunMetrics last;
+  for (const auto& run : runs) {
+    const RunSpec spec = RunSpec::read(run);
+    const std::string method = learner::method_name(learner::parse_method(spec.method));
+    last = read_run_metrics(run, spec.episodes * spec.steps);
+    if (!series_of_method.count(method)) {
+      series_of_method[method] = series.size();
+      series.push_back({.label = method + " success rate", .runs = {}});
+    }
+    auto& points = series[series_of_method[method]].runs.emplace_back();
+    for (std::size_t i = 0; i < last.samples.size(); ++i) points.emplace_back(last.samples[i], last.success[i]);
+  }
+  if (runs.size() == 1) {
+    series.push_back({.label = "final red share of the cloth", .runs = {{}}});
+    auto& points = series.back().runs[0];
+    for (std::size_t i = 0; i < last.samples.size(); ++i) points.emplace_back(last.samples[i], last.red_share[i]);
+  }
+  const RunSpec first = RunSpec::read(runs.front());
+  const double demo = demonstration_success_rate(first.demos);
+  char demo_label[64];
+  std::snprintf(demo_label, sizeof demo_label, "demonstrations' own success %.0f %%", 100 * demo);
+  learner::plot_curves(series,
+                       {.title = "handkerchief: success (red share of the cloth > 0.8 at the episode's end)",
+                        .x_label = "samples",
+                        .y_label = "success rate",
+                        .reference_lines = {{demo_label, demo}},
+                        .y_min = 0,
+                        .y_max = 1},
+                       png);
+}
+
+}  // namespace nuno::learner_app

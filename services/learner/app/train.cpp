@@ -1,0 +1,204 @@
+// nuno-learner train: GA-GAIL (or a baseline) on the handkerchief task through the robot's
+// topics, from a dataset recorded with nuno teach. Writes RUN/run.txt, RUN/metrics.csv (a row
+// per iteration), RUN/checkpoint and RUN/curve.png (after every iteration); --resume
+// continues; Ctrl-C finishes the running iteration, saves and exits.
+
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
+#include "learner_app.hpp"
+#include "nuno/common/topics.hpp"
+#include "nuno/learner/runtime.hpp"
+#include "nuno/learner_service/handkerchief_environment.hpp"
+
+namespace nuno::learner_app {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// The handkerchief environment, also counting how its episodes end (success is the
+/// paper's: the red share of the cloth above 0.8 at the episode's last frame, measured from
+/// the image) and telling the status board about every step.
+class ScoredEnvironment final : public learner::Environment {
+ public:
+  ScoredEnvironment(learner_service::HandkerchiefEnvironment& env, StatusBoard& board) : env_(env), board_(board) {}
+  struct Tally {
+    int episodes = 0, successes = 0;
+    double final_red_share_sum = 0;
+  };
+  /// Closes the running episode's count; returns the tally since the last call.
+  Tally take_tally() {
+    close_episode();
+    Tally t = tally_;
+    tally_ = {};
+    return t;
+  }
+  std::int64_t steps_taken() const { return steps_taken_; }
+
+ private:
+  void close_episode() {
+    if (!running_) return;
+    running_ = false;
+    ++tally_.episodes;
+    tally_.successes += env_.is_goal();
+    tally_.final_red_share_sum += env_.scene().candidates.red_share_of_cloth();
+  }
+  int do_action_count() const override { return env_.action_count(); }
+  void do_reset(std::uint64_t seed) override {
+    close_episode();
+    auto& s = board_.status();
+    s.episode(std::min(s.episode() + 1, s.episodes_per_iteration()));
+    board_.publish(steps_taken_);
+    env_.reset(seed);
+    running_ = true;
+  }
+  learner::StepResult do_step(int action) override {
+    learner::StepResult r = env_.step(action);
+    if (!r.aborted) {
+      ++steps_taken_;
+      board_.status().samples(board_.status().samples() + 1);
+    } else {
+      board_.status().message(r.abort_reason);
+    }
+    board_.publish(steps_taken_);
+    return r;
+  }
+  const learner::Observation& do_observation() const override { return env_.observation(); }
+  bool do_is_goal() const override { return env_.is_goal(); }
+  double do_evaluation_reward() const override { return env_.evaluation_reward(); }
+
+  learner_service::HandkerchiefEnvironment& env_;
+  StatusBoard& board_;
+  bool running_ = false;
+  Tally tally_;
+  std::int64_t steps_taken_ = 0;
+};
+
+std::string csv_header() { return learner::IterationLog::csv_header() + ",success_rate,mean_final_red_share_of_cloth"; }
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+void copy_log(const learner::IterationLog& log, nuno_msgs::msg::LearnerStatus& s) {
+  s.iteration(static_cast<std::uint32_t>(log.iteration));
+  s.samples(static_cast<std::uint64_t>(log.environment_steps));
+  s.aborted_episodes(static_cast<std::uint32_t>(log.aborted_episodes));
+  s.policy_entropy(static_cast<float>(log.mean_policy_entropy));
+  s.demonstration_loss(static_cast<float>(log.demonstration_loss));
+  s.goal_loss(static_cast<float>(log.goal_loss));
+  s.generator_loss(static_cast<float>(log.generator_loss));
+  s.demonstration_accuracy(static_cast<float>(log.demonstration_accuracy));
+  s.demonstration_generated_accuracy(static_cast<float>(log.demonstration_generated_accuracy));
+  s.goal_accuracy(static_cast<float>(log.goal_accuracy));
+  s.goal_generated_accuracy(static_cast<float>(log.goal_generated_accuracy));
+}
+
+}  // namespace
+
+int train_command(const RunSpec& spec, const fs::path& out, bool resume, int iterations, const Connection& connection,
+                  common::ShutdownSignal& shutdown) {
+  if (spec.task != "handkerchief") throw std::invalid_argument("--task " + spec.task + ": only handkerchief runs on the robot");
+  const fs::path checkpoint = out / "checkpoint", metrics = out / "metrics.csv", run_txt = out / "run.txt";
+  if (resume) {
+    if (!fs::exists(run_txt)) throw std::runtime_error(out.string() + " holds no run to resume (no run.txt); drop --resume");
+    if (read_text(run_txt) != spec.describe())
+      throw std::runtime_error(run_txt.string() + " was written with other settings; resume with the same --demos, "
+                               "--method, --episodes, --steps and --seed, or choose another --out");
+  } else if (fs::exists(out) && !fs::is_empty(out)) {
+    throw std::runtime_error(out.string() + " is not empty; continue it with --resume or choose another --out");
+  }
+  learner::set_compute_threads(connection.threads, 1);
+  learner::seed_torch(spec.seed);
+
+  common::DdsNode node("nuno-learner", connection.domain);
+  nuno_msgs::msg::LearnerStatus initial;
+  initial.run(fs::absolute(out).string());
+  initial.task(spec.task);
+  initial.method(learner::method_name(learner::parse_method(spec.method)));
+  initial.state("starting");
+  initial.iterations(static_cast<std::uint32_t>(iterations));
+  initial.episodes_per_iteration(static_cast<std::uint32_t>(spec.episodes));
+  initial.samples_planned(static_cast<std::uint64_t>(iterations) * spec.episodes * spec.steps);
+  initial.remaining_s(-1);
+  StatusBoard board(node, initial);
+  const auto fail = [&](const std::string& why) {
+    board.break_line();
+    board.status().state("failed");
+    board.status().message(why);
+    board.publish();
+  };
+  try {
+    learner_service::HandkerchiefSettings env_settings;
+    env_settings.robot = connection.robot;
+    // No shutdown signal for the environment: a step in progress finishes (the robot is
+    // mid-motion); Ctrl-C is seen between iterations.
+    learner_service::HandkerchiefEnvironment robot(node, env_settings);
+    ScoredEnvironment env(robot, board);
+    const auto trainer = make_trainer(spec, env);
+
+    fs::create_directories(out);
+    if (resume && read_text(metrics).rfind(csv_header() + "\n", 0) != 0)
+      throw std::runtime_error(metrics.string() + " is not a metrics.csv of this version (fix: move the run folder away)");
+    if (resume && fs::exists(checkpoint / "trainer.txt")) {
+      trainer->load_checkpoint(checkpoint);
+      std::fprintf(stderr, "resumed %s at iteration %d\n", out.c_str(), trainer->iteration());
+    } else {
+      std::ofstream(run_txt) << spec.describe();
+      std::ofstream(metrics) << csv_header() << "\n";
+    }
+    board.status().iteration(static_cast<std::uint32_t>(trainer->iteration()));
+    board.status().samples(static_cast<std::uint64_t>(trainer->iteration()) * spec.episodes * spec.steps);
+    std::fprintf(stderr, "%s on the handkerchief task: M %d x T %d, %d iterations (%lld samples); status on %s\n",
+                 board.status().method().c_str(), spec.episodes, spec.steps, iterations,
+                 static_cast<long long>(board.status().samples_planned()), common::topics::learner_status().c_str());
+    while (trainer->iteration() < iterations) {
+      board.status().state("collecting");
+      board.status().episode(0);
+      board.publish(env.steps_taken());
+      const learner::IterationLog log = trainer->run_iteration();
+      const auto tally = env.take_tally();
+      const double success = tally.episodes ? static_cast<double>(tally.successes) / tally.episodes : 0.0;
+      const double red = tally.episodes ? tally.final_red_share_sum / tally.episodes : 0.0;
+      std::ofstream(metrics, std::ios::app) << log.csv_row() << ',' << success << ',' << red << "\n";
+      trainer->save_checkpoint(checkpoint);
+      plot_runs({out}, out / "curve.png");
+      copy_log(log, board.status());
+      board.status().success_rate(static_cast<float>(success));
+      board.status().mean_final_red_share_of_cloth(static_cast<float>(red));
+      board.status().episode(0);
+      board.status().state("updating");
+      board.break_line();
+      for (const auto& reason : log.abort_reasons) std::fprintf(stderr, "  aborted episode: %s\n", reason.c_str());
+      std::fprintf(stderr,
+                   "iteration %d/%d: %lld samples, success %.2f (%d of %d), final red share %.2f, D_D acc %.2f/%.2f, "
+                   "D_G acc %.2f/%.2f, %.0f s (networks %.0f s)\n",
+                   log.iteration, iterations, static_cast<long long>(log.environment_steps), success, tally.successes,
+                   tally.episodes, red, log.demonstration_accuracy, log.demonstration_generated_accuracy,
+                   log.goal_accuracy, log.goal_generated_accuracy, log.seconds,
+                   log.discriminator_seconds + log.generator_seconds);
+      board.publish(env.steps_taken());
+      if (shutdown.wait(std::chrono::milliseconds(0))) {
+        board.break_line();
+        board.status().state("stopped");
+        board.status().message("Ctrl-C after iteration " + std::to_string(trainer->iteration()) + "; continue with --resume");
+        board.publish();
+        std::fprintf(stderr, "stopped after iteration %d; continue with --resume\n", trainer->iteration());
+        return 130;
+      }
+    }
+    board.break_line();
+    board.status().state("done");
+    board.status().message("");
+    board.publish();
+    std::fprintf(stderr, "done: %s, %s\n", metrics.c_str(), (out / "curve.png").c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    fail(e.what());
+    throw;
+  }
+}
+
+}  // namespace nuno::learner_app
