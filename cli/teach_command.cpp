@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -172,6 +173,7 @@ int run_teach(Context& context, const TeachOptions& o) {
     auto episode = writer.begin_episode(demonstrator);
     episode.add_frame(frame_of(env.scene(), joints.get()));
     bool quit = false, keep = true;
+    int rank = 0;  // the scripted demonstrator's candidate: the next nearest after one that changed nothing
     for (int step = 0; step < o.max_steps; ++step) {
       int action = 0;
       if (o.scripted) {
@@ -182,7 +184,7 @@ int run_teach(Context& context, const TeachOptions& o) {
         // Raw bits, not std's distributions: those differ between standard libraries.
         const bool mistake = static_cast<double>(mistakes() >> 11) * 0x1.0p-53 < o.error_rate;
         action = mistake ? static_cast<int>(mistakes() % static_cast<std::uint64_t>(settings.actions.size()))
-                         : learner_service::scripted_handkerchief_action(env.scene().candidates, settings.actions);
+                         : learner_service::scripted_handkerchief_action(env.scene().candidates, settings.actions, rank);
       } else {
         print_scene(env.scene());
         const Choice choice = ask(settings.actions, action, context.shutdown);
@@ -200,6 +202,7 @@ int run_teach(Context& context, const TeachOptions& o) {
           break;
         }
       }
+      const double red_before = env.scene().candidates.red_share_of_cloth();
       const learner::StepResult r = env.step(action);
       if (r.aborted) {
         std::printf("  step %d aborted: %s; the episode ends here\n", step, r.abort_reason.c_str());
@@ -207,6 +210,7 @@ int run_teach(Context& context, const TeachOptions& o) {
       }
       episode.add_action(action);
       episode.add_frame(frame_of(env.scene(), joints.get()));
+      rank = std::abs(env.scene().candidates.red_share_of_cloth() - red_before) < 0.02 ? rank + 1 : 0;
       std::printf("  step %d: pick %d drop %d -> red share of the cloth %.2f%s\n", step,
                   settings.actions.pick_of(action), settings.actions.drop_of(action),
                   env.scene().candidates.red_share_of_cloth(), env.last_result().success() ? "" : " (skill failed)");
@@ -251,7 +255,8 @@ void add_teach_command(CLI::App& app, Context& context) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   teach->add_flag("--scripted", options->scripted,
-                  "the scripted demonstrator: near edge over to the far side, a random action at --error-rate; it "
+                  "the scripted demonstrator: near edge over to the far side (the next nearest edge point after one that "
+                  "changed nothing), a random action at --error-rate; it "
                   "marks the first goal state (red share of the cloth above 0.8) and ends the episode there");
   teach->add_option("--error-rate", options->error_rate, "--scripted: share of random actions (imperfect demonstrations)")
       ->check(CLI::Range(0.0, 1.0))

@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
 # Set up nuno on a Debian 12 machine and run it:
+#   deploy/bootstrap.sh main   install what is missing, build, run the main job on the simulation
+#                              (deploy/main-job.sh: teach, train GA-GAIL, evaluate; about 55 min)
 #   deploy/bootstrap.sh demo   install what is missing, build, run `nuno demo` on the simulation
 #   deploy/bootstrap.sh test   install what is missing, build, run every test (what CI runs)
 #   deploy/bootstrap.sh build  install what is missing and build
@@ -41,6 +43,10 @@ cmake --build "$build_dir" -j"$jobs"
 
 case "${1:-build}" in
   build) ;;
+  main)
+    shift
+    exec deploy/main-job.sh "$build_dir" "$@"
+    ;;
   demo)
     shift
     exec "$build_dir/bin/nuno" demo "$@"
@@ -52,7 +58,7 @@ case "${1:-build}" in
     exec ctest --test-dir "$build_dir" --output-on-failure -j"$jobs" "$@"
     ;;
   *)
-    echo "usage: $0 demo|test|build" >&2
+    echo "usage: $0 main|demo|test|build" >&2
     exit 2
     ;;
 esac

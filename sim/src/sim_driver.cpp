@@ -442,12 +442,16 @@ bool SimDriver::step_cloth(bool robot_moving) {
 }
 
 bool SimDriver::fallen_off_table() const {
-  // Mostly below the table top: hanging over an edge it would not stay, on the floor it is gone.
-  const double below_z = cloth_settings_.table_height_m - tuning_.fallen_cloth_drop_m;
+  // Mostly not on the table top: on the floor, or hanging over an edge where the camera
+  // cannot see it and the arms cannot reach it.
+  const ClothSettings& c = cloth_settings_;
+  const double below_z = c.table_height_m - tuning_.fallen_cloth_drop_m;
   const auto x = cloth_.positions();
-  std::size_t below = 0;
-  for (const Eigen::Vector3d& p : x) below += p.z() < below_z;
-  return 2 * below > x.size();
+  std::size_t on_table = 0;
+  for (const Eigen::Vector3d& p : x)
+    on_table += p.z() >= below_z && p.x() >= c.table_min_xy_m.x() && p.x() <= c.table_max_xy_m.x() &&
+                p.y() >= c.table_min_xy_m.y() && p.y() <= c.table_max_xy_m.y();
+  return 2 * on_table < x.size();
 }
 
 void SimDriver::grasp_with(std::size_t hand, const Eigen::Isometry3d& world_from_tool) {

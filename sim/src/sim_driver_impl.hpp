@@ -49,8 +49,8 @@ struct SimTuning {
   /// Flat scenes: the cloth's centre on the table top (world x, y). x = 0.43 puts its near edge
   /// 5 mm inside the table's near edge (x = 0.25) and most of it within the arms' reach.
   Eigen::Vector2d flat_scene_center_m{0.43, 0.0};
-  /// Fallen off the table (SimSettings::put_back_fallen_cloth): at rest with more than half
-  /// its particles this far below the table top.
+  /// Fallen off the table (SimSettings::put_back_fallen_cloth): at rest with fewer than half
+  /// its particles over the table top and less than this far below it.
   double fallen_cloth_drop_m = 0.05;
 };
 

@@ -6,6 +6,7 @@
 // flat-green, flat-red and crumpled are laid out by the simulation (`nuno sim reset`, run as
 // a child process: only the simulation has rt/<robot>/sim/control).
 
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -56,6 +57,8 @@ void lay_out_scene(const std::string& scene, unsigned long long seed, const Conn
     sigset_t all;
     sigfillset(&all);
     pthread_sigmask(SIG_UNBLOCK, &all, nullptr);
+    // Its cloth-state lines would break up the trial lines; its errors still show.
+    if (const int null = open("/dev/null", O_WRONLY); null >= 0) dup2(null, STDOUT_FILENO);
     execv(nuno.c_str(), argv.data());
     std::fprintf(stderr, "nuno-learner eval: cannot run %s: %s\n", nuno.c_str(), std::strerror(errno));
     _exit(127);

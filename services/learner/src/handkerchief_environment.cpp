@@ -1,8 +1,10 @@
 #include "nuno/learner_service/handkerchief_environment.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <vector>
 
 #include <opencv2/core/mat.hpp>
 
@@ -63,17 +65,33 @@ void HandkerchiefEnvironment::do_reset(std::uint64_t seed) {
   request.arm(nuno_msgs::msg::SkillRequest_Constants::ARM_AUTO);
   request.count(settings_.reset_pick_places);
   request.seed(static_cast<std::uint32_t>(seed ^ (seed >> 32)));
-  const skills::SkillCall call = skills_.call(request, settings_.reset_timeout);
-  if (!call.answered) throw std::runtime_error("episode reset: " + call.error);
-  // A reset that did fewer pick-and-drops still leaves a scene to start from; one that
-  // did none on a cloth that is not in view cannot.
-  last_result_ = call.result;
-  if (const auto error = take_scene_after(call.result)) throw std::runtime_error("episode reset: " + *error);
-  if (!scene_->candidates.cloth_found()) {
+  for (int attempt = 0;; ++attempt) {
+    const skills::SkillCall call = skills_.call(request, settings_.reset_timeout);
+    if (!call.answered) throw std::runtime_error("episode reset: " + call.error);
+    // A reset that did fewer pick-and-drops still leaves a scene to start from; one that
+    // did none on a cloth that is not in view cannot.
+    last_result_ = call.result;
+    if (const auto error = take_scene_after(call.result)) throw std::runtime_error("episode reset: " + *error);
+    if (scene_->candidates.cloth_found()) return;
+    // The last step threw it off the table: wait for it to be put back (by a person; the
+    // simulation does it once the cloth has come to rest), then reset once more.
+    if (attempt == 0 && wait_for_cloth_in_view()) continue;
     throw std::runtime_error("episode reset: the cloth is not in the head camera's view" +
                              (call.result.reason().empty() ? std::string() : " (" + call.result.reason() + ")") +
-                             "; put it back on the table in front of the robot, then start again");
+                             " and did not come back within " +
+                             std::to_string(settings_.cloth_return_timeout.count() / 1000) +
+                             " s; put it back on the table in front of the robot, then start again");
   }
+}
+
+bool HandkerchiefEnvironment::wait_for_cloth_in_view() {
+  const auto deadline = std::chrono::steady_clock::now() + settings_.cloth_return_timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (shutdown_ && shutdown_->received()) return false;
+    const auto scene = scenes_.wait_for_scene(scenes_.newest_image_stamp_ns(), std::chrono::milliseconds(1000));
+    if (scene && scene->candidates.cloth_found()) return true;
+  }
+  return false;
 }
 
 learner::StepResult HandkerchiefEnvironment::do_step(int action) {
@@ -107,12 +125,15 @@ bool HandkerchiefEnvironment::do_is_goal() const {
 
 double HandkerchiefEnvironment::do_evaluation_reward() const { return scene().candidates.red_share_of_image(); }
 
-int scripted_handkerchief_action(const nuno_msgs::msg::GraspCandidates& c, const learner::PickDropActions& actions) {
+int scripted_handkerchief_action(const nuno_msgs::msg::GraspCandidates& c, const learner::PickDropActions& actions,
+                                 int rank) {
   if (static_cast<int>(c.picks().size()) != actions.pick_count || static_cast<int>(c.drops().size()) != actions.drop_count)
     throw std::invalid_argument("scripted_handkerchief_action: the candidates do not match the action space");
-  int pick = 0;
-  for (int k = 1; k < actions.pick_count; ++k)
-    if (c.picks()[k].position().x() < c.picks()[pick].position().x()) pick = k;
+  std::vector<int> by_x(static_cast<std::size_t>(actions.pick_count));
+  for (int k = 0; k < actions.pick_count; ++k) by_x[static_cast<std::size_t>(k)] = k;
+  std::stable_sort(by_x.begin(), by_x.end(),
+                   [&](int a, int b) { return c.picks()[a].position().x() < c.picks()[b].position().x(); });
+  const int pick = by_x[static_cast<std::size_t>(rank % actions.pick_count)];
   // Drops are row-major, 2 rows (near, far) x (drop_count / 2) columns.
   const int columns = actions.drop_count / 2;
   int drop = columns;

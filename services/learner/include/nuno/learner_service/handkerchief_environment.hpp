@@ -14,6 +14,8 @@
 //   is_goal      red share of the cloth above 0.8, measured from the image by perception
 //   evaluation   red share of the image (the paper's reward for evaluation)
 //
+// A reset that finds the cloth out of view (the last step threw it off the table) waits for
+// it to be put back, by a person or by the simulation, and tries once more.
 // A step whose result or next image does not come in time is aborted (StepResult::aborted,
 // with the reason): the episode ends there and nothing waits forever. A skill that answered
 // "failed" (no plan for that candidate: the robot did not move; or a missed grasp) is an
@@ -48,6 +50,9 @@ struct HandkerchiefSettings {
   std::chrono::milliseconds reset_timeout{360000};
   /// After a result: the first image stamped after it, and perception's candidates for it.
   std::chrono::milliseconds scene_timeout{10000};
+  /// A reset that finds the cloth out of view waits this long for it to be put back, then
+  /// tries once more.
+  std::chrono::milliseconds cloth_return_timeout{120000};
 };
 
 class HandkerchiefEnvironment final : public learner::Environment {
@@ -75,6 +80,8 @@ class HandkerchiefEnvironment final : public learner::Environment {
 
   /// Waits for the scene after the last result; the reason when it did not come.
   std::optional<std::string> take_scene_after(const nuno_msgs::msg::SkillResult& result);
+  /// Whether an image shows the cloth again within settings_.cloth_return_timeout.
+  bool wait_for_cloth_in_view();
 
   HandkerchiefSettings settings_;
   common::ShutdownSignal* shutdown_;
@@ -88,8 +95,10 @@ class HandkerchiefEnvironment final : public learner::Environment {
 /// The scripted demonstrator's choice for turning the cloth over (what the end-to-end test's
 /// script does by hand): pick the candidate nearest the robot (the cloth's near edge) and
 /// drop it at the far drop point (row 1) nearest to it sideways, so the near edge is
-/// folded over the far one. Needs the full 10 x 6 candidates.
+/// folded over the far one. Needs the full 10 x 6 candidates. `rank` > 0 picks the
+/// rank-th nearest candidate instead (0 the nearest; modulo the pick count): what a person
+/// tries when the nearest one changed nothing.
 int scripted_handkerchief_action(const nuno_msgs::msg::GraspCandidates& candidates,
-                                 const learner::PickDropActions& actions);
+                                 const learner::PickDropActions& actions, int rank = 0);
 
 }  // namespace nuno::learner_service
