@@ -3,6 +3,12 @@ add_library(nuno_robot_client STATIC robot_client.cpp)
 target_include_directories(nuno_robot_client PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(nuno_robot_client PUBLIC nuno_common nuno_hal)
 
+# nuno teach's window: its input handling is tested without a display.
+add_library(nuno_teach_window STATIC teach_window.cpp)
+target_include_directories(nuno_teach_window PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(nuno_teach_window PUBLIC nuno_scene_watch nuno_dataset nuno_common opencv_core
+                      PRIVATE opencv_imgproc opencv_highgui)
+
 add_executable(nuno
   main.cpp
   topic_command.cpp
@@ -18,5 +24,5 @@ add_executable(nuno
   teach_command.cpp
   dataset_command.cpp
   torch_commands.cpp)
-target_link_libraries(nuno PRIVATE nuno_robot_client nuno_skill_client nuno_common nuno_dataset nuno_scene_watch nuno_handkerchief_environment CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
+target_link_libraries(nuno PRIVATE nuno_robot_client nuno_skill_client nuno_common nuno_dataset nuno_scene_watch nuno_handkerchief_environment nuno_teach_window CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(nuno PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -19,6 +19,7 @@
 #include <string>
 
 #include "cli.hpp"
+#include "teach_window.hpp"
 #include "nuno/common/dds.hpp"
 #include "nuno/common/latest.hpp"
 #include "nuno/common/time.hpp"
@@ -41,6 +42,7 @@ struct TeachOptions {
   int episodes = 5;
   int max_steps = 20;
   bool scripted = false;
+  bool window = false;
   double error_rate = 0.3;
   std::uint32_t seed = 1;
 };
@@ -94,8 +96,6 @@ void print_scene(const perception::PerceivedScene& scene) {
   std::printf("\n");
 }
 
-enum class Choice { kAction, kGoal, kEnd, kDiscard, kQuit };
-
 /// Terminal mode: "P D" (pick and drop numbers), g (this frame is a goal state), e (end and
 /// keep the episode), d (discard it), q (quit, keeping finished episodes).
 Choice ask(const learner::PickDropActions& actions, int& action, common::ShutdownSignal* shutdown) {
@@ -105,19 +105,7 @@ Choice ask(const learner::PickDropActions& actions, int& action, common::Shutdow
     std::fflush(stdout);
     const auto line = read_line(shutdown);
     if (!line) return Choice::kQuit;
-    std::istringstream in(*line);
-    std::string first;
-    in >> first;
-    if (first == "g") return Choice::kGoal;
-    if (first == "e") return Choice::kEnd;
-    if (first == "d") return Choice::kDiscard;
-    if (first == "q") return Choice::kQuit;
-    int pick = -1, drop = -1;
-    std::istringstream numbers(*line);
-    if (numbers >> pick >> drop && pick >= 0 && pick < actions.pick_count && drop >= 0 && drop < actions.drop_count) {
-      action = actions.action(pick, drop);
-      return Choice::kAction;
-    }
+    if (const auto choice = parse_typed_choice(*line, actions, action)) return *choice;
     std::printf("  not understood: type a pick number and a drop number, e.g. \"3 4\", or g, e, d, q\n");
   }
 }
@@ -154,6 +142,8 @@ int run_teach(Context& context, const TeachOptions& o) {
   auto writer = o.resume ? learner::DatasetWriter::open_for_append(o.dataset, info)
                          : learner::DatasetWriter::create(o.dataset, info);
   std::mt19937_64 mistakes(o.seed);
+  std::optional<TeachWindow> window;
+  if (o.window && !o.scripted) window.emplace(settings.actions);
   const std::string demonstrator =
       o.scripted ? "scripted error_rate=" + std::to_string(o.error_rate) + " seed=" + std::to_string(o.seed) : "human";
   std::printf("recording %d episode(s) of at most %d steps into %s (episode %d on), demonstrator: %s\n", o.episodes,
@@ -187,7 +177,13 @@ int run_teach(Context& context, const TeachOptions& o) {
                          : learner_service::scripted_handkerchief_action(env.scene().candidates, settings.actions, rank);
       } else {
         print_scene(env.scene());
-        const Choice choice = ask(settings.actions, action, context.shutdown);
+        Choice choice = Choice::kQuit;
+        if (window) {
+          window->set_scene(env.scene());
+          choice = ask_in_window(*window, action, context.shutdown).value_or(Choice::kQuit);
+        } else {
+          choice = ask(settings.actions, action, context.shutdown);
+        }
         if (choice == Choice::kGoal) {
           episode.set_goal_label(episode.frame_count() - 1, true);
           std::printf("  frame %zu marked as a goal state\n", episode.frame_count() - 1);
@@ -250,6 +246,9 @@ void add_teach_command(CLI::App& app, Context& context) {
   teach->add_option("--dataset", options->dataset, "the dataset folder (new, or an existing one with --resume)")
       ->required();
   teach->add_flag("--resume", options->resume, "add episodes to the existing dataset");
+  teach->add_flag("--window", options->window,
+                  "show the image with numbered picks and drops: click a pick, then a drop; keys g (goal), e (end), "
+                  "d (discard), q (quit); typed lines work as in the terminal mode too");
   teach->add_option("--episodes", options->episodes, "episodes to record")->check(CLI::PositiveNumber)->capture_default_str();
   teach->add_option("--max-steps", options->max_steps, "pick-and-drops per episode at most")
       ->check(CLI::PositiveNumber)

@@ -55,6 +55,12 @@ target_compile_definitions(dataset_cli_test PRIVATE NUNO_BIN_DIR="${NUNO_BINARY_
 add_dependencies(dataset_cli_test nuno)
 add_test(NAME dataset_cli_test COMMAND dataset_cli_test)
 
+# nuno teach's window, driven without a display.
+add_executable(teach_window_test cli/teach_window_test.cpp)
+target_link_libraries(teach_window_test PRIVATE nuno_teach_window opencv_core GTest::gtest_main)
+include(GoogleTest)
+gtest_discover_tests(teach_window_test DISCOVERY_TIMEOUT 30)
+
 nuno_service_test(handkerchief_environment_test service/handkerchief_environment_test.cpp)
 target_link_libraries(handkerchief_environment_test PRIVATE nuno_handkerchief_environment opencv_core)
 add_dependencies(handkerchief_environment_test nuno-hal nuno-perception nuno-skills)

@@ -84,5 +84,21 @@ TEST_F(TeachTest, ScriptedDemonstrationsMakeADatasetThatChecksAndKillNineLosesOn
   EXPECT_NE(r.out.find("an unfinished recording"), std::string::npos) << r.out;
 }
 
+TEST_F(TeachTest, TheWindowRecordsWhatIsTypedHeadless) {
+  // No display: Qt draws offscreen and the lines typed in the terminal answer the window.
+  auto env = robot_->environment();
+  env["QT_QPA_PLATFORM"] = "offscreen";
+  const auto r = testing::run(kNuno, {"teach", "--dataset", dataset_.string(), "--window", "--seed", "6", "--episodes", "1"},
+                              env, 300s, "3 4\ng\ne\n");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
+  EXPECT_NE(r.out.find("episode 0 saved: 1 steps"), std::string::npos) << r.out;
+  const auto episode = learner::read_dataset_episode(dataset_, 0, false);
+  ASSERT_EQ(episode.actions, std::vector<int>{3 * 6 + 4});
+  ASSERT_EQ(episode.frames.size(), 2u);
+  EXPECT_FALSE(episode.frames[0].goal_label);
+  EXPECT_TRUE(episode.frames[1].goal_label);
+  EXPECT_EQ(episode.demonstrator, "human");
+}
+
 }  // namespace
 }  // namespace nuno

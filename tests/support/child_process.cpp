@@ -29,8 +29,9 @@ std::string read_file(const std::filesystem::path& path) {
 }  // namespace
 
 ChildProcess::ChildProcess(const std::string& program, const std::vector<std::string>& args,
-                           const std::map<std::string, std::string>& env)
-    : out_path_(fresh_path("stdout")), err_path_(fresh_path("stderr")) {
+                           const std::map<std::string, std::string>& env, const std::string& input)
+    : out_path_(fresh_path("stdout")), err_path_(fresh_path("stderr")), in_path_(fresh_path("stdin")) {
+  std::ofstream(in_path_) << input;
   pid_ = fork();
   if (pid_ != 0) return;
   sigset_t all;
@@ -39,6 +40,8 @@ ChildProcess::ChildProcess(const std::string& program, const std::vector<std::st
   for (const auto& [key, value] : env) setenv(key.c_str(), value.c_str(), 1);
   const int out = open(out_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   const int err = open(err_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const int in = open(in_path_.c_str(), O_RDONLY);
+  dup2(in, 0);
   dup2(out, 1);
   dup2(err, 2);
   std::vector<char*> argv;
@@ -54,6 +57,7 @@ ChildProcess::~ChildProcess() {
   std::error_code ec;
   std::filesystem::remove(out_path_, ec);
   std::filesystem::remove(err_path_, ec);
+  std::filesystem::remove(in_path_, ec);
 }
 
 std::optional<int> ChildProcess::wait(std::chrono::milliseconds timeout) {
@@ -88,8 +92,9 @@ std::string ChildProcess::stdout_text() const { return read_file(out_path_); }
 std::string ChildProcess::stderr_text() const { return read_file(err_path_); }
 
 RunResult run(const std::string& program, const std::vector<std::string>& args,
-              const std::map<std::string, std::string>& env, std::chrono::milliseconds timeout) {
-  ChildProcess child(program, args, env);
+              const std::map<std::string, std::string>& env, std::chrono::milliseconds timeout,
+              const std::string& input) {
+  ChildProcess child(program, args, env, input);
   RunResult result;
   const auto code = child.wait(timeout);
   result.exit_code = code ? *code : child.stop();

@@ -16,9 +16,10 @@ namespace nuno::testing {
 
 class ChildProcess {
  public:
-  /// Starts `program` with `args`; `env` entries are added to (or replace) the environment.
+  /// Starts `program` with `args`; `env` entries are added to (or replace) the environment;
+  /// `input` is what it reads on stdin (then end of input).
   ChildProcess(const std::string& program, const std::vector<std::string>& args,
-               const std::map<std::string, std::string>& env = {});
+               const std::map<std::string, std::string>& env = {}, const std::string& input = "");
   ~ChildProcess();  // SIGTERM, then SIGKILL after 5 s
 
   /// Exit code once it ended within `timeout`; nullopt if still running.
@@ -35,6 +36,7 @@ class ChildProcess {
   std::optional<int> exit_code_;
   std::filesystem::path out_path_;
   std::filesystem::path err_path_;
+  std::filesystem::path in_path_;
 };
 
 /// Runs to completion (or kills after `timeout`) and returns {exit code, stdout, stderr}.
@@ -45,7 +47,7 @@ struct RunResult {
 };
 RunResult run(const std::string& program, const std::vector<std::string>& args,
               const std::map<std::string, std::string>& env = {},
-              std::chrono::milliseconds timeout = std::chrono::milliseconds(60000));
+              std::chrono::milliseconds timeout = std::chrono::milliseconds(60000), const std::string& input = "");
 
 /// A DDS domain for one test binary: $NUNO_TEST_DOMAIN_BASE (default 150) + offset, so that
 /// test binaries running in parallel, and a stack running on the machine, never meet.
