@@ -26,11 +26,20 @@ class ScoredEnvironment final : public learner::Environment {
   struct Tally {
     int episodes = 0, successes = 0;
     double final_red_share_sum = 0;
+    learner_service::HandkerchiefTiming timing;  // since the last call
   };
   /// Closes the running episode's count; returns the tally since the last call.
   Tally take_tally() {
     close_episode();
     Tally t = tally_;
+    const auto& now = env_.timing();
+    t.timing = {.reset_s = now.reset_s - timing_.reset_s,
+                .step_skill_s = now.step_skill_s - timing_.step_skill_s,
+                .step_planning_s = now.step_planning_s - timing_.step_planning_s,
+                .step_scene_s = now.step_scene_s - timing_.step_scene_s,
+                .resets = now.resets - timing_.resets,
+                .steps = now.steps - timing_.steps};
+    timing_ = now;
     tally_ = {};
     return t;
   }
@@ -72,10 +81,16 @@ class ScoredEnvironment final : public learner::Environment {
   StatusBoard& board_;
   bool running_ = false;
   Tally tally_;
+  learner_service::HandkerchiefTiming timing_;
   std::int64_t steps_taken_ = 0;
 };
 
-std::string csv_header() { return learner::IterationLog::csv_header() + ",success_rate,mean_final_red_share_of_cloth"; }
+// The trainer's columns, then how the episodes ended and where their wall time went
+// (generation_seconds = reset + skill + scene + the policy's forward passes).
+std::string csv_header() {
+  return learner::IterationLog::csv_header() +
+         ",success_rate,mean_final_red_share_of_cloth,reset_seconds,skill_seconds,skill_planning_seconds,scene_seconds";
+}
 
 std::string read_text(const fs::path& p) {
   std::ifstream in(p);
@@ -162,7 +177,9 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
       const auto tally = env.take_tally();
       const double success = tally.episodes ? static_cast<double>(tally.successes) / tally.episodes : 0.0;
       const double red = tally.episodes ? tally.final_red_share_sum / tally.episodes : 0.0;
-      std::ofstream(metrics, std::ios::app) << log.csv_row() << ',' << success << ',' << red << "\n";
+      std::ofstream(metrics, std::ios::app) << log.csv_row() << ',' << success << ',' << red << ','
+                                            << tally.timing.reset_s << ',' << tally.timing.step_skill_s << ','
+                                            << tally.timing.step_planning_s << ',' << tally.timing.step_scene_s << "\n";
       trainer->save_checkpoint(checkpoint);
       plot_runs({out}, out / "curve.png");
       copy_log(log, board.status());
@@ -174,10 +191,11 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
       for (const auto& reason : log.abort_reasons) std::fprintf(stderr, "  aborted episode: %s\n", reason.c_str());
       std::fprintf(stderr,
                    "iteration %d/%d: %lld samples, success %.2f (%d of %d), final red share %.2f, D_D acc %.2f/%.2f, "
-                   "D_G acc %.2f/%.2f, %.0f s (networks %.0f s)\n",
+                   "D_G acc %.2f/%.2f, %.0f s (resets %.0f s, pick-and-drops %.0f s, images %.0f s, networks %.0f s)\n",
                    log.iteration, iterations, static_cast<long long>(log.environment_steps), success, tally.successes,
                    tally.episodes, red, log.demonstration_accuracy, log.demonstration_generated_accuracy,
-                   log.goal_accuracy, log.goal_generated_accuracy, log.seconds,
+                   log.goal_accuracy, log.goal_generated_accuracy, log.seconds, tally.timing.reset_s,
+                   tally.timing.step_skill_s, tally.timing.step_scene_s,
                    log.discriminator_seconds + log.generator_seconds);
       board.publish(env.steps_taken());
       if (shutdown.wait(std::chrono::milliseconds(0))) {

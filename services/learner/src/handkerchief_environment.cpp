@@ -60,6 +60,15 @@ void HandkerchiefEnvironment::do_reset(std::uint64_t seed) {
       throw std::runtime_error("episode start: the cloth is not in the head camera's view; put it on the table");
     return;
   }
+  const auto started = std::chrono::steady_clock::now();
+  struct Count {  // the reset's wall time, however it ends
+    HandkerchiefTiming& t;
+    std::chrono::steady_clock::time_point started;
+    ~Count() {
+      t.reset_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      ++t.resets;
+    }
+  } count{timing_, started};
   nuno_msgs::msg::SkillRequest request;
   request.skill(nuno_msgs::msg::SkillRequest_Constants::RANDOM_PICK_PLACE);
   request.arm(nuno_msgs::msg::SkillRequest_Constants::ARM_AUTO);
@@ -110,10 +119,20 @@ learner::StepResult HandkerchiefEnvironment::do_step(int action) {
   request.arm(nuno_msgs::msg::SkillRequest_Constants::ARM_AUTO);
   request.pick(c.picks()[static_cast<std::size_t>(a.pick_of(action))].position());
   request.drop(c.drops()[static_cast<std::size_t>(a.drop_of(action))].position());
+  const auto since = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  };
+  auto started = std::chrono::steady_clock::now();
   const skills::SkillCall call = skills_.call(request, settings_.step_timeout);
+  timing_.step_skill_s += since(started);
+  ++timing_.steps;
   if (!call.answered) return {.aborted = true, .abort_reason = "pick-and-drop " + std::to_string(action) + ": " + call.error};
+  timing_.step_planning_s += call.result.planning_s();
   last_result_ = call.result;
-  if (const auto error = take_scene_after(call.result)) {
+  started = std::chrono::steady_clock::now();
+  const auto error = take_scene_after(call.result);
+  timing_.step_scene_s += since(started);
+  if (error) {
     return {.aborted = true, .abort_reason = "after pick-and-drop " + std::to_string(action) + ": " + *error};
   }
   return {};
