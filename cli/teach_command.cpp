@@ -51,9 +51,7 @@ learner::DatasetFrame frame_of(const perception::PerceivedScene& scene,
                                const std::optional<sensor_msgs::msg::JointState>& joints) {
   learner::DatasetFrame f;
   const auto& image = scene.image;
-  const cv::Mat view(static_cast<int>(image.height()), static_cast<int>(image.width()), CV_8UC3,
-                     const_cast<std::uint8_t*>(image.data().data()), image.step());
-  f.image = view.clone();
+  f.image = perception::rgb8_view(image).clone();
   f.observation = learner::observation_from_image(f.image);
   f.stamp_s = common::to_seconds(image.header().stamp());
   if (joints) {

@@ -50,10 +50,7 @@ void on_mouse(int event, int x, int y, int, void* user) {
 }  // namespace
 
 void TeachWindow::set_scene(const perception::PerceivedScene& scene) {
-  const auto& image = scene.image;
-  const cv::Mat rgb(static_cast<int>(image.height()), static_cast<int>(image.width()), CV_8UC3,
-                    const_cast<std::uint8_t*>(image.data().data()), image.step());
-  cv::cvtColor(rgb, image_bgr_, cv::COLOR_RGB2BGR);
+  cv::cvtColor(perception::rgb8_view(scene.image), image_bgr_, cv::COLOR_RGB2BGR);
   picks_.clear();
   drops_.clear();
   for (const auto& p : scene.candidates.picks()) picks_.emplace_back(p.u_px(), p.v_px());

@@ -9,7 +9,7 @@ set_target_properties(nuno_perception PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The consumer's side over DDS: images and candidates paired by stamp (CLI, learner, teach).
 add_library(nuno_scene_watch STATIC src/scene_watch.cpp)
 target_include_directories(nuno_scene_watch PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(nuno_scene_watch PUBLIC nuno_common)
+target_link_libraries(nuno_scene_watch PUBLIC nuno_common opencv_core)
 
 add_executable(nuno-perception main.cpp perception_service.cpp)
 target_link_libraries(nuno-perception PRIVATE nuno_perception nuno_common CLI11::CLI11)

@@ -53,9 +53,7 @@ TEST_F(HandkerchiefEnvironmentTest, ResetThenStepsMoveTheClothAndEachObservation
   const learner::Observation before = env.observation();
   EXPECT_GT(env.scene().image.width(), 84u);
   // The observation is the scene's own image, resized.
-  const auto& image = env.scene().image;
-  const cv::Mat rgb(static_cast<int>(image.height()), static_cast<int>(image.width()), CV_8UC3,
-                    const_cast<std::uint8_t*>(image.data().data()), image.step());
+  const cv::Mat rgb = perception::rgb8_view(env.scene().image);
   EXPECT_EQ(std::memcmp(learner::observation_from_image(rgb).data, before.data(), learner::kObservationBytes), 0);
   EXPECT_GE(env.evaluation_reward(), 0.0);
   EXPECT_LE(env.evaluation_reward(), 1.0);

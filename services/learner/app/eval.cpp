@@ -90,12 +90,7 @@ void write_strip(const std::vector<cv::Mat>& frames_rgb, const std::vector<doubl
   if (!cv::imwrite(png.string(), strip)) throw std::runtime_error("cannot write " + png.string());
 }
 
-cv::Mat image_of(const perception::PerceivedScene& scene) {
-  const auto& image = scene.image;
-  return cv::Mat(static_cast<int>(image.height()), static_cast<int>(image.width()), CV_8UC3,
-                 const_cast<std::uint8_t*>(image.data().data()), image.step())
-      .clone();
-}
+cv::Mat image_of(const perception::PerceivedScene& scene) { return perception::rgb8_view(scene.image).clone(); }
 
 struct InitResult {
   int trials = 0, successes = 0, aborted = 0;

@@ -33,16 +33,9 @@ std::optional<std::string> HandkerchiefEnvironment::take_scene_after(const nuno_
     return "no image stamped after the skill's end with its GraspCandidates within " + std::to_string(wait_s) +
            " s (fix: check that nuno-hal's camera publishes on " + scenes_.image_topic() + ")";
   }
-  const auto& image = scene->image;
-  if (image.encoding() != "rgb8" || image.width() == 0 || image.height() == 0 ||
-      image.data().size() != static_cast<std::size_t>(image.step()) * image.height() || image.step() < 3 * image.width()) {
-    return "the camera image is " + image.encoding() + " " + std::to_string(image.width()) + "x" +
-           std::to_string(image.height()) + " with " + std::to_string(image.data().size()) +
-           " bytes; the learner needs rgb8 (check nuno-hal's camera settings)";
-  }
-  const cv::Mat rgb(static_cast<int>(image.height()), static_cast<int>(image.width()), CV_8UC3,
-                    const_cast<std::uint8_t*>(image.data().data()), image.step());
-  const cv::Mat small = learner::observation_from_image(rgb);
+  if (const std::string problem = perception::rgb8_problem(scene->image); !problem.empty())
+    return problem + ": the learner needs rgb8 (check nuno-hal's camera settings)";
+  const cv::Mat small = learner::observation_from_image(perception::rgb8_view(scene->image));
   std::memcpy(observation_.data(), small.data, learner::kObservationBytes);
   scene_ = std::move(scene);
   return std::nullopt;

@@ -1,8 +1,26 @@
 #include "nuno/perception/scene_watch.hpp"
 
+#include <stdexcept>
+#include <string>
+
 #include "nuno/common/topics.hpp"
 
 namespace nuno::perception {
+std::string rgb8_problem(const sensor_msgs::msg::Image& image) {
+  if (image.encoding() != "rgb8") return "the image is " + image.encoding() + ", not rgb8";
+  if (image.width() == 0 || image.height() == 0) return "the image is empty";
+  if (image.step() < 3 * image.width() || image.data().size() != static_cast<std::size_t>(image.step()) * image.height())
+    return "the image's data (" + std::to_string(image.data().size()) + " bytes) does not match step x height (" +
+           std::to_string(image.step()) + " x " + std::to_string(image.height()) + ")";
+  return "";
+}
+
+cv::Mat rgb8_view(const sensor_msgs::msg::Image& image) {
+  if (const std::string problem = rgb8_problem(image); !problem.empty()) throw std::invalid_argument(problem);
+  return cv::Mat(static_cast<int>(image.height()), static_cast<int>(image.width()), CV_8UC3,
+                 const_cast<std::uint8_t*>(image.data().data()), image.step());
+}
+
 std::int64_t stamp_ns(const builtin_interfaces::msg::Time& stamp) {
   return static_cast<std::int64_t>(stamp.sec()) * 1000000000 + stamp.nanosec();
 }

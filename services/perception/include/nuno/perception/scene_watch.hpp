@@ -3,6 +3,7 @@
 // teach): the newest head-camera image together with the GraspCandidates made from it,
 // paired by stamp (perception stamps its candidates with the image's stamp).
 
+#include <opencv2/core/mat.hpp>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -18,6 +19,13 @@
 #include "sensor_msgs/msg/ImagePubSubTypes.h"
 
 namespace nuno::perception {
+
+/// What makes `image` unusable as an rgb8 image (encoding, step, data size), or "" when
+/// nothing does.
+std::string rgb8_problem(const sensor_msgs::msg::Image& image);
+/// The image's pixels as a CV_8UC3 matrix in RGB order, without a copy: valid while `image`
+/// is. Throws std::invalid_argument with rgb8_problem() when it is not a usable rgb8 image.
+cv::Mat rgb8_view(const sensor_msgs::msg::Image& image);
 
 /// A stamp in the unit wait_for_scene() takes: nanoseconds of the robot's clock.
 std::int64_t stamp_ns(const builtin_interfaces::msg::Time& stamp);
