@@ -3,10 +3,12 @@
 // episodes x 2 pick-and-drops through the topics (followed on rt/nuno/learner/status), a
 // checkpoint, the learning curve, a resumed third iteration, and the policy's trials.
 
+#include <csignal>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -94,6 +96,36 @@ TEST_F(TrainTest, TrainsThroughTheTopicsCheckpointsAndResumes) {
   r = nuno({"train", "--demos", (dir_ / "missing").string(), "--out", (dir_ / "other").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("does not exist; record one with nuno teach"), std::string::npos) << r.err;
+
+  // Ctrl-C twice in the middle of an iteration: it stops after the running pick-and-drop,
+  // saving nothing of that iteration; the folder can be resumed.
+  const std::string stopped = (dir_ / "stopped").string();
+  testing::ChildProcess slow(kNuno,
+                             {"train", "--demos", demos, "--method", "gail-edpn", "--episodes", "4", "--steps", "30",
+                              "--iterations", "1", "--threads", "1", "--out", stopped},
+                             robot_->environment());
+  bool collecting = false;
+  for (int i = 0; i < 600 && !collecting && slow.running(); ++i) {
+    std::this_thread::sleep_for(100ms);
+    collecting = slow.stderr_text().find("status on") != std::string::npos;
+  }
+  ASSERT_TRUE(collecting) << slow.stderr_text();
+  std::this_thread::sleep_for(2s);
+  ::kill(slow.pid(), SIGINT);
+  // The second once the first was seen (signals arriving together count once).
+  bool announced = false;
+  for (int i = 0; i < 600 && !announced && slow.running(); ++i) {
+    std::this_thread::sleep_for(100ms);
+    announced = slow.stderr_text().find("Ctrl-C again") != std::string::npos;
+  }
+  ASSERT_TRUE(announced) << slow.stderr_text();
+  ::kill(slow.pid(), SIGINT);
+  const auto code = slow.wait(60s);
+  ASSERT_TRUE(code.has_value()) << "still running after two Ctrl-C: " << slow.stderr_text();
+  EXPECT_EQ(*code, 130) << slow.stderr_text();
+  EXPECT_NE(slow.stderr_text().find("which is lost"), std::string::npos) << slow.stderr_text();
+  EXPECT_EQ(lines_of(fs::path(stopped) / "metrics.csv").size(), 1u);  // the header only
+  EXPECT_TRUE(fs::exists(fs::path(stopped) / "run.txt"));
 
   // The policy tried from the paper's reset and from a flat green-up cloth, 2 steps each.
   r = nuno({"eval", run, "--init", "random,flat-green", "--trials", "1", "--steps", "2", "--threads", "1"});

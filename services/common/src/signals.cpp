@@ -27,13 +27,20 @@ ShutdownSignal::~ShutdownSignal() {
 }
 
 bool ShutdownSignal::wait(std::chrono::milliseconds timeout) {
-  if (received_) return true;
+  if (count_ > 0) return true;
   const sigset_t set = shutdown_set();
   timespec ts{};
   ts.tv_sec = timeout.count() / 1000;
   ts.tv_nsec = (timeout.count() % 1000) * 1000000;
-  if (sigtimedwait(&set, nullptr, &ts) > 0) received_ = true;
-  return received_;
+  if (sigtimedwait(&set, nullptr, &ts) > 0) ++count_;
+  return count_ > 0;
+}
+
+int ShutdownSignal::count() {
+  const sigset_t set = shutdown_set();
+  const timespec now{};
+  while (sigtimedwait(&set, nullptr, &now) > 0) ++count_;
+  return count_;
 }
 
 }  // namespace nuno::common

@@ -1,7 +1,8 @@
 // nuno-learner train: GA-GAIL (or a baseline) on the handkerchief task through the robot's
 // topics, from a dataset recorded with nuno teach. Writes RUN/run.txt, RUN/metrics.csv (a row
 // per iteration), RUN/checkpoint and RUN/curve.png (after every iteration); --resume
-// continues; Ctrl-C finishes the running iteration, saves and exits.
+// continues; Ctrl-C finishes the running iteration, saves and exits; a second Ctrl-C stops
+// after the running pick-and-drop and loses that iteration.
 
 #include <cstdio>
 #include <fstream>
@@ -17,12 +18,16 @@ namespace {
 
 namespace fs = std::filesystem;
 
+/// Thrown out of an iteration by a second Ctrl-C.
+struct StoppedNow {};
+
 /// The handkerchief environment, also counting how its episodes end (success is the
 /// paper's: the red share of the cloth above 0.8 at the episode's last frame, measured from
-/// the image) and telling the status board about every step.
+/// the image), telling the status board about every step, and seeing Ctrl-C between steps.
 class ScoredEnvironment final : public learner::Environment {
  public:
-  ScoredEnvironment(learner_service::HandkerchiefEnvironment& env, StatusBoard& board) : env_(env), board_(board) {}
+  ScoredEnvironment(learner_service::HandkerchiefEnvironment& env, StatusBoard& board, common::ShutdownSignal& shutdown)
+      : env_(env), board_(board), shutdown_(shutdown) {}
   struct Tally {
     int episodes = 0, successes = 0;
     double final_red_share_sum = 0;
@@ -54,7 +59,19 @@ class ScoredEnvironment final : public learner::Environment {
     tally_.final_red_share_sum += env_.scene().candidates.red_share_of_cloth();
   }
   int do_action_count() const override { return env_.action_count(); }
+  // Between robot actions: the first Ctrl-C lets the iteration finish, the second stops here.
+  void check_shutdown() {
+    const int signals = shutdown_.count();
+    if (signals >= 2) throw StoppedNow{};
+    if (signals == 1 && !announced_) {
+      announced_ = true;
+      board_.break_line();
+      std::fprintf(stderr, "Ctrl-C: finishing iteration %u (then saved); Ctrl-C again to stop after this "
+                           "pick-and-drop and lose it\n", board_.status().iteration() + 1);
+    }
+  }
   void do_reset(std::uint64_t seed) override {
+    check_shutdown();
     close_episode();
     auto& s = board_.status();
     s.episode(std::min(s.episode() + 1, s.episodes_per_iteration()));
@@ -63,6 +80,7 @@ class ScoredEnvironment final : public learner::Environment {
     running_ = true;
   }
   learner::StepResult do_step(int action) override {
+    check_shutdown();
     learner::StepResult r = env_.step(action);
     if (!r.aborted) {
       ++steps_taken_;
@@ -79,6 +97,8 @@ class ScoredEnvironment final : public learner::Environment {
 
   learner_service::HandkerchiefEnvironment& env_;
   StatusBoard& board_;
+  common::ShutdownSignal& shutdown_;
+  bool announced_ = false;
   bool running_ = false;
   Tally tally_;
   learner_service::HandkerchiefTiming timing_;
@@ -151,7 +171,7 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
     // No shutdown signal for the environment: a step in progress finishes (the robot is
     // mid-motion); Ctrl-C is seen between iterations.
     learner_service::HandkerchiefEnvironment robot(node, env_settings);
-    ScoredEnvironment env(robot, board);
+    ScoredEnvironment env(robot, board, shutdown);
     const auto trainer = make_trainer(spec, env);
 
     fs::create_directories(out);
@@ -173,7 +193,19 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
       board.status().state("collecting");
       board.status().episode(0);
       board.publish(env.steps_taken());
-      const learner::IterationLog log = trainer->run_iteration();
+      learner::IterationLog log;
+      try {
+        log = trainer->run_iteration();
+      } catch (const StoppedNow&) {
+        board.break_line();
+        board.status().state("stopped");
+        board.status().message("Ctrl-C twice during iteration " + std::to_string(trainer->iteration() + 1) +
+                               ": it is lost; --resume continues after iteration " + std::to_string(trainer->iteration()));
+        board.publish();
+        std::fprintf(stderr, "stopped during iteration %d, which is lost; --resume continues after iteration %d\n",
+                     trainer->iteration() + 1, trainer->iteration());
+        return 130;
+      }
       const auto tally = env.take_tally();
       const double success = tally.episodes ? static_cast<double>(tally.successes) / tally.episodes : 0.0;
       const double red = tally.episodes ? tally.final_red_share_sum / tally.episodes : 0.0;
@@ -198,7 +230,7 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
                    tally.timing.step_skill_s, tally.timing.step_scene_s,
                    log.discriminator_seconds + log.generator_seconds);
       board.publish(env.steps_taken());
-      if (shutdown.wait(std::chrono::milliseconds(0))) {
+      if (shutdown.count() > 0) {
         board.break_line();
         board.status().state("stopped");
         board.status().message("Ctrl-C after iteration " + std::to_string(trainer->iteration()) + "; continue with --resume");

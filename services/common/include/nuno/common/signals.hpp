@@ -13,10 +13,13 @@ class ShutdownSignal {
   ~ShutdownSignal();  // restores the mask
   /// True when SIGINT or SIGTERM arrived within `timeout` (or earlier).
   bool wait(std::chrono::milliseconds timeout);
-  bool received() const { return received_; }
+  bool received() const { return count_ > 0; }
+  /// How many arrived so far, taking any pending ones without waiting: a second Ctrl-C can
+  /// mean "now" where the first means "when you can".
+  int count();
 
  private:
-  bool received_ = false;
+  int count_ = 0;
 };
 
 }  // namespace nuno::common
