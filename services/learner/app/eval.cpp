@@ -93,7 +93,7 @@ void write_strip(const std::vector<cv::Mat>& frames_rgb, const std::vector<doubl
 cv::Mat image_of(const perception::PerceivedScene& scene) { return perception::rgb8_view(scene.image).clone(); }
 
 struct InitResult {
-  int trials = 0, successes = 0, aborted = 0;
+  int trials = 0, successes = 0, reached = 0, aborted = 0;
   double final_red_sum = 0;
 };
 
@@ -126,7 +126,7 @@ int eval_command(const fs::path& run, const EvalOptions& o, const Connection& co
   std::mt19937_64 rng(o.seed);
   std::vector<InitResult> results(inits.size());
   std::ofstream csv(out / "trials.csv");
-  csv << "init,trial,seed,steps,aborted,final_red_share_of_cloth,success\n";
+  csv << "init,trial,seed,steps,aborted,final_red_share_of_cloth,success,goal_reached_at_step\n";
   for (std::size_t k = 0; k < inits.size(); ++k) {
     const std::string& init = inits[k];
     for (int trial = 1; trial <= o.trials; ++trial) {
@@ -137,7 +137,7 @@ int eval_command(const fs::path& run, const EvalOptions& o, const Connection& co
       env.reset(seed);
       std::vector<cv::Mat> frames{image_of(env.scene())};
       std::vector<double> red{env.scene().candidates.red_share_of_cloth()};
-      int taken = 0;
+      int taken = 0, reached_at = env.is_goal() ? 0 : -1;
       bool aborted = false;
       for (; taken < steps; ++taken) {
         const int action = policy.sample_action(env.observation(), rng);
@@ -149,30 +149,36 @@ int eval_command(const fs::path& run, const EvalOptions& o, const Connection& co
         }
         frames.push_back(image_of(env.scene()));
         red.push_back(env.scene().candidates.red_share_of_cloth());
+        if (reached_at < 0 && env.is_goal()) reached_at = taken + 1;
       }
       const bool success = !aborted && env.is_goal();
       InitResult& result = results[k];
       ++result.trials;
       result.successes += success;
+      result.reached += reached_at >= 0;
       result.aborted += aborted;
       result.final_red_sum += red.back();
       const fs::path strip = out / (init + "-trial-" + std::to_string(trial) + ".png");
       write_strip(frames, red, strip);
       csv << init << ',' << trial << ',' << seed << ',' << taken << ',' << aborted << ',' << red.back() << ','
-          << success << "\n" << std::flush;
-      std::fprintf(stderr, "  %s trial %d/%d: red share of the cloth %.2f -> %.2f after %d steps: %s (%s)\n",
+          << success << ',' << reached_at << "\n" << std::flush;
+      std::fprintf(stderr, "  %s trial %d/%d: red share of the cloth %.2f -> %.2f after %d steps: %s%s (%s)\n",
                    init.c_str(), trial, o.trials, red.front(), red.back(), taken,
-                   success ? "success" : (aborted ? "aborted" : "failure"), strip.c_str());
+                   success ? "success" : (aborted ? "aborted" : "failure"),
+                   reached_at >= 0 ? (", goal first reached at step " + std::to_string(reached_at)).c_str() : "",
+                   strip.c_str());
     }
   }
-  std::printf("\n%s after %d iterations (%s), %d steps per trial; success: red share of the cloth > 0.80 at the end\n\n",
+  std::printf("\n%s after %d iterations (%s), %d steps per trial; success: red share of the cloth > 0.80 at the end;\n"
+              "reached: above 0.80 at some step (the policy has no stop action)\n\n",
               learner::method_name(learner::parse_method(spec.method)), trainer->iteration(), run.c_str(), steps);
-  std::printf("%-12s %8s %10s %14s %8s\n", "initial", "success", "rate", "final red mean", "aborted");
+  std::printf("%-12s %8s %6s %8s %14s %8s\n", "initial", "success", "rate", "reached", "final red mean", "aborted");
   for (std::size_t k = 0; k < inits.size(); ++k) {
     const InitResult& r = results[k];
-    char count[16];
+    char count[16], reached[16];
     std::snprintf(count, sizeof count, "%d/%d", r.successes, r.trials);
-    std::printf("%-12s %8s %9.0f%% %14.2f %8d\n", inits[k].c_str(), count, 100.0 * r.successes / r.trials,
+    std::snprintf(reached, sizeof reached, "%d/%d", r.reached, r.trials);
+    std::printf("%-12s %8s %5.0f%% %8s %14.2f %8d\n", inits[k].c_str(), count, 100.0 * r.successes / r.trials, reached,
                 r.final_red_sum / r.trials, r.aborted);
   }
   std::printf("\nimage strips and trials.csv in %s\n", out.c_str());

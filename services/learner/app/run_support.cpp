@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -137,7 +138,7 @@ void StatusBoard::break_line() {
 namespace {
 
 struct RunMetrics {
-  std::vector<double> samples, success, red_share;
+  std::vector<double> samples, success, red_share, reached;
 };
 
 RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration) {
@@ -157,6 +158,8 @@ RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration) {
   };
   const std::size_t it = column("iteration"), success = column("success_rate"),
                     red = column("mean_final_red_share_of_cloth");
+  // Runs before the column was added have no goal_reached_rate.
+  const auto reached = std::find(names.begin(), names.end(), "goal_reached_rate");
   RunMetrics m;
   int line_number = 1;
   for (std::string line; std::getline(in, line);) {
@@ -170,6 +173,7 @@ RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration) {
     m.samples.push_back(std::stod(cells[it]) * samples_per_iteration);
     m.success.push_back(std::stod(cells[success]));
     m.red_share.push_back(std::stod(cells[red]));
+    if (reached != names.end()) m.reached.push_back(std::stod(cells[static_cast<std::size_t>(reached - names.begin())]));
   }
   return m;
 }
@@ -196,6 +200,11 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png) {
     series.push_back({.label = "final red share of the cloth", .runs = {{}}});
     auto& points = series.back().runs[0];
     for (std::size_t i = 0; i < last.samples.size(); ++i) points.emplace_back(last.samples[i], last.red_share[i]);
+    if (!last.reached.empty()) {
+      series.push_back({.label = "goal reached at some step", .runs = {{}}});
+      auto& reached = series.back().runs[0];
+      for (std::size_t i = 0; i < last.samples.size(); ++i) reached.emplace_back(last.samples[i], last.reached[i]);
+    }
   }
   const RunSpec first = RunSpec::read(runs.front());
   const double demo = demonstration_success_rate(first.demos);

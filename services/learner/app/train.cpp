@@ -29,7 +29,7 @@ class ScoredEnvironment final : public learner::Environment {
   ScoredEnvironment(learner_service::HandkerchiefEnvironment& env, StatusBoard& board, common::ShutdownSignal& shutdown)
       : env_(env), board_(board), shutdown_(shutdown) {}
   struct Tally {
-    int episodes = 0, successes = 0;
+    int episodes = 0, successes = 0, reached = 0;  // reached: above 0.8 at some frame of the episode
     double final_red_share_sum = 0;
     learner_service::HandkerchiefTiming timing;  // since the last call
   };
@@ -56,6 +56,7 @@ class ScoredEnvironment final : public learner::Environment {
     running_ = false;
     ++tally_.episodes;
     tally_.successes += env_.is_goal();
+    tally_.reached += reached_;
     tally_.final_red_share_sum += env_.scene().candidates.red_share_of_cloth();
   }
   int do_action_count() const override { return env_.action_count(); }
@@ -78,11 +79,13 @@ class ScoredEnvironment final : public learner::Environment {
     board_.publish(steps_taken_);
     env_.reset(seed);
     running_ = true;
+    reached_ = env_.is_goal();
   }
   learner::StepResult do_step(int action) override {
     check_shutdown();
     learner::StepResult r = env_.step(action);
     if (!r.aborted) {
+      reached_ = reached_ || env_.is_goal();
       ++steps_taken_;
       board_.status().samples(board_.status().samples() + 1);
     } else {
@@ -99,7 +102,7 @@ class ScoredEnvironment final : public learner::Environment {
   StatusBoard& board_;
   common::ShutdownSignal& shutdown_;
   bool announced_ = false;
-  bool running_ = false;
+  bool running_ = false, reached_ = false;
   Tally tally_;
   learner_service::HandkerchiefTiming timing_;
   std::int64_t steps_taken_ = 0;
@@ -109,7 +112,8 @@ class ScoredEnvironment final : public learner::Environment {
 // (generation_seconds = reset + skill + scene + the policy's forward passes).
 std::string csv_header() {
   return learner::IterationLog::csv_header() +
-         ",success_rate,mean_final_red_share_of_cloth,reset_seconds,skill_seconds,skill_planning_seconds,scene_seconds";
+         ",success_rate,mean_final_red_share_of_cloth,goal_reached_rate,reset_seconds,skill_seconds,"
+         "skill_planning_seconds,scene_seconds";
 }
 
 std::string read_text(const fs::path& p) {
@@ -209,7 +213,8 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
       const auto tally = env.take_tally();
       const double success = tally.episodes ? static_cast<double>(tally.successes) / tally.episodes : 0.0;
       const double red = tally.episodes ? tally.final_red_share_sum / tally.episodes : 0.0;
-      std::ofstream(metrics, std::ios::app) << log.csv_row() << ',' << success << ',' << red << ','
+      const double reached = tally.episodes ? static_cast<double>(tally.reached) / tally.episodes : 0.0;
+      std::ofstream(metrics, std::ios::app) << log.csv_row() << ',' << success << ',' << red << ',' << reached << ','
                                             << tally.timing.reset_s << ',' << tally.timing.step_skill_s << ','
                                             << tally.timing.step_planning_s << ',' << tally.timing.step_scene_s << "\n";
       trainer->save_checkpoint(checkpoint);
@@ -217,15 +222,17 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
       copy_log(log, board.status());
       board.status().success_rate(static_cast<float>(success));
       board.status().mean_final_red_share_of_cloth(static_cast<float>(red));
+      board.status().goal_reached_rate(static_cast<float>(reached));
       board.status().episode(0);
       board.status().state("updating");
       board.break_line();
       for (const auto& reason : log.abort_reasons) std::fprintf(stderr, "  aborted episode: %s\n", reason.c_str());
       std::fprintf(stderr,
-                   "iteration %d/%d: %lld samples, success %.2f (%d of %d), final red share %.2f, D_D acc %.2f/%.2f, "
+                   "iteration %d/%d: %lld samples, success %.2f (%d of %d; goal reached in %d), final red share %.2f, "
+                   "D_D acc %.2f/%.2f, "
                    "D_G acc %.2f/%.2f, %.0f s (resets %.0f s, pick-and-drops %.0f s, images %.0f s, networks %.0f s)\n",
                    log.iteration, iterations, static_cast<long long>(log.environment_steps), success, tally.successes,
-                   tally.episodes, red, log.demonstration_accuracy, log.demonstration_generated_accuracy,
+                   tally.episodes, tally.reached, red, log.demonstration_accuracy, log.demonstration_generated_accuracy,
                    log.goal_accuracy, log.goal_generated_accuracy, log.seconds, tally.timing.reset_s,
                    tally.timing.step_skill_s, tally.timing.step_scene_s,
                    log.discriminator_seconds + log.generator_seconds);
