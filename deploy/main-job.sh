@@ -21,7 +21,7 @@ export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-0}
 export OPENBLAS_NUM_THREADS=1 QT_QPA_PLATFORM=offscreen
 mkdir -p "$out"
 
-# Measured on a 2-core machine (2026-12-16, docs/benchmarks.md "The main job"): teaching
+# Measured on a 2-core machine (2026-12-16, docs/benchmarks.md, issue 5): teaching
 # about 1.5 min, an iteration of 300 samples 3-4 min, the evaluation about 3 min.
 minutes=$(( 2 + iterations * 7 / 2 + 3 ))
 echo "main job: 5 demonstrations, GA-GAIL for $iterations iterations ($(( iterations * 300 )) samples), 9 evaluation trials;"

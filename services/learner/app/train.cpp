@@ -26,8 +26,9 @@ struct StoppedNow {};
 /// the image), telling the status board about every step, and seeing Ctrl-C between steps.
 class ScoredEnvironment final : public learner::Environment {
  public:
-  ScoredEnvironment(learner_service::HandkerchiefEnvironment& env, StatusBoard& board, common::ShutdownSignal& shutdown)
-      : env_(env), board_(board), shutdown_(shutdown) {}
+  ScoredEnvironment(learner_service::HandkerchiefEnvironment& env, StatusBoard& board, common::ShutdownSignal& shutdown,
+                    int steps_per_episode)
+      : env_(env), board_(board), shutdown_(shutdown), steps_per_episode_(steps_per_episode) {}
   struct Tally {
     int episodes = 0, successes = 0, reached = 0;  // reached: above 0.8 at some frame of the episode
     double final_red_share_sum = 0;
@@ -80,6 +81,7 @@ class ScoredEnvironment final : public learner::Environment {
     env_.reset(seed);
     running_ = true;
     reached_ = env_.is_goal();
+    episode_steps_ = 0;
   }
   learner::StepResult do_step(int action) override {
     check_shutdown();
@@ -87,6 +89,9 @@ class ScoredEnvironment final : public learner::Environment {
     if (!r.aborted) {
       reached_ = reached_ || env_.is_goal();
       ++steps_taken_;
+      // The iteration's last step: the networks' updates come next.
+      auto& s = board_.status();
+      if (++episode_steps_ == steps_per_episode_ && s.episode() == s.episodes_per_iteration()) s.state("updating");
       board_.status().samples(board_.status().samples() + 1);
     } else {
       board_.status().message(r.abort_reason);
@@ -101,6 +106,8 @@ class ScoredEnvironment final : public learner::Environment {
   learner_service::HandkerchiefEnvironment& env_;
   StatusBoard& board_;
   common::ShutdownSignal& shutdown_;
+  const int steps_per_episode_;
+  int episode_steps_ = 0;
   bool announced_ = false;
   bool running_ = false, reached_ = false;
   Tally tally_;
@@ -175,7 +182,7 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
     // No shutdown signal for the environment: a step in progress finishes (the robot is
     // mid-motion); Ctrl-C is seen between iterations.
     learner_service::HandkerchiefEnvironment robot(node, env_settings);
-    ScoredEnvironment env(robot, board, shutdown);
+    ScoredEnvironment env(robot, board, shutdown, spec.steps);
     const auto trainer = make_trainer(spec, env);
 
     fs::create_directories(out);
@@ -224,7 +231,6 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
       board.status().mean_final_red_share_of_cloth(static_cast<float>(red));
       board.status().goal_reached_rate(static_cast<float>(reached));
       board.status().episode(0);
-      board.status().state("updating");
       board.break_line();
       for (const auto& reason : log.abort_reasons) std::fprintf(stderr, "  aborted episode: %s\n", reason.c_str());
       std::fprintf(stderr,
