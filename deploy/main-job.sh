@@ -14,7 +14,9 @@ set -euo pipefail
 
 cd "$(dirname "$0")/.."
 root=$(pwd)
-bin="$root/${1:-build}/bin"
+build=${1:-build}
+[[ $build = /* ]] || build="$root/$build"
+bin="$build/bin"
 out=${NUNO_MAIN_OUT:-nuno-main}
 iterations=${NUNO_MAIN_ITERATIONS:-14}
 export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-0}
