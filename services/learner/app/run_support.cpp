@@ -170,10 +170,15 @@ RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration) {
     if (cells.size() != names.size())
       throw std::runtime_error(csv.string() + ":" + std::to_string(line_number) + ": " + std::to_string(cells.size()) +
                                " cells, the header has " + std::to_string(names.size()));
-    m.samples.push_back(std::stod(cells[it]) * samples_per_iteration);
-    m.success.push_back(std::stod(cells[success]));
-    m.red_share.push_back(std::stod(cells[red]));
-    if (reached != names.end()) m.reached.push_back(std::stod(cells[static_cast<std::size_t>(reached - names.begin())]));
+    try {
+      m.samples.push_back(std::stod(cells[it]) * samples_per_iteration);
+      m.success.push_back(std::stod(cells[success]));
+      m.red_share.push_back(std::stod(cells[red]));
+      if (reached != names.end())
+        m.reached.push_back(std::stod(cells[static_cast<std::size_t>(reached - names.begin())]));
+    } catch (const std::logic_error&) {  // stod's invalid_argument and out_of_range
+      throw std::runtime_error(csv.string() + ":" + std::to_string(line_number) + ": a cell is not a number");
+    }
   }
   return m;
 }
