@@ -10,7 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "child_process.hpp"
-#include "simulated_robot.hpp"
+#include "simulated_robot_suite.hpp"
 #include "nuno/learner_service/handkerchief_environment.hpp"
 
 namespace nuno {
@@ -29,17 +29,10 @@ int reachable_action(const learner_service::HandkerchiefEnvironment& env) {
   return env.settings().actions.action(nearest, 4);
 }
 
-class HandkerchiefEnvironmentTest : public ::testing::Test {
+class HandkerchiefEnvironmentTest : public testing::SimulatedRobotSuite<10> {
  protected:
-  static void SetUpTestSuite() { robot_ = new testing::SimulatedRobot(10, "environment"); }
-  static void TearDownTestSuite() {
-    std::string why;
-    EXPECT_TRUE(robot_->stop(why)) << why;
-    delete robot_;
-  }
   static std::string logs() { return robot_->logs(); }
 
-  static inline testing::SimulatedRobot* robot_ = nullptr;
 };
 
 TEST_F(HandkerchiefEnvironmentTest, ResetThenStepsMoveTheClothAndEachObservationIsOfItsOwnImage) {

@@ -16,7 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "child_process.hpp"
-#include "simulated_robot.hpp"
+#include "simulated_robot_suite.hpp"
 
 namespace nuno {
 namespace {
@@ -49,16 +49,11 @@ ColourCount count_cloth_colours(const std::filesystem::path& file) {
   return count;
 }
 
-class HandkerchiefTest : public ::testing::Test {
+class HandkerchiefTest : public testing::SimulatedRobotSuite<7> {
  protected:
   static void SetUpTestSuite() {
-    robot_ = new testing::SimulatedRobot(7, "handkerchief");
+    SimulatedRobotSuite::SetUpTestSuite();
     std::filesystem::create_directories(kArtifacts);
-  }
-  static void TearDownTestSuite() {
-    std::string why;
-    EXPECT_TRUE(robot_->stop(why)) << why;
-    delete robot_;
   }
   static std::string logs() { return robot_->logs(); }
 
@@ -96,7 +91,6 @@ class HandkerchiefTest : public ::testing::Test {
   }
 
   static inline const std::filesystem::path kArtifacts = std::filesystem::path(NUNO_ARTIFACT_DIR) / "handkerchief";
-  static inline testing::SimulatedRobot* robot_ = nullptr;
 };
 
 TEST_F(HandkerchiefTest, ScriptedPickPlacesTurnTheHandkerchiefOverAndTheImagesShowIt) {

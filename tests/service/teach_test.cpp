@@ -14,7 +14,7 @@
 
 #include "child_process.hpp"
 #include "nuno/learner/dataset.hpp"
-#include "simulated_robot.hpp"
+#include "simulated_robot_suite.hpp"
 
 namespace nuno {
 namespace {
@@ -24,14 +24,8 @@ using namespace std::chrono_literals;
 
 constexpr const char* kNuno = NUNO_BIN_DIR "/nuno";
 
-class TeachTest : public ::testing::Test {
+class TeachTest : public testing::SimulatedRobotSuite<12> {
  protected:
-  static void SetUpTestSuite() { robot_ = new testing::SimulatedRobot(12, "teach"); }
-  static void TearDownTestSuite() {
-    std::string why;
-    EXPECT_TRUE(robot_->stop(why)) << why;
-    delete robot_;
-  }
   void SetUp() override {
     dataset_ = fs::temp_directory_path() / ("nuno_teach_test_" + std::to_string(::getpid()));
     fs::remove_all(dataset_);
@@ -40,7 +34,6 @@ class TeachTest : public ::testing::Test {
   static testing::RunResult nuno(const std::vector<std::string>& args) {
     return testing::run(kNuno, args, robot_->environment(), 300s);
   }
-  static inline testing::SimulatedRobot* robot_ = nullptr;
   fs::path dataset_;
 };
 

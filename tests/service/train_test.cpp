@@ -14,7 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "child_process.hpp"
-#include "simulated_robot.hpp"
+#include "simulated_robot_suite.hpp"
 
 namespace nuno {
 namespace {
@@ -31,14 +31,8 @@ std::vector<std::string> lines_of(const fs::path& file) {
   return out;
 }
 
-class TrainTest : public ::testing::Test {
+class TrainTest : public testing::SimulatedRobotSuite<13> {
  protected:
-  static void SetUpTestSuite() { robot_ = new testing::SimulatedRobot(13, "train"); }
-  static void TearDownTestSuite() {
-    std::string why;
-    EXPECT_TRUE(robot_->stop(why)) << why;
-    delete robot_;
-  }
   void SetUp() override {
     dir_ = fs::temp_directory_path() / ("nuno_train_test_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
@@ -48,7 +42,6 @@ class TrainTest : public ::testing::Test {
   static testing::RunResult nuno(const std::vector<std::string>& args) {
     return testing::run(kNuno, args, robot_->environment(), 600s);
   }
-  static inline testing::SimulatedRobot* robot_ = nullptr;
   fs::path dir_;
 };
 
