@@ -190,8 +190,10 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png) {
   std::vector<learner::CurveSeries> series;
   std::map<std::string, std::size_t> series_of_method;
   RunMetrics last;
+  std::string first_demos;  // the reference line's dataset
   for (const auto& run : runs) {
     const RunSpec spec = RunSpec::read(run);
+    if (first_demos.empty()) first_demos = spec.demos;
     const std::string method = learner::method_name(learner::parse_method(spec.method));
     last = read_run_metrics(run, spec.episodes * spec.steps);
     if (!series_of_method.count(method)) {
@@ -211,8 +213,7 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png) {
       for (std::size_t i = 0; i < last.samples.size(); ++i) reached.emplace_back(last.samples[i], last.reached[i]);
     }
   }
-  const RunSpec first = RunSpec::read(runs.front());
-  const double demo = demonstration_success_rate(first.demos);
+  const double demo = demonstration_success_rate(first_demos);
   char demo_label[64];
   std::snprintf(demo_label, sizeof demo_label, "demonstrations' own success %.0f %%", 100 * demo);
   learner::plot_curves(series,
