@@ -5,11 +5,13 @@
 #include <cmath>
 #include <deque>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <random>
 #include <span>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace nuno::learner {
 namespace {
@@ -207,6 +209,7 @@ struct GaGailTrainer::Impl {
                                     " and " + std::to_string(other->action_count()) + "); give instances of one task");
       }
     }
+    concurrent = std::all_of(envs.begin(), envs.end(), [](const Environment* e) { return e->steps_concurrently(); });
     const Method m = settings.method;
     const bool need_demos = uses_demonstration_discriminator(m) || m == Method::kBehaviouralCloning || uses_task_reward(m);
     // Checked whenever given: the index below relies on the shapes.
@@ -340,6 +343,31 @@ struct GaGailTrainer::Impl {
     rewards.assign(transitions.size(), 0.0f);
   }
 
+  // Calls fn(i) for i in [0, n): one after another, or each on a thread of its own when
+  // the environments wait on a robot (Environment::steps_concurrently). Rethrows the first
+  // environment's exception, after all have returned.
+  void for_each_environment(std::size_t n, const std::function<void(std::size_t)>& fn) {
+    if (n < 2 || !concurrent) {
+      for (std::size_t i = 0; i < n; ++i) fn(i);
+      return;
+    }
+    std::vector<std::exception_ptr> errors(n);
+    std::vector<std::thread> threads;
+    threads.reserve(n - 1);
+    auto run = [&](std::size_t i) {
+      try {
+        fn(i);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    };
+    for (std::size_t i = 1; i < n; ++i) threads.emplace_back(run, i);
+    run(0);
+    for (auto& t : threads) t.join();
+    for (const auto& e : errors)
+      if (e) std::rethrow_exception(e);
+  }
+
   // Step 1 of Algorithm 1: M episodes with the behaviour policy into the memory. With N
   // environments, N episodes run in lockstep and the policy sees their states as one batch.
   void generate(IterationLog& log) {
@@ -355,8 +383,12 @@ struct GaGailTrainer::Impl {
       std::vector<Trajectory> episodes(n);
       std::vector<double> episode_return(n, 0.0);
       std::vector<bool> ended(n, false);  // terminal or aborted
+      std::vector<int> actions(n, 0);
+      std::vector<StepResult> results(n);
+      std::vector<std::uint64_t> seeds(n);
+      for (auto& seed : seeds) seed = rng();
+      for_each_environment(n, [&](std::size_t i) { envs[i]->reset(seeds[i]); });
       for (std::size_t i = 0; i < n; ++i) {
-        envs[i]->reset(rng());
         episodes[i].states.push_back(envs[i]->observation());
         episodes[i].goal.push_back(0);  // the goal test is for labelling demonstrations only
         episodes[i].evaluation_reward.push_back(envs[i]->evaluation_reward());
@@ -369,15 +401,24 @@ struct GaGailTrainer::Impl {
         if (batch.empty()) break;
         pi.resize(batch.size() * n_actions);
         generator->policy(batch, pi);  // Eq. 24 (EDPN) or epsilon-greedy (DQN)
+        // Every action first, in order, then the steps: the random sequence is the same
+        // whether the environments step one after another or at once.
         std::size_t row = 0;
         for (std::size_t i = 0; i < n; ++i) {
-          Trajectory& t = episodes[i];
           if (ended[i]) continue;
           const auto pi_s = std::span<const float>(pi).subspan(row++ * n_actions, n_actions);
           // Its mean shows a generator going back to the uniform policy (a collapse).
           for (const float p : pi_s) entropy -= p > 0 ? p * std::log(static_cast<double>(p)) : 0.0;
-          const int a = sample(pi_s);
-          const StepResult r = envs[i]->step(a);
+          actions[i] = sample(pi_s);
+        }
+        for_each_environment(n, [&](std::size_t i) {
+          if (!ended[i]) results[i] = envs[i]->step(actions[i]);
+        });
+        for (std::size_t i = 0; i < n; ++i) {
+          Trajectory& t = episodes[i];
+          if (ended[i]) continue;
+          const int a = actions[i];
+          const StepResult& r = results[i];
           if (r.aborted) {  // the episode ends at its last good state, cut like a time limit
             ended[i] = true;
             ++log.aborted_episodes;
@@ -610,6 +651,7 @@ struct GaGailTrainer::Impl {
   }
 
   std::vector<Environment*> envs;  // instances of one task; episodes run on them in lockstep
+  bool concurrent = false;          // every one steps_concurrently(): they step at once
   Demonstrations demos;
   std::vector<Observation> goals;
   GaGailSettings settings;

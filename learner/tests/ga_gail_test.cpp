@@ -3,11 +3,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 
@@ -79,6 +82,47 @@ class AbortingCorridor final : public Environment {
   std::vector<int> abort_at_;
   int episode_ = 0;
   int step_ = 0;
+};
+
+// The corridor as a robot over DDS would be: it steps_concurrently(), and each of its
+// steps waits until `expected` corridors of its group are inside a step at once (or 10 s,
+// after which nobody waits again), so overlapping steps are seen, not timed.
+class MeetingCorridor final : public Environment {
+ public:
+  struct Group {
+    int expected = 2;
+    std::mutex mutex;
+    std::condition_variable changed;
+    int inside = 0, most_inside = 0, arrived = 0;
+    bool gave_up = false;
+  };
+  explicit MeetingCorridor(Group& group) : group_(group) {}
+
+ private:
+  int do_action_count() const override { return corridor_.action_count(); }
+  void do_reset(std::uint64_t seed) override { corridor_.reset(seed); }
+  StepResult do_step(int action) override {
+    std::unique_lock lock(group_.mutex);
+    group_.most_inside = std::max(group_.most_inside, ++group_.inside);
+    // Arrivals in rounds of `expected`: this step's round is full once that many have come.
+    const int round_full = (group_.arrived++ / group_.expected + 1) * group_.expected;
+    group_.changed.notify_all();
+    if (!group_.gave_up &&
+        !group_.changed.wait_for(lock, std::chrono::seconds(10), [&] { return group_.arrived >= round_full; }))
+      group_.gave_up = true;
+    lock.unlock();
+    const StepResult r = corridor_.step(action);
+    lock.lock();
+    --group_.inside;
+    return r;
+  }
+  const Observation& do_observation() const override { return corridor_.observation(); }
+  bool do_is_goal() const override { return corridor_.is_goal(); }
+  double do_evaluation_reward() const override { return corridor_.evaluation_reward(); }
+  bool do_steps_concurrently() const override { return true; }
+
+  Group& group_;
+  ToyCorridor corridor_{{.cell_count = kCells}};
 };
 
 class GaGailTest : public ::testing::Test {
@@ -269,6 +313,24 @@ TEST_F(GaGailTest, RlFromDemonstrationsRefusesANegativePretrainingCount) {
   settings.demonstration_pretraining_updates = -1;
   EXPECT_NE(message_of([&] { GaGailTrainer(env, demos, {}, settings); }).find("demonstration_pretraining_updates = -1"),
             std::string::npos);
+}
+
+TEST_F(GaGailTest, EnvironmentsThatWaitOnARobotStepAtOnceWithTheSameResults) {
+  ToyCorridor a({.cell_count = kCells}), b({.cell_count = kCells});
+  GaGailTrainer one_after_another(std::vector<Environment*>{&a, &b}, demos, goals, tiny(Method::kGaGail));
+  MeetingCorridor::Group group;
+  MeetingCorridor c(group), d(group);
+  GaGailTrainer at_once(std::vector<Environment*>{&c, &d}, demos, goals, tiny(Method::kGaGail));
+  for (int i = 0; i < 2; ++i) {
+    const auto expected = one_after_another.run_iteration();
+    const auto got = at_once.run_iteration();
+    EXPECT_EQ(got.environment_steps, expected.environment_steps);
+    EXPECT_EQ(got.mean_evaluation_return, expected.mean_evaluation_return);
+    EXPECT_DOUBLE_EQ(got.mean_policy_entropy, expected.mean_policy_entropy);
+    EXPECT_DOUBLE_EQ(got.generator_loss, expected.generator_loss);
+  }
+  EXPECT_EQ(group.most_inside, 2);
+  EXPECT_FALSE(group.gave_up) << "a step waited 10 s for the other environment's";
 }
 
 TEST_F(GaGailTest, SeveralEnvironmentsRunTheEpisodesInLockstepReproducibly) {

@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "child_process.hpp"
+#include "simulated_robot.hpp"
 #include "simulated_robot_suite.hpp"
 
 namespace nuno {
@@ -132,6 +133,31 @@ TEST_F(TrainTest, TrainsThroughTheTopicsCheckpointsAndResumes) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("run.txt cannot be read (fix: give the --out folder of a nuno train run)"), std::string::npos)
       << r.err;
+}
+
+// --scenes 2: a second simulated robot on the next domain, an episode on each at once.
+TEST_F(TrainTest, TrainsOnTwoScenesAtOnce) {
+  testing::SimulatedRobot second(14, "train-second-scene");
+  ASSERT_EQ(second.domain(), robot_->domain() + 1);
+  const std::string demos = (dir_ / "demos").string(), run = (dir_ / "run").string();
+  auto r = nuno({"teach", "--dataset", demos, "--scripted", "--seed", "5", "--episodes", "1", "--max-steps", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
+  r = nuno({"dataset", "label", demos, "--episode", "0", "--frame", "1"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  r = nuno({"train", "--demos", demos, "--episodes", "2", "--steps", "2", "--threads", "1", "--iterations", "1",
+            "--scenes", "2", "--out", run});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs() << second.logs();
+  EXPECT_NE(r.err.find("2 scenes at once, domains " + std::to_string(robot_->domain())), std::string::npos) << r.err;
+  const auto rows = lines_of(fs::path(run) / "metrics.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1].rfind("1,", 0), 0u) << rows[1];
+  // The second robot did its episode: its reset and at least one pick-and-drop.
+  const std::string served = second.logs();
+  std::size_t requests = 0;
+  for (auto at = served.find("] request "); at != std::string::npos; at = served.find("] request ", at + 1)) ++requests;
+  EXPECT_GE(requests, 2u) << served;
+  std::string why;
+  EXPECT_TRUE(second.stop(why)) << why;
 }
 
 }  // namespace

@@ -116,7 +116,7 @@ int eval_command(const fs::path& run, const EvalOptions& o, const Connection& co
   as_laid_out.reset_pick_places = 0;
   learner_service::HandkerchiefEnvironment random_env(node, random_settings, &shutdown);
   learner_service::HandkerchiefEnvironment laid_out_env(node, as_laid_out, &shutdown);
-  const auto trainer = make_trainer(spec, random_env);
+  const auto trainer = make_trainer(spec, {&random_env});
   trainer->load_checkpoint(run / "checkpoint");
   const learner::Generator& policy = trainer->generator();
   std::fprintf(stderr, "%s policy of %s after %d iterations: %d trial(s) of %d steps from %s\n",

@@ -37,11 +37,14 @@ struct Connection {
   std::uint32_t domain = 0;
   std::string robot = "nextage";
   int threads = 2;  // torch threads
+  /// train: robots (simulated scenes) on domains domain .. domain + scenes - 1, an episode
+  /// on each at once; eval uses the first.
+  int scenes = 1;
 };
 
-/// The trainer for `spec` on `env`, with its demonstrations and goal labels from the
+/// The trainer for `spec` on `envs` (instances of the task, in lockstep), with its demonstrations and goal labels from the
 /// dataset and the paper's handkerchief settings. Throws for a dataset it cannot use.
-std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, learner::Environment& env);
+std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, std::vector<learner::Environment*> envs);
 
 /// The demonstrations' own success rate: share of the dataset's episodes whose last frame
 /// has a red share of the cloth above the dataset's goal threshold (the paper's

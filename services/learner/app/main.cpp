@@ -45,6 +45,11 @@ int main(int argc, char** argv) {
   train->add_option("--episodes", spec.episodes, "M, episodes per iteration")->check(CLI::PositiveNumber)->capture_default_str();
   train->add_option("--steps", spec.steps, "T, pick-and-drops per episode")->check(CLI::PositiveNumber)->capture_default_str();
   train->add_option("--seed", spec.seed, "networks, sampling and the episodes' resets")->capture_default_str();
+  train->add_option("--scenes", connection.scenes,
+                    "robots to run episodes on at once, one per DDS domain from --domain on, each with its own "
+                    "nuno-hal, nuno-perception and nuno-skills (deploy/main-job.sh starts 2 simulated ones)")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
 
   std::string run;
   learner_app::EvalOptions eval_options;

@@ -54,7 +54,7 @@ RunSpec RunSpec::read(const fs::path& run) {
   return spec;
 }
 
-std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, learner::Environment& env) {
+std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, std::vector<learner::Environment*> envs) {
   learner::Demonstrations demos = learner::dataset_demonstrations(spec.demos);
   const auto method = learner::parse_method(spec.method);
   std::vector<learner::Observation> goals;
@@ -72,7 +72,7 @@ std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, learne
   settings.generator_epochs = 10;
   settings.random_seed = spec.seed;
   settings.validate();
-  return std::make_unique<learner::GaGailTrainer>(env, std::move(demos), std::move(goals), settings);
+  return std::make_unique<learner::GaGailTrainer>(std::move(envs), std::move(demos), std::move(goals), settings);
 }
 
 double demonstration_success_rate(const fs::path& demos) {

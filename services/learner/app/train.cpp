@@ -6,6 +6,8 @@
 
 #include <cstdio>
 #include <fstream>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 
 #include "learner_app.hpp"
@@ -21,18 +23,36 @@ namespace fs = std::filesystem;
 /// Thrown out of an iteration by a second Ctrl-C.
 struct StoppedNow {};
 
-/// The handkerchief environment, also counting how its episodes end (success is the
-/// paper's: the red share of the cloth above 0.8 at the episode's last frame, measured from
-/// the image), telling the status board about every step, and seeing Ctrl-C between steps.
+/// What the scenes' environments share: the status board, Ctrl-C, the sample count.
+struct SharedProgress {
+  SharedProgress(StatusBoard& b, common::ShutdownSignal& s) : board(b), shutdown(s) {}
+  StatusBoard& board;
+  common::ShutdownSignal& shutdown;
+  std::mutex mutex;  // the scenes step on threads of their own: everything here under it
+  bool announced = false;
+  std::int64_t steps_taken = 0;
+};
+
+/// The handkerchief environment of one scene, also counting how its episodes end (success
+/// is the paper's: the red share of the cloth above 0.8 at the episode's last frame,
+/// measured from the image), telling the status board about every step, and seeing Ctrl-C
+/// between steps.
 class ScoredEnvironment final : public learner::Environment {
  public:
-  ScoredEnvironment(learner_service::HandkerchiefEnvironment& env, StatusBoard& board, common::ShutdownSignal& shutdown,
-                    int steps_per_episode)
-      : env_(env), board_(board), shutdown_(shutdown), steps_per_episode_(steps_per_episode) {}
+  ScoredEnvironment(learner_service::HandkerchiefEnvironment& env, SharedProgress& shared, int steps_per_episode)
+      : env_(env), shared_(shared), steps_per_episode_(steps_per_episode) {}
   struct Tally {
     int episodes = 0, successes = 0, reached = 0;  // reached: above 0.8 at some frame of the episode
     double final_red_share_sum = 0;
     learner_service::HandkerchiefTiming timing;  // since the last call
+
+    void add(const Tally& other) {
+      episodes += other.episodes, successes += other.successes, reached += other.reached;
+      final_red_share_sum += other.final_red_share_sum;
+      timing.reset_s += other.timing.reset_s, timing.step_skill_s += other.timing.step_skill_s;
+      timing.step_planning_s += other.timing.step_planning_s, timing.step_scene_s += other.timing.step_scene_s;
+      timing.resets += other.timing.resets, timing.steps += other.timing.steps;
+    }
   };
   /// Closes the running episode's count; returns the tally since the last call.
   Tally take_tally() {
@@ -49,7 +69,6 @@ class ScoredEnvironment final : public learner::Environment {
     tally_ = {};
     return t;
   }
-  std::int64_t steps_taken() const { return steps_taken_; }
 
  private:
   void close_episode() {
@@ -63,21 +82,25 @@ class ScoredEnvironment final : public learner::Environment {
   int do_action_count() const override { return env_.action_count(); }
   // Between robot actions: the first Ctrl-C lets the iteration finish, the second stops here.
   void check_shutdown() {
-    const int signals = shutdown_.count();
+    const int signals = shared_.shutdown.count();
     if (signals >= 2) throw StoppedNow{};
-    if (signals == 1 && !announced_) {
-      announced_ = true;
-      board_.break_line();
+    std::lock_guard lock(shared_.mutex);
+    if (signals == 1 && !shared_.announced) {
+      shared_.announced = true;
+      shared_.board.break_line();
       std::fprintf(stderr, "Ctrl-C: finishing iteration %u (then saved); Ctrl-C again to stop after this "
-                           "pick-and-drop and lose it\n", board_.status().iteration() + 1);
+                           "pick-and-drop and lose it\n", shared_.board.status().iteration() + 1);
     }
   }
   void do_reset(std::uint64_t seed) override {
     check_shutdown();
     close_episode();
-    auto& s = board_.status();
-    s.episode(std::min(s.episode() + 1, s.episodes_per_iteration()));
-    board_.publish(steps_taken_);
+    {
+      std::lock_guard lock(shared_.mutex);
+      auto& s = shared_.board.status();
+      s.episode(std::min(s.episode() + 1, s.episodes_per_iteration()));
+      shared_.board.publish(shared_.steps_taken);
+    }
     env_.reset(seed);
     running_ = true;
     reached_ = env_.is_goal();
@@ -86,33 +109,32 @@ class ScoredEnvironment final : public learner::Environment {
   learner::StepResult do_step(int action) override {
     check_shutdown();
     learner::StepResult r = env_.step(action);
+    std::lock_guard lock(shared_.mutex);
+    auto& s = shared_.board.status();
     if (!r.aborted) {
       reached_ = reached_ || env_.is_goal();
-      ++steps_taken_;
+      ++shared_.steps_taken;
       // The iteration's last step: the networks' updates come next.
-      auto& s = board_.status();
       if (++episode_steps_ == steps_per_episode_ && s.episode() == s.episodes_per_iteration()) s.state("updating");
-      board_.status().samples(board_.status().samples() + 1);
+      s.samples(s.samples() + 1);
     } else {
-      board_.status().message(r.abort_reason);
+      s.message(r.abort_reason);
     }
-    board_.publish(steps_taken_);
+    shared_.board.publish(shared_.steps_taken);
     return r;
   }
   const learner::Observation& do_observation() const override { return env_.observation(); }
   bool do_is_goal() const override { return env_.is_goal(); }
   double do_evaluation_reward() const override { return env_.evaluation_reward(); }
+  bool do_steps_concurrently() const override { return env_.steps_concurrently(); }
 
   learner_service::HandkerchiefEnvironment& env_;
-  StatusBoard& board_;
-  common::ShutdownSignal& shutdown_;
+  SharedProgress& shared_;
   const int steps_per_episode_;
   int episode_steps_ = 0;
-  bool announced_ = false;
   bool running_ = false, reached_ = false;
   Tally tally_;
   learner_service::HandkerchiefTiming timing_;
-  std::int64_t steps_taken_ = 0;
 };
 
 // The trainer's columns, then how the episodes ended and where their wall time went
@@ -156,6 +178,9 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
   } else if (fs::exists(out) && !fs::is_empty(out)) {
     throw std::runtime_error(out.string() + " is not empty; continue it with --resume or choose another --out");
   }
+  if (connection.domain + connection.scenes - 1 > 232)
+    throw std::invalid_argument("--scenes " + std::to_string(connection.scenes) + " from --domain " +
+                                std::to_string(connection.domain) + " goes past DDS domain 232; start lower");
   learner::set_compute_threads(connection.threads, 1);
   learner::seed_torch(spec.seed);
 
@@ -179,11 +204,34 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
   try {
     learner_service::HandkerchiefSettings env_settings;
     env_settings.robot = connection.robot;
-    // No shutdown signal for the environment: a step in progress finishes (the robot is
-    // mid-motion); Ctrl-C is seen between iterations.
-    learner_service::HandkerchiefEnvironment robot(node, env_settings);
-    ScoredEnvironment env(robot, board, shutdown, spec.steps);
-    const auto trainer = make_trainer(spec, env);
+    // A robot (a simulated scene) per domain, from connection.domain on; the status goes out
+    // on the first. No shutdown signal for the environments: a step in progress finishes
+    // (the robot is mid-motion); Ctrl-C is seen between steps.
+    std::vector<std::unique_ptr<common::DdsNode>> scene_nodes;
+    std::vector<std::unique_ptr<learner_service::HandkerchiefEnvironment>> robots;
+    std::vector<std::unique_ptr<ScoredEnvironment>> scenes;
+    std::vector<learner::Environment*> envs;
+    SharedProgress shared(board, shutdown);
+    for (int k = 0; k < connection.scenes; ++k) {
+      common::DdsNode* scene_node = &node;
+      if (k > 0) {
+        scene_nodes.push_back(std::make_unique<common::DdsNode>("nuno-learner", connection.domain + k));
+        scene_node = scene_nodes.back().get();
+      }
+      robots.push_back(std::make_unique<learner_service::HandkerchiefEnvironment>(*scene_node, env_settings));
+      scenes.push_back(std::make_unique<ScoredEnvironment>(*robots.back(), shared, spec.steps));
+      envs.push_back(scenes.back().get());
+    }
+    // The episodes' counts summed over the scenes; their time split per scene (the scenes
+    // run at once, so that is the iteration's wall time in each part).
+    const auto take_tally = [&] {
+      ScoredEnvironment::Tally sum;
+      for (auto& scene : scenes) sum.add(scene->take_tally());
+      const double n = static_cast<double>(scenes.size());
+      sum.timing.reset_s /= n, sum.timing.step_skill_s /= n, sum.timing.step_planning_s /= n, sum.timing.step_scene_s /= n;
+      return sum;
+    };
+    const auto trainer = make_trainer(spec, envs);
 
     fs::create_directories(out);
     if (resume && read_text(metrics).rfind(csv_header() + "\n", 0) != 0)
@@ -197,13 +245,19 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
     }
     board.status().iteration(static_cast<std::uint32_t>(trainer->iteration()));
     board.status().samples(static_cast<std::uint64_t>(trainer->iteration()) * spec.episodes * spec.steps);
-    std::fprintf(stderr, "%s on the handkerchief task: M %d x T %d, %d iterations (%lld samples); status on %s\n",
+    const std::string where =
+        connection.scenes == 1 ? "domain " + std::to_string(connection.domain)
+                               : std::to_string(connection.scenes) + " scenes at once, domains " +
+                                     std::to_string(connection.domain) + "-" +
+                                     std::to_string(connection.domain + connection.scenes - 1);
+    std::fprintf(stderr, "%s on the handkerchief task: M %d x T %d, %d iterations (%lld samples), %s; status on %s\n",
                  board.status().method().c_str(), spec.episodes, spec.steps, iterations,
-                 static_cast<long long>(board.status().samples_planned()), common::topics::learner_status().c_str());
+                 static_cast<long long>(board.status().samples_planned()), where.c_str(),
+                 common::topics::learner_status().c_str());
     while (trainer->iteration() < iterations) {
       board.status().state("collecting");
       board.status().episode(0);
-      board.publish(env.steps_taken());
+      board.publish(shared.steps_taken);
       learner::IterationLog log;
       try {
         log = trainer->run_iteration();
@@ -217,7 +271,7 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
                      trainer->iteration() + 1, trainer->iteration());
         return 130;
       }
-      const auto tally = env.take_tally();
+      const auto tally = take_tally();
       const double success = tally.episodes ? static_cast<double>(tally.successes) / tally.episodes : 0.0;
       const double red = tally.episodes ? tally.final_red_share_sum / tally.episodes : 0.0;
       const double reached = tally.episodes ? static_cast<double>(tally.reached) / tally.episodes : 0.0;
@@ -242,7 +296,7 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
                    log.goal_accuracy, log.goal_generated_accuracy, log.seconds, tally.timing.reset_s,
                    tally.timing.step_skill_s, tally.timing.step_scene_s,
                    log.discriminator_seconds + log.generator_seconds);
-      board.publish(env.steps_taken());
+      board.publish(shared.steps_taken);
       if (shutdown.count() > 0) {
         board.break_line();
         board.status().state("stopped");

@@ -57,6 +57,13 @@ class Environment {
   /// evaluating policies and training demonstrators only. GA-GAIL never sees it.
   double evaluation_reward() const;
 
+  /// True when reset() and step() mostly wait on something outside the process (a robot,
+  /// simulated or real, over DDS): a trainer with several such environments then resets
+  /// and steps them at once, each on a thread of its own (still one caller at a time for
+  /// each). In-process tasks keep the default, false: a thread per step would cost more
+  /// than their steps do.
+  bool steps_concurrently() const { return do_steps_concurrently(); }
+
  protected:
   Environment() = default;
   Environment(const Environment&) = default;
@@ -69,6 +76,7 @@ class Environment {
   virtual const Observation& do_observation() const = 0;
   virtual bool do_is_goal() const = 0;
   virtual double do_evaluation_reward() const = 0;
+  virtual bool do_steps_concurrently() const { return false; }
 
   bool started_ = false;
 };

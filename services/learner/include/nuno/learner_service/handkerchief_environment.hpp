@@ -87,6 +87,8 @@ class HandkerchiefEnvironment final : public learner::Environment {
   const learner::Observation& do_observation() const override { return observation_; }
   bool do_is_goal() const override;
   double do_evaluation_reward() const override;
+  // Its steps wait on the robot: several of these (one per domain) step at once.
+  bool do_steps_concurrently() const override { return true; }
 
   /// Waits for the scene after the last result; the reason when it did not come.
   std::optional<std::string> take_scene_after(const nuno_msgs::msg::SkillResult& result);
