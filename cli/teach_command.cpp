@@ -230,7 +230,7 @@ int run_teach(Context& context, const TeachOptions& o) {
   }
   std::printf("%s: %zu episodes (nuno dataset info %s)\n", o.dataset.c_str(),
               learner::dataset_episode_indices(o.dataset).size(), o.dataset.c_str());
-  return 0;
+  return context.shutdown && context.shutdown->received() ? 130 : 0;
 }
 
 }  // namespace
@@ -264,8 +264,11 @@ void add_teach_command(CLI::App& app, Context& context) {
     try {
       context.exit_code = run_teach(context, *options);
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "nuno teach: %s\n", e.what());
-      context.exit_code = 1;
+      // Ctrl-C during a reset ends the wait with an error; it is still a Ctrl-C (130), and
+      // the episodes saved before stay.
+      const bool interrupted = context.shutdown && context.shutdown->received();
+      std::fprintf(stderr, "nuno teach: %s%s\n", e.what(), interrupted ? "; the episodes saved before it are kept" : "");
+      context.exit_code = interrupted ? 130 : 1;
     }
   });
 }

@@ -476,6 +476,7 @@ void print(Yaml& y, const nuno_msgs::msg::LearnerStatus& m) {
   y.field("success_rate", m.success_rate());
   y.field("mean_final_red_share_of_cloth", m.mean_final_red_share_of_cloth());
   y.field("goal_reached_rate", m.goal_reached_rate());
+  y.field("test_success_rate", m.test_success_rate());
   y.field("policy_entropy", m.policy_entropy());
   y.field("demonstration_loss", m.demonstration_loss());
   y.field("goal_loss", m.goal_loss());

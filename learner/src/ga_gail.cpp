@@ -1,12 +1,13 @@
 #include "nuno/learner/ga_gail.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <deque>
 #include <fstream>
-#include <functional>
 #include <map>
+#include <mutex>
 #include <random>
 #include <span>
 #include <sstream>
@@ -343,108 +344,28 @@ struct GaGailTrainer::Impl {
     rewards.assign(transitions.size(), 0.0f);
   }
 
-  // Calls fn(i) for i in [0, n): one after another, or each on a thread of its own when
-  // the environments wait on a robot (Environment::steps_concurrently). Rethrows the first
-  // environment's exception, after all have returned.
-  void for_each_environment(std::size_t n, const std::function<void(std::size_t)>& fn) {
-    if (n < 2 || !concurrent) {
-      for (std::size_t i = 0; i < n; ++i) fn(i);
-      return;
-    }
-    std::vector<std::exception_ptr> errors(n);
-    std::vector<std::thread> threads;
-    threads.reserve(n - 1);
-    auto run = [&](std::size_t i) {
-      try {
-        fn(i);
-      } catch (...) {
-        errors[i] = std::current_exception();
-      }
-    };
-    for (std::size_t i = 1; i < n; ++i) threads.emplace_back(run, i);
-    run(0);
-    for (auto& t : threads) t.join();
-    for (const auto& e : errors)
-      if (e) std::rethrow_exception(e);
-  }
-
-  // Step 1 of Algorithm 1: M episodes with the behaviour policy into the memory. With N
-  // environments, N episodes run in lockstep and the policy sees their states as one batch.
+  // Step 1 of Algorithm 1: M episodes with the behaviour policy into the memory.
   void generate(IterationLog& log) {
+    std::vector<Episode> episodes = concurrent && envs.size() > 1 ? episodes_on_robots() : episodes_in_lockstep();
     const auto capacity = static_cast<std::size_t>(settings.memory_capacity());
     std::size_t stored = 0;
     for (const auto& t : memory) stored += t.step_count();
     double returns = 0.0, lengths = 0.0, entropy = 0.0;
-    const auto n_actions = static_cast<std::size_t>(envs.front()->action_count());
-    std::vector<const Observation*> batch;
-    std::vector<float> pi;
-    for (int first = 0; first < settings.episodes_per_iteration; first += static_cast<int>(envs.size())) {
-      const auto n = std::min(envs.size(), static_cast<std::size_t>(settings.episodes_per_iteration - first));
-      std::vector<Trajectory> episodes(n);
-      std::vector<double> episode_return(n, 0.0);
-      std::vector<bool> ended(n, false);  // terminal or aborted
-      std::vector<int> actions(n, 0);
-      std::vector<StepResult> results(n);
-      std::vector<std::uint64_t> seeds(n);
-      for (auto& seed : seeds) seed = rng();
-      for_each_environment(n, [&](std::size_t i) { envs[i]->reset(seeds[i]); });
-      for (std::size_t i = 0; i < n; ++i) {
-        episodes[i].states.push_back(envs[i]->observation());
-        episodes[i].goal.push_back(0);  // the goal test is for labelling demonstrations only
-        episodes[i].evaluation_reward.push_back(envs[i]->evaluation_reward());
+    for (Episode& e : episodes) {
+      returns += e.evaluation_return;
+      lengths += static_cast<double>(e.trajectory.step_count());
+      entropy += e.entropy;
+      environment_steps += static_cast<std::int64_t>(e.trajectory.step_count());
+      if (!e.abort_reason.empty()) {
+        ++log.aborted_episodes;
+        log.abort_reasons.push_back(e.abort_reason);
       }
-      for (int step = 0; step < settings.steps_per_episode; ++step) {
-        batch.clear();
-        for (std::size_t i = 0; i < n; ++i) {
-          if (!ended[i]) batch.push_back(&episodes[i].states.back());
-        }
-        if (batch.empty()) break;
-        pi.resize(batch.size() * n_actions);
-        generator->policy(batch, pi);  // Eq. 24 (EDPN) or epsilon-greedy (DQN)
-        // Every action first, in order, then the steps: the random sequence is the same
-        // whether the environments step one after another or at once.
-        std::size_t row = 0;
-        for (std::size_t i = 0; i < n; ++i) {
-          if (ended[i]) continue;
-          const auto pi_s = std::span<const float>(pi).subspan(row++ * n_actions, n_actions);
-          // Its mean shows a generator going back to the uniform policy (a collapse).
-          for (const float p : pi_s) entropy -= p > 0 ? p * std::log(static_cast<double>(p)) : 0.0;
-          actions[i] = sample(pi_s);
-        }
-        for_each_environment(n, [&](std::size_t i) {
-          if (!ended[i]) results[i] = envs[i]->step(actions[i]);
-        });
-        for (std::size_t i = 0; i < n; ++i) {
-          Trajectory& t = episodes[i];
-          if (ended[i]) continue;
-          const int a = actions[i];
-          const StepResult& r = results[i];
-          if (r.aborted) {  // the episode ends at its last good state, cut like a time limit
-            ended[i] = true;
-            ++log.aborted_episodes;
-            log.abort_reasons.push_back(r.abort_reason);
-            continue;
-          }
-          t.terminal = r.terminal;
-          ended[i] = t.terminal;
-          t.actions.push_back(a);
-          t.states.push_back(envs[i]->observation());
-          t.goal.push_back(0);
-          t.evaluation_reward.push_back(envs[i]->evaluation_reward());
-          episode_return[i] += t.evaluation_reward.back();
-        }
-      }
-      for (std::size_t i = 0; i < n; ++i) {
-        returns += episode_return[i];
-        lengths += static_cast<double>(episodes[i].step_count());
-        environment_steps += static_cast<std::int64_t>(episodes[i].step_count());
-        if (episodes[i].step_count() == 0) continue;  // aborted at its first step: nothing to learn from
-        stored += episodes[i].step_count();
-        memory.push_back(std::move(episodes[i]));
-        while (stored > capacity && memory.size() > 1) {
-          stored -= memory.front().step_count();
-          memory.pop_front();
-        }
+      if (e.trajectory.step_count() == 0) continue;  // aborted at its first step: nothing to learn from
+      stored += e.trajectory.step_count();
+      memory.push_back(std::move(e.trajectory));
+      while (stored > capacity && memory.size() > 1) {
+        stored -= memory.front().step_count();
+        memory.pop_front();
       }
     }
     rebuild_index();
@@ -455,10 +376,134 @@ struct GaGailTrainer::Impl {
     log.memory_transitions = static_cast<int>(memory_size());
   }
 
+  // One generated episode and what the log counts of it.
+  struct Episode {
+    Trajectory trajectory;
+    double evaluation_return = 0.0;
+    double entropy = 0.0;      // summed over its steps' policies
+    std::string abort_reason;  // not empty: it ended at an aborted step
+  };
+
+  // Starts `e` at the environment's first observation after a reset.
+  static void begin(Episode& e, const Environment& env) {
+    e.trajectory.states.push_back(env.observation());
+    e.trajectory.goal.push_back(0);  // the goal test is for labelling demonstrations only
+    e.trajectory.evaluation_reward.push_back(env.evaluation_reward());
+  }
+
+  // Applies step result `r` of action `a` to `e`; false when the episode has ended.
+  static bool record(Episode& e, const Environment& env, int a, const StepResult& r) {
+    if (r.aborted) {  // the episode ends at its last good state, cut like a time limit
+      e.abort_reason = r.abort_reason;
+      return false;
+    }
+    Trajectory& t = e.trajectory;
+    t.terminal = r.terminal;
+    t.actions.push_back(a);
+    t.states.push_back(env.observation());
+    t.goal.push_back(0);
+    t.evaluation_reward.push_back(env.evaluation_reward());
+    e.evaluation_return += t.evaluation_reward.back();
+    return !t.terminal;
+  }
+
+  // Its mean shows a generator going back to the uniform policy (a collapse).
+  static double entropy_of(std::span<const float> pi) {
+    double h = 0.0;
+    for (const float p : pi) h -= p > 0 ? p * std::log(static_cast<double>(p)) : 0.0;
+    return h;
+  }
+
+  // In-process tasks: N episodes at a time in lockstep, the policy seeing their states as
+  // one batch (one forward pass per step for all of them).
+  std::vector<Episode> episodes_in_lockstep() {
+    std::vector<Episode> out;
+    const auto n_actions = static_cast<std::size_t>(envs.front()->action_count());
+    std::vector<const Observation*> batch;
+    std::vector<float> pi;
+    for (int first = 0; first < settings.episodes_per_iteration; first += static_cast<int>(envs.size())) {
+      const auto n = std::min(envs.size(), static_cast<std::size_t>(settings.episodes_per_iteration - first));
+      std::vector<Episode> episodes(n);
+      std::vector<bool> ended(n, false);  // terminal or aborted
+      for (std::size_t i = 0; i < n; ++i) {
+        envs[i]->reset(rng());
+        begin(episodes[i], *envs[i]);
+      }
+      for (int step = 0; step < settings.steps_per_episode; ++step) {
+        batch.clear();
+        for (std::size_t i = 0; i < n; ++i) {
+          if (!ended[i]) batch.push_back(&episodes[i].trajectory.states.back());
+        }
+        if (batch.empty()) break;
+        pi.resize(batch.size() * n_actions);
+        generator->policy(batch, pi);  // Eq. 24 (EDPN) or epsilon-greedy (DQN)
+        std::size_t row = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+          if (ended[i]) continue;
+          const auto pi_s = std::span<const float>(pi).subspan(row++ * n_actions, n_actions);
+          episodes[i].entropy += entropy_of(pi_s);
+          const int a = sample(pi_s, rng);
+          ended[i] = !record(episodes[i], *envs[i], a, envs[i]->step(a));
+        }
+      }
+      for (Episode& e : episodes) out.push_back(std::move(e));
+    }
+    return out;
+  }
+
+  // Robots (Environment::steps_concurrently): every environment runs its share of the M
+  // episodes — episode e on environment e % N — on a thread of its own, without waiting for
+  // the others between steps. Each episode has its own random numbers, drawn in order
+  // beforehand, and the policy does not change during the M episodes, so the episodes do
+  // not depend on which robot is faster; only the forward passes take turns. An
+  // environment that throws stops the others before their next reset or step.
+  std::vector<Episode> episodes_on_robots() {
+    const auto m = static_cast<std::size_t>(settings.episodes_per_iteration), n = envs.size();
+    const auto n_actions = static_cast<std::size_t>(envs.front()->action_count());
+    std::vector<std::uint64_t> reset_seeds(m), action_seeds(m);
+    for (std::size_t e = 0; e < m; ++e) reset_seeds[e] = rng(), action_seeds[e] = rng();
+    std::vector<Episode> episodes(m);
+    std::mutex policy_mutex;
+    std::atomic<bool> failed{false};
+    std::vector<std::exception_ptr> errors(n);
+    auto run = [&](std::size_t i) {
+      try {
+        Environment& env = *envs[i];
+        std::vector<float> pi(n_actions);
+        for (std::size_t e = i; e < m && !failed; e += n) {
+          Episode& episode = episodes[e];
+          std::mt19937_64 actions(action_seeds[e]);
+          env.reset(reset_seeds[e]);
+          begin(episode, env);
+          for (int step = 0; step < settings.steps_per_episode && !failed; ++step) {
+            {
+              const Observation* state = &episode.trajectory.states.back();
+              std::lock_guard lock(policy_mutex);
+              generator->policy({&state, 1}, pi);
+            }
+            episode.entropy += entropy_of(pi);
+            const int a = sample(pi, actions);
+            if (!record(episode, env, a, env.step(a))) break;
+          }
+        }
+      } catch (...) {
+        errors[i] = std::current_exception();
+        failed = true;
+      }
+    };
+    std::vector<std::thread> threads;
+    for (std::size_t i = 1; i < n; ++i) threads.emplace_back(run, i);
+    run(0);
+    for (auto& t : threads) t.join();
+    for (const auto& error : errors)
+      if (error) std::rethrow_exception(error);
+    return episodes;
+  }
+
   // An action from the probabilities `pi` by inverse CDF on 53 random bits (the same on
   // every standard library); the last action takes any rounding remainder.
-  int sample(std::span<const float> pi) {
-    const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+  static int sample(std::span<const float> pi, std::mt19937_64& random) {
+    const double u = static_cast<double>(random() >> 11) * 0x1.0p-53;
     double cumulative = 0.0;
     for (std::size_t a = 0; a + 1 < pi.size(); ++a) {
       cumulative += pi[a];

@@ -315,22 +315,26 @@ TEST_F(GaGailTest, RlFromDemonstrationsRefusesANegativePretrainingCount) {
             std::string::npos);
 }
 
-TEST_F(GaGailTest, EnvironmentsThatWaitOnARobotStepAtOnceWithTheSameResults) {
-  ToyCorridor a({.cell_count = kCells}), b({.cell_count = kCells});
-  GaGailTrainer one_after_another(std::vector<Environment*>{&a, &b}, demos, goals, tiny(Method::kGaGail));
-  MeetingCorridor::Group group;
-  MeetingCorridor c(group), d(group);
-  GaGailTrainer at_once(std::vector<Environment*>{&c, &d}, demos, goals, tiny(Method::kGaGail));
-  for (int i = 0; i < 2; ++i) {
-    const auto expected = one_after_another.run_iteration();
-    const auto got = at_once.run_iteration();
-    EXPECT_EQ(got.environment_steps, expected.environment_steps);
-    EXPECT_EQ(got.mean_evaluation_return, expected.mean_evaluation_return);
-    EXPECT_DOUBLE_EQ(got.mean_policy_entropy, expected.mean_policy_entropy);
-    EXPECT_DOUBLE_EQ(got.generator_loss, expected.generator_loss);
+TEST_F(GaGailTest, EnvironmentsThatWaitOnARobotStepAtOnceReproducibly) {
+  auto run = [&](MeetingCorridor::Group& group) {
+    MeetingCorridor c(group), d(group);
+    GaGailTrainer trainer(std::vector<Environment*>{&c, &d}, demos, goals, tiny(Method::kGaGail));
+    std::vector<IterationLog> logs;
+    for (int i = 0; i < 2; ++i) logs.push_back(trainer.run_iteration());
+    return logs;
+  };
+  MeetingCorridor::Group first_group, second_group;
+  const auto first = run(first_group), second = run(second_group);
+  for (std::size_t i = 0; i < first.size(); ++i) {
+    EXPECT_EQ(first[i].episodes, 4);
+    EXPECT_EQ(first[i].environment_steps, static_cast<std::int64_t>(i + 1) * 4 * kSteps);
+    EXPECT_EQ(first[i].mean_evaluation_return, second[i].mean_evaluation_return);
+    EXPECT_DOUBLE_EQ(first[i].mean_policy_entropy, second[i].mean_policy_entropy);
+    EXPECT_DOUBLE_EQ(first[i].generator_loss, second[i].generator_loss);
   }
-  EXPECT_EQ(group.most_inside, 2);
-  EXPECT_FALSE(group.gave_up) << "a step waited 10 s for the other environment's";
+  // Two episodes on each corridor, their steps inside each other's.
+  EXPECT_EQ(first_group.most_inside, 2);
+  EXPECT_FALSE(first_group.gave_up) << "a step waited 10 s for the other environment's";
 }
 
 TEST_F(GaGailTest, SeveralEnvironmentsRunTheEpisodesInLockstepReproducibly) {

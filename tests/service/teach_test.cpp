@@ -5,6 +5,7 @@
 #include <signal.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -55,26 +56,61 @@ TEST_F(TeachTest, ScriptedDemonstrationsMakeADatasetThatChecksAndKillNineLosesOn
   r = nuno({"dataset", "check", dataset_.string()});
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
 
-  // Resume, and kill -9 once the third episode is being recorded.
+  // Resume, and kill -9 while an episode is being recorded (the first of the three that has
+  // a frame after its first: one can reach the goal at its first step and be saved at once).
   testing::ChildProcess teach(kNuno,
                               {"teach", "--dataset", dataset_.string(), "--resume", "--scripted", "--error-rate", "1",
                                "--seed", "4", "--episodes", "3", "--max-steps", "3"},
                               robot_->environment());
+  const auto recording_one = [&] {
+    for (int k = 2; k <= 4; ++k) {
+      char partial[32];
+      std::snprintf(partial, sizeof partial, ".partial-%06d", k);
+      if (fs::exists(dataset_ / "episodes" / partial / "frame-001.png")) return true;
+    }
+    return false;
+  };
   bool recording = false;
-  for (int i = 0; i < 1200 && !recording && teach.running(); ++i) {
-    std::this_thread::sleep_for(100ms);
-    recording = fs::exists(dataset_ / "episodes" / ".partial-000002" / "frame-001.png");
+  for (int i = 0; i < 6000 && !recording && teach.running(); ++i) {
+    std::this_thread::sleep_for(20ms);
+    recording = recording_one();
   }
   ASSERT_TRUE(recording) << teach.stdout_text() << teach.stderr_text();
   ::kill(teach.pid(), SIGKILL);
   teach.wait(10s);
 
+  // The episodes saved before stay and check; the one killed is not in the dataset (it may
+  // have been saved in the moment between seeing its frame and the kill).
   const auto check = learner::check_dataset(dataset_);
   EXPECT_TRUE(check.ok()) << (check.problems.empty() ? "" : check.problems.front());
-  EXPECT_EQ(check.episodes, 2);
+  const auto saved = learner::dataset_episode_indices(dataset_);
+  ASSERT_GE(saved.size(), 2u);
+  EXPECT_EQ(saved[0], 0);
+  EXPECT_EQ(saved[1], 1);
+  EXPECT_EQ(check.episodes, static_cast<int>(saved.size()));
   r = nuno({"dataset", "check", dataset_.string()});
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
-  EXPECT_NE(r.out.find("an unfinished recording"), std::string::npos) << r.out;
+  if (recording_one()) EXPECT_NE(r.out.find("an unfinished recording"), std::string::npos) << r.out;
+}
+
+TEST_F(TeachTest, CtrlCInTheSecondEpisodeExits130AndKeepsTheFirst) {
+  testing::ChildProcess teach(kNuno,
+                              {"teach", "--dataset", dataset_.string(), "--scripted", "--error-rate", "1", "--seed", "7",
+                               "--episodes", "3", "--max-steps", "3"},
+                              robot_->environment());
+  bool second = false;
+  for (int i = 0; i < 1200 && !second && teach.running(); ++i) {
+    std::this_thread::sleep_for(100ms);
+    second = teach.stdout_text().find("episode 1: reset") != std::string::npos;
+  }
+  ASSERT_TRUE(second) << teach.stdout_text() << teach.stderr_text();
+  ::kill(teach.pid(), SIGINT);  // in the reset or the first steps of episode 1
+  const auto code = teach.wait(60s);
+  ASSERT_TRUE(code.has_value()) << "still running after Ctrl-C: " << teach.stdout_text();
+  EXPECT_EQ(*code, 130) << teach.stdout_text() << teach.stderr_text();
+  EXPECT_EQ(learner::dataset_episode_indices(dataset_), std::vector<int>{0});
+  const auto check = learner::check_dataset(dataset_);
+  EXPECT_TRUE(check.ok()) << (check.problems.empty() ? "" : check.problems.front());
 }
 
 TEST_F(TeachTest, TheWindowRecordsWhatIsTypedHeadless) {

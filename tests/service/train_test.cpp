@@ -135,8 +135,9 @@ TEST_F(TrainTest, TrainsThroughTheTopicsCheckpointsAndResumes) {
       << r.err;
 }
 
-// --scenes 2: a second simulated robot on the next domain, an episode on each at once.
-TEST_F(TrainTest, TrainsOnTwoScenesAtOnce) {
+// --scenes 2: a second simulated robot on the next domain, an episode on each at once; and
+// --test-trials: a trial from flat green-up after the iteration, in test.csv and metrics.csv.
+TEST_F(TrainTest, TrainsOnTwoScenesAtOnceAndTestsFromFlatGreenUp) {
   testing::SimulatedRobot second(14, "train-second-scene");
   ASSERT_EQ(second.domain(), robot_->domain() + 1);
   const std::string demos = (dir_ / "demos").string(), run = (dir_ / "run").string();
@@ -145,12 +146,18 @@ TEST_F(TrainTest, TrainsOnTwoScenesAtOnce) {
   r = nuno({"dataset", "label", demos, "--episode", "0", "--frame", "1"});
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   r = nuno({"train", "--demos", demos, "--episodes", "2", "--steps", "2", "--threads", "1", "--iterations", "1",
-            "--scenes", "2", "--out", run});
+            "--scenes", "2", "--test-trials", "1", "--out", run});
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs() << second.logs();
   EXPECT_NE(r.err.find("2 scenes at once, domains " + std::to_string(robot_->domain())), std::string::npos) << r.err;
   const auto rows = lines_of(fs::path(run) / "metrics.csv");
   ASSERT_EQ(rows.size(), 2u);
   EXPECT_EQ(rows[1].rfind("1,", 0), 0u) << rows[1];
+  EXPECT_NE(rows[0].find(",test_success_rate,test_mean_final_red_share_of_cloth"), std::string::npos) << rows[0];
+  EXPECT_EQ(rows[1].find("nan"), std::string::npos) << "the test columns are empty: " << rows[1];
+  const auto tests = lines_of(fs::path(run) / "test.csv");
+  ASSERT_EQ(tests.size(), 2u);
+  EXPECT_EQ(tests[1].rfind("1,1,", 0), 0u) << tests[1];  // iteration 1, trial 1
+  EXPECT_NE(r.err.find("test trial 1/1 from flat green-up"), std::string::npos) << r.err;
   // The second robot did its episode: its reset and at least one pick-and-drop.
   const std::string served = second.logs();
   std::size_t requests = 0;

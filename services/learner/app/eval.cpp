@@ -6,23 +6,16 @@
 // flat-green, flat-red and crumpled are laid out by the simulation (`nuno sim reset`, run as
 // a child process: only the simulation has rt/<robot>/sim/control).
 
-#include <fcntl.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "learner_app.hpp"
-#include "nuno/common/paths.hpp"
 #include "nuno/learner/generators.hpp"
 #include "nuno/learner/runtime.hpp"
 #include "nuno/learner_service/handkerchief_environment.hpp"
@@ -44,33 +37,6 @@ std::vector<std::string> split_inits(const std::string& text) {
   return out;
 }
 
-// `nuno sim reset` as a child process; throws with its exit status when it fails.
-void lay_out_scene(const std::string& scene, unsigned long long seed, const Connection& connection) {
-  const std::string nuno = (common::executable_dir() / "nuno").string();
-  std::vector<std::string> args{nuno, "--domain", std::to_string(connection.domain), "--robot", connection.robot,
-                                "sim", "reset", "--scene", scene, "--seed", std::to_string(seed % 4294967296ull)};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    sigset_t all;
-    sigfillset(&all);
-    pthread_sigmask(SIG_UNBLOCK, &all, nullptr);
-    // Its cloth-state lines would break up the trial lines; its errors still show.
-    if (const int null = open("/dev/null", O_WRONLY); null >= 0) dup2(null, STDOUT_FILENO);
-    execv(nuno.c_str(), argv.data());
-    std::fprintf(stderr, "nuno-learner eval: cannot run %s: %s\n", nuno.c_str(), std::strerror(errno));
-    _exit(127);
-  }
-  int status = 0;
-  if (pid < 0 || waitpid(pid, &status, 0) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
-    throw std::runtime_error("--init " + scene + ": `nuno sim reset --scene " + scene +
-                             "` failed (above); the simulation lays these scenes out, a real robot cannot: use --init random");
-  // Images in flight were taken before the cloth settled: the trial starts from a later one.
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-}
-
 // The trial's frames in rows of 8, each 160 x 120 with its step and red share of the cloth.
 void write_strip(const std::vector<cv::Mat>& frames_rgb, const std::vector<double>& red, const fs::path& png) {
   constexpr int kW = 160, kH = 120, kPerRow = 8;
@@ -89,8 +55,6 @@ void write_strip(const std::vector<cv::Mat>& frames_rgb, const std::vector<doubl
   }
   if (!cv::imwrite(png.string(), strip)) throw std::runtime_error("cannot write " + png.string());
 }
-
-cv::Mat image_of(const perception::PerceivedScene& scene) { return perception::rgb8_view(scene.image).clone(); }
 
 struct InitResult {
   int trials = 0, successes = 0, reached = 0, aborted = 0;
@@ -134,38 +98,24 @@ int eval_command(const fs::path& run, const EvalOptions& o, const Connection& co
       const unsigned long long seed = o.seed * 1000 + static_cast<unsigned long long>(k * 100 + trial);
       learner_service::HandkerchiefEnvironment& env = init == "random" ? random_env : laid_out_env;
       if (init != "random") lay_out_scene(init, seed, connection);
-      env.reset(seed);
-      std::vector<cv::Mat> frames{image_of(env.scene())};
-      std::vector<double> red{env.scene().candidates.red_share_of_cloth()};
-      int taken = 0, reached_at = env.is_goal() ? 0 : -1;
-      bool aborted = false;
-      for (; taken < steps; ++taken) {
-        const int action = policy.sample_action(env.observation(), rng);
-        const learner::StepResult r = env.step(action);
-        if (r.aborted) {
-          std::fprintf(stderr, "  %s trial %d: step %d aborted: %s\n", init.c_str(), trial, taken, r.abort_reason.c_str());
-          aborted = true;
-          break;
-        }
-        frames.push_back(image_of(env.scene()));
-        red.push_back(env.scene().candidates.red_share_of_cloth());
-        if (reached_at < 0 && env.is_goal()) reached_at = taken + 1;
-      }
-      const bool success = !aborted && env.is_goal();
+      const Trial t = run_trial(env, seed, policy, steps, rng);
+      if (t.aborted())
+        std::fprintf(stderr, "  %s trial %d: step %d aborted: %s\n", init.c_str(), trial, t.steps, t.abort_reason.c_str());
+      const double final_red = t.red_share_of_cloth.back();
       InitResult& result = results[k];
       ++result.trials;
-      result.successes += success;
-      result.reached += reached_at >= 0;
-      result.aborted += aborted;
-      result.final_red_sum += red.back();
+      result.successes += t.success;
+      result.reached += t.goal_reached_at_step >= 0;
+      result.aborted += t.aborted();
+      result.final_red_sum += final_red;
       const fs::path strip = out / (init + "-trial-" + std::to_string(trial) + ".png");
-      write_strip(frames, red, strip);
-      csv << init << ',' << trial << ',' << seed << ',' << taken << ',' << aborted << ',' << red.back() << ','
-          << success << ',' << reached_at << "\n" << std::flush;
+      write_strip(t.frames_rgb, t.red_share_of_cloth, strip);
+      csv << init << ',' << trial << ',' << seed << ',' << t.steps << ',' << t.aborted() << ',' << final_red << ','
+          << t.success << ',' << t.goal_reached_at_step << "\n" << std::flush;
       std::fprintf(stderr, "  %s trial %d/%d: red share of the cloth %.2f -> %.2f after %d steps: %s%s (%s)\n",
-                   init.c_str(), trial, o.trials, red.front(), red.back(), taken,
-                   success ? "success" : (aborted ? "aborted" : "failure"),
-                   reached_at >= 0 ? (", goal first reached at step " + std::to_string(reached_at)).c_str() : "",
+                   init.c_str(), trial, o.trials, t.red_share_of_cloth.front(), final_red, t.steps,
+                   t.success ? "success" : (t.aborted() ? "aborted" : "failure"),
+                   t.goal_reached_at_step >= 0 ? (", goal first reached at step " + std::to_string(t.goal_reached_at_step)).c_str() : "",
                    strip.c_str());
     }
   }

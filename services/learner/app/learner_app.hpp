@@ -6,12 +6,17 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
+
+#include <opencv2/core.hpp>
 
 #include "nuno/common/dds.hpp"
 #include "nuno/common/signals.hpp"
 #include "nuno/learner/ga_gail.hpp"
+#include "nuno/learner/generators.hpp"
+#include "nuno/learner_service/handkerchief_environment.hpp"
 #include "nuno_msgs/msg/LearnerStatus.h"
 #include "nuno_msgs/msg/LearnerStatusPubSubTypes.h"
 
@@ -71,7 +76,9 @@ class StatusBoard {
   bool line_open_ = false;
 };
 
-int train_command(const RunSpec& spec, const std::filesystem::path& out, bool resume, int iterations,
+/// `test_trials` > 0: after every iteration that many trials from flat green-up (laid out by
+/// the simulation) with the policy as it is, into RUN/test.csv and metrics.csv's test columns.
+int train_command(const RunSpec& spec, const std::filesystem::path& out, bool resume, int iterations, int test_trials,
                   const Connection& connection, common::ShutdownSignal& shutdown);
 
 struct EvalOptions {
@@ -83,6 +90,26 @@ struct EvalOptions {
 };
 int eval_command(const std::filesystem::path& run, const EvalOptions& options, const Connection& connection,
                  common::ShutdownSignal& shutdown);
+
+/// Lays the simulated cloth out as `scene` (flat-green, flat-red, crumpled) with `nuno sim
+/// reset`, run as a child on connection's domain; throws naming the scene when it fails (a
+/// real robot has no sim/control).
+void lay_out_scene(const std::string& scene, unsigned long long seed, const Connection& connection);
+
+/// One trial of a policy: env.reset(seed), then `steps` pick-and-drops with actions sampled
+/// from `policy`; success is the paper's (the red share of the cloth above the goal
+/// threshold at the end, measured from the image).
+struct Trial {
+  std::vector<cv::Mat> frames_rgb;         // the scene's image at the start and after every step
+  std::vector<double> red_share_of_cloth;  // of each frame
+  int steps = 0;                           // taken
+  std::string abort_reason;                // not empty: a step was aborted and the trial ended there
+  int goal_reached_at_step = -1;           // the first frame above the threshold; -1: none
+  bool success = false;
+  bool aborted() const { return !abort_reason.empty(); }
+};
+Trial run_trial(learner_service::HandkerchiefEnvironment& env, std::uint64_t seed, const learner::Generator& policy,
+                int steps, std::mt19937_64& rng);
 
 /// Draws the success rate against samples (iteration x M x T, the paper's axis) of the
 /// runs' metrics.csv into `png`, one band per method over its runs, with the first run's

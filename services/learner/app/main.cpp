@@ -45,6 +45,12 @@ int main(int argc, char** argv) {
   train->add_option("--episodes", spec.episodes, "M, episodes per iteration")->check(CLI::PositiveNumber)->capture_default_str();
   train->add_option("--steps", spec.steps, "T, pick-and-drops per episode")->check(CLI::PositiveNumber)->capture_default_str();
   train->add_option("--seed", spec.seed, "networks, sampling and the episodes' resets")->capture_default_str();
+  int test_trials = 0;
+  train->add_option("--test-trials", test_trials,
+                    "after every iteration, trials of T steps from flat green-up with the policy as it is (the paper's "
+                    "learning curves: 3; the simulation lays the cloth out): RUN/test.csv and metrics.csv's test columns")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
   train->add_option("--scenes", connection.scenes,
                     "robots to run episodes on at once, one per DDS domain from --domain on, each with its own "
                     "nuno-hal, nuno-perception and nuno-skills (deploy/main-job.sh starts 2 simulated ones)")
@@ -73,7 +79,7 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*train) return learner_app::train_command(spec, out, resume, iterations, connection, shutdown);
+    if (*train) return learner_app::train_command(spec, out, resume, iterations, test_trials, connection, shutdown);
     if (*eval) return learner_app::eval_command(run, eval_options, connection, shutdown);
     std::vector<std::filesystem::path> folders(runs.begin(), runs.end());
     learner_app::plot_runs(folders, png);

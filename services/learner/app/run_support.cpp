@@ -139,6 +139,10 @@ namespace {
 
 struct RunMetrics {
   std::vector<double> samples, success, red_share, reached;
+  std::vector<double> test_success;  // NaN for an iteration without test trials; empty: no such column
+  bool has_test() const {
+    return std::any_of(test_success.begin(), test_success.end(), [](double v) { return std::isfinite(v); });
+  }
 };
 
 RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration) {
@@ -160,6 +164,7 @@ RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration) {
                     red = column("mean_final_red_share_of_cloth");
   // Runs before the column was added have no goal_reached_rate.
   const auto reached = std::find(names.begin(), names.end(), "goal_reached_rate");
+  const auto test = std::find(names.begin(), names.end(), "test_success_rate");  // ... and none of the test columns
   RunMetrics m;
   int line_number = 1;
   for (std::string line; std::getline(in, line);) {
@@ -176,6 +181,7 @@ RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration) {
       m.red_share.push_back(std::stod(cells[red]));
       if (reached != names.end())
         m.reached.push_back(std::stod(cells[static_cast<std::size_t>(reached - names.begin())]));
+      if (test != names.end()) m.test_success.push_back(std::stod(cells[static_cast<std::size_t>(test - names.begin())]));
     } catch (const std::logic_error&) {  // stod's invalid_argument and out_of_range
       throw std::runtime_error(csv.string() + ":" + std::to_string(line_number) + ": a cell is not a number");
     }
@@ -188,7 +194,7 @@ RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration) {
 void plot_runs(const std::vector<fs::path>& runs, const fs::path& png) {
   if (runs.empty()) throw std::invalid_argument("plot_runs: no runs");
   std::vector<learner::CurveSeries> series;
-  std::map<std::string, std::size_t> series_of_method;
+  std::map<std::string, std::size_t> series_of_method, test_series_of_method;
   RunMetrics last;
   std::string first_demos;  // the reference line's dataset
   for (const auto& run : runs) {
@@ -202,6 +208,14 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png) {
     }
     auto& points = series[series_of_method[method]].runs.emplace_back();
     for (std::size_t i = 0; i < last.samples.size(); ++i) points.emplace_back(last.samples[i], last.success[i]);
+    if (last.has_test()) {  // the paper's curves: test trials from flat green-up after every iteration
+      if (!test_series_of_method.count(method)) {
+        test_series_of_method[method] = series.size();
+        series.push_back({.label = method + " test from flat green-up", .runs = {}});
+      }
+      auto& tests = series[test_series_of_method[method]].runs.emplace_back();
+      for (std::size_t i = 0; i < last.samples.size(); ++i) tests.emplace_back(last.samples[i], last.test_success[i]);
+    }
   }
   if (runs.size() == 1) {
     series.push_back({.label = "final red share of the cloth", .runs = {{}}});

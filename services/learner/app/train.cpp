@@ -4,10 +4,13 @@
 // continues; Ctrl-C finishes the running iteration, saves and exits; a second Ctrl-C stops
 // after the running pick-and-drop and loses that iteration.
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <random>
 #include <stdexcept>
 
 #include "learner_app.hpp"
@@ -31,6 +34,7 @@ struct SharedProgress {
   std::mutex mutex;  // the scenes step on threads of their own: everything here under it
   bool announced = false;
   std::int64_t steps_taken = 0;
+  std::uint32_t full_episodes = 0;  // of the running iteration, all T steps done
 };
 
 /// The handkerchief environment of one scene, also counting how its episodes end (success
@@ -115,7 +119,8 @@ class ScoredEnvironment final : public learner::Environment {
       reached_ = reached_ || env_.is_goal();
       ++shared_.steps_taken;
       // The iteration's last step: the networks' updates come next.
-      if (++episode_steps_ == steps_per_episode_ && s.episode() == s.episodes_per_iteration()) s.state("updating");
+      if (++episode_steps_ == steps_per_episode_ && ++shared_.full_episodes == s.episodes_per_iteration())
+        s.state("updating");
       s.samples(s.samples() + 1);
     } else {
       s.message(r.abort_reason);
@@ -142,7 +147,46 @@ class ScoredEnvironment final : public learner::Environment {
 std::string csv_header() {
   return learner::IterationLog::csv_header() +
          ",success_rate,mean_final_red_share_of_cloth,goal_reached_rate,reset_seconds,skill_seconds,"
-         "skill_planning_seconds,scene_seconds";
+         "skill_planning_seconds,scene_seconds,test_success_rate,test_mean_final_red_share_of_cloth";
+}
+
+constexpr const char* kTestCsvHeader = "iteration,trial,seed,steps,aborted,final_red_share_of_cloth,success,goal_reached_at_step";
+
+/// The iteration's test trials (--test-trials): what the paper's learning curves show.
+struct TestTally {
+  int trials = 0, successes = 0;
+  double final_red_share_sum = 0;
+  /// NaN without trials: an empty cell of the curve.
+  double success_rate() const { return trials ? static_cast<double>(successes) / trials : std::nan(""); }
+  double mean_final_red_share() const { return trials ? final_red_share_sum / trials : std::nan(""); }
+};
+
+// `trials` trials of T pick-and-drops from flat green-up, laid out by the simulation, with
+// the policy as it is after `iteration`; a row each in test.csv. A first Ctrl-C skips the
+// trials not started yet.
+TestTally test_policy(learner_service::HandkerchiefEnvironment& env, const learner::Generator& policy, int iteration,
+                      int trials, const RunSpec& spec, const Connection& connection, common::ShutdownSignal& shutdown,
+                      StatusBoard& board, const fs::path& test_csv) {
+  TestTally tally;
+  const bool fresh = !fs::exists(test_csv);  // also a run resumed with tests that had none
+  std::ofstream csv(test_csv, std::ios::app);
+  if (fresh) csv << kTestCsvHeader << "\n";
+  for (int trial = 1; trial <= trials && shutdown.count() == 0; ++trial) {
+    const std::uint64_t seed = spec.seed * 1000000 + static_cast<std::uint64_t>(iteration) * 100 + trial;
+    lay_out_scene("flat-green", seed, connection);
+    std::mt19937_64 rng(seed);
+    const Trial t = run_trial(env, seed, policy, spec.steps, rng);
+    ++tally.trials;
+    tally.successes += t.success;
+    tally.final_red_share_sum += t.red_share_of_cloth.back();
+    csv << iteration << ',' << trial << ',' << seed << ',' << t.steps << ',' << t.aborted() << ','
+        << t.red_share_of_cloth.back() << ',' << t.success << ',' << t.goal_reached_at_step << "\n" << std::flush;
+    board.break_line();
+    std::fprintf(stderr, "  test trial %d/%d from flat green-up: red share of the cloth %.2f after %d steps: %s%s\n", trial,
+                 trials, t.red_share_of_cloth.back(), t.steps, t.success ? "success" : (t.aborted() ? "aborted" : "failure"),
+                 t.aborted() ? (" (" + t.abort_reason + ")").c_str() : "");
+  }
+  return tally;
 }
 
 std::string read_text(const fs::path& p) {
@@ -166,10 +210,11 @@ void copy_log(const learner::IterationLog& log, nuno_msgs::msg::LearnerStatus& s
 
 }  // namespace
 
-int train_command(const RunSpec& spec, const fs::path& out, bool resume, int iterations, const Connection& connection,
-                  common::ShutdownSignal& shutdown) {
+int train_command(const RunSpec& spec, const fs::path& out, bool resume, int iterations, int test_trials,
+                  const Connection& connection, common::ShutdownSignal& shutdown) {
   if (spec.task != "handkerchief") throw std::invalid_argument("--task " + spec.task + ": only handkerchief runs on the robot");
-  const fs::path checkpoint = out / "checkpoint", metrics = out / "metrics.csv", run_txt = out / "run.txt";
+  const fs::path checkpoint = out / "checkpoint", metrics = out / "metrics.csv", run_txt = out / "run.txt",
+                 test_csv = out / "test.csv";
   if (resume) {
     if (!fs::exists(run_txt)) throw std::runtime_error(out.string() + " holds no run to resume (no run.txt); drop --resume");
     if (read_text(run_txt) != spec.describe())
@@ -232,6 +277,13 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
       return sum;
     };
     const auto trainer = make_trainer(spec, envs);
+    // The test trials' scenes are laid out by the simulation: the first scene's robot.
+    std::optional<learner_service::HandkerchiefEnvironment> test_env;
+    if (test_trials > 0) {
+      learner_service::HandkerchiefSettings as_laid_out = env_settings;
+      as_laid_out.reset_pick_places = 0;
+      test_env.emplace(node, as_laid_out);
+    }
 
     fs::create_directories(out);
     if (resume && read_text(metrics).rfind(csv_header() + "\n", 0) != 0)
@@ -256,6 +308,8 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
                  common::topics::learner_status().c_str());
     while (trainer->iteration() < iterations) {
       board.status().state("collecting");
+      shared.full_episodes = 0;
+      board.status().message("");  // an earlier iteration's abort reason is in its own line of the log
       board.status().episode(0);
       board.publish(shared.steps_taken);
       learner::IterationLog log;
@@ -272,18 +326,35 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
         return 130;
       }
       const auto tally = take_tally();
+      TestTally test;
+      std::string test_error;  // the iteration is saved first, then this is reported
+      if (test_env) {
+        board.status().state("testing");
+        board.publish(shared.steps_taken);
+        try {
+          test = test_policy(*test_env, trainer->generator(), trainer->iteration(), test_trials, spec, connection,
+                             shutdown, board, test_csv);
+        } catch (const std::exception& e) {
+          test_error = e.what();
+        }
+      }
       const double success = tally.episodes ? static_cast<double>(tally.successes) / tally.episodes : 0.0;
       const double red = tally.episodes ? tally.final_red_share_sum / tally.episodes : 0.0;
       const double reached = tally.episodes ? static_cast<double>(tally.reached) / tally.episodes : 0.0;
       std::ofstream(metrics, std::ios::app) << log.csv_row() << ',' << success << ',' << red << ',' << reached << ','
                                             << tally.timing.reset_s << ',' << tally.timing.step_skill_s << ','
-                                            << tally.timing.step_planning_s << ',' << tally.timing.step_scene_s << "\n";
+                                            << tally.timing.step_planning_s << ',' << tally.timing.step_scene_s << ','
+                                            << test.success_rate() << ',' << test.mean_final_red_share() << "\n";
       trainer->save_checkpoint(checkpoint);
       plot_runs({out}, out / "curve.png");
+      if (!test_error.empty())
+        throw std::runtime_error("test trials after iteration " + std::to_string(trainer->iteration()) + ": " +
+                                 test_error + " (the iteration is saved: --resume without --test-trials goes on)");
       copy_log(log, board.status());
       board.status().success_rate(static_cast<float>(success));
       board.status().mean_final_red_share_of_cloth(static_cast<float>(red));
       board.status().goal_reached_rate(static_cast<float>(reached));
+      board.status().test_success_rate(test.trials ? static_cast<float>(test.success_rate()) : -1.0f);
       board.status().episode(0);
       board.break_line();
       for (const auto& reason : log.abort_reasons) std::fprintf(stderr, "  aborted episode: %s\n", reason.c_str());
@@ -296,6 +367,9 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
                    log.goal_accuracy, log.goal_generated_accuracy, log.seconds, tally.timing.reset_s,
                    tally.timing.step_skill_s, tally.timing.step_scene_s,
                    log.discriminator_seconds + log.generator_seconds);
+      if (test.trials)
+        std::fprintf(stderr, "  test from flat green-up: %d of %d trials succeeded, final red share %.2f\n",
+                     test.successes, test.trials, test.mean_final_red_share());
       board.publish(shared.steps_taken);
       if (shutdown.count() > 0) {
         board.break_line();

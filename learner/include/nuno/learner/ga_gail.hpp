@@ -164,9 +164,11 @@ class GaGailTrainer {
   /// episodes run in lockstep, up to environments.size() at a time, and the policy sees
   /// their states as one batch (one forward pass per step for all of them instead of one
   /// per environment). The results depend on the number of environments, not on timing.
-  /// When every one steps_concurrently() (robots over DDS), their resets and steps run at
-  /// once, a thread each, with the same results as one after another. The trainer does not
-  /// own them; they must outlive it.
+  /// When every one steps_concurrently() (robots over DDS), each runs its share of the M
+  /// episodes (episode e on environment e % N) on a thread of its own instead, not waiting
+  /// for the others between steps, each episode with its own random numbers drawn
+  /// beforehand: reproducible for reproducible environments, whichever robot is faster.
+  /// The trainer does not own them; they must outlive it.
   GaGailTrainer(std::vector<Environment*> environments, Demonstrations demonstrations,
                 std::vector<Observation> goal_labels, const GaGailSettings& settings);
   ~GaGailTrainer();
