@@ -125,7 +125,8 @@ std::optional<Choice> parse_typed_choice(const std::string& line, const learner:
 }
 
 std::optional<Choice> ask_in_window(TeachWindow& window, int& action, common::ShutdownSignal* shutdown) {
-  MouseState mouse{.window = &window};
+  MouseState mouse;
+  mouse.window = &window;
   cv::namedWindow(kWindowName, cv::WINDOW_AUTOSIZE);
   cv::setMouseCallback(kWindowName, on_mouse, &mouse);
   while (true) {

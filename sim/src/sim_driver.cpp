@@ -728,6 +728,7 @@ void SimDriver::apply_reset_locked() {
     for (std::size_t k = 0; k < slot.joints.size(); ++k) slot.hold[k] = q_ref_[static_cast<std::size_t>(slot.joints[k])];
   }
   effort_ = 0;
+  ++scene_version_;  // the robot jumped to its initial pose: cameras draw it anew
   inverse_dynamics_.update_kinematics(state_);
   write_snapshot_locked();
   std::fill(snapshot_.velocity.begin(), snapshot_.velocity.end(), 0.0);
@@ -845,6 +846,7 @@ std::vector<std::uint32_t> SimDriver::grasped_particles(const std::string& hand)
 
 bool SimDriver::read_cloth_state(hal::ClothStateSample& out) {
   std::lock_guard state_lock(cloth_state_mutex_);
+  std::uint64_t version = 0;  // of the positions read below
   if (truth_camera_) {
     // The red shares come from the latest labelled render of the truth camera; when the
     // scene moved since, render it anew.
@@ -860,6 +862,7 @@ bool SimDriver::read_cloth_state(hal::ClothStateSample& out) {
     std::lock_guard render_lock(render_mutex_);
     std::lock_guard lock(mutex_);
     const ClothSnapshot& c = cloth_snapshot_;
+    version = scene_version_;
     out.stamp_s = now_locked();
     out.red_share_of_cloth = red_share_.of_cloth();
     out.red_share_of_image = red_share_.of_image();
@@ -879,8 +882,13 @@ bool SimDriver::read_cloth_state(hal::ClothStateSample& out) {
       out.positions_m[3 * p + 2] = c.positions[p].z();
     }
   }
-  // Outside the physics and render locks (the area grid is guarded by cloth_state_mutex_).
-  out.covered_area_m2 = covered_area_m2(out.positions_m, cloth_triangles_, cloth_settings_, 0.0025, area_grid_);
+  // Outside the physics and render locks (the area grid is guarded by cloth_state_mutex_);
+  // counted again only when the scene changed.
+  if (version != covered_area_version_) {
+    covered_area_m2_ = covered_area_m2(out.positions_m, cloth_triangles_, cloth_settings_, 0.0025, area_grid_);
+    covered_area_version_ = version;
+  }
+  out.covered_area_m2 = covered_area_m2_;
   return true;
 }
 
@@ -954,15 +962,28 @@ hal::Status SimDriver::do_capture_image(const hal::CameraSpec& camera, hal::Came
     return hal::Status::failure("camera '" + camera.name + "': frame '" + camera.optical_frame + "' is not a link");
   }
   std::lock_guard render_lock(render_mutex_);
+  auto last = std::find_if(last_frames_.begin(), last_frames_.end(), [&](const LastFrame& f) { return f.camera == camera.name; });
+  if (last == last_frames_.end()) last = last_frames_.insert(last_frames_.end(), LastFrame{camera.name, ~0ull, {}});
   std::uint64_t version = 0;
+  double stamp_s = 0;
   {
     std::lock_guard lock(mutex_);
-    std::copy(snapshot_.link_pose.begin(), snapshot_.link_pose.end(), render_poses_.begin());
-    const auto& x = cloth_snapshot_.positions;
-    for (std::size_t p = 0; p < x.size(); ++p) cloth_mesh_.vertices[p] = x[p].cast<float>();
-    out.stamp_s = now_locked();
+    stamp_s = now_locked();
     version = scene_version_;
+    if (version != last->version) {
+      std::copy(snapshot_.link_pose.begin(), snapshot_.link_pose.end(), render_poses_.begin());
+      const auto& x = cloth_snapshot_.positions;
+      for (std::size_t p = 0; p < x.size(); ++p) cloth_mesh_.vertices[p] = x[p].cast<float>();
+    }
   }
+  if (version == last->version) {
+    // Nothing moved since this camera's last frame: the same picture, taken now (the truth
+    // camera's red shares are of that frame too).
+    out = last->image;
+    out.stamp_s = stamp_s;
+    return hal::Status::success();
+  }
+  out.stamp_s = stamp_s;
   const hal::CameraIntrinsics intrinsics = hal::intrinsics_of(camera);
   const PinholeCamera pinhole = pinhole_camera(intrinsics, render_poses_[static_cast<std::size_t>(frame)]);
   // The cloth is world mesh 0: its label image gives the red shares (docs/simulation.md).
@@ -976,6 +997,8 @@ hal::Status SimDriver::do_capture_image(const hal::CameraSpec& camera, hal::Came
   out.width_px = pinhole.width_px;
   out.height_px = pinhole.height_px;
   out.world_from_optical = pinhole.world_from_optical;
+  last->version = version;
+  last->image = out;
   return hal::Status::success();
 }
 

@@ -265,11 +265,21 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
   std::vector<std::uint8_t> labels_;         // of the truth camera's latest render
   RedShare red_share_;                       // ... counted
   std::uint64_t red_share_version_ = ~0ull;  // ... scene_version_ it showed
+  // Each camera's last frame and the scene_version_ it showed: an unchanged scene is not
+  // drawn again (an idle nuno-hal spent 10 % of a core redrawing it at 10 Hz).
+  struct LastFrame {
+    std::string camera;
+    std::uint64_t version = ~0ull;
+    hal::CameraImage image;
+  };
+  std::vector<LastFrame> last_frames_;
 
   // read_cloth_state's scratch, under cloth_state_mutex_ (taken before the others).
   std::mutex cloth_state_mutex_;
   hal::CameraImage truth_image_;             // its own renders, when the camera's are stale
   std::vector<std::uint8_t> area_grid_;      // covered_area_m2 scratch
+  double covered_area_m2_ = 0;               // ... its last result
+  std::uint64_t covered_area_version_ = ~0ull;  // ... and the scene_version_ it was of
 };
 
 }  // namespace nuno::sim

@@ -569,6 +569,25 @@ TEST_F(SimClothTest, FlatResetsShowTheBackOrTheFrontAndLieInView) {
   EXPECT_GT(static_cast<int>(rgb[0]), 2 * static_cast<int>(rgb[1]));
 }
 
+TEST_F(SimClothTest, AnUnchangedSceneIsTheSamePictureTakenLaterAndAChangeShows) {
+  // At rest the camera's last frame stands (it is not drawn again): the same pixels with a
+  // later stamp; once the cloth moves, the picture is new.
+  ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::FlatGreen, 0, 0}).ok);
+  ASSERT_TRUE(wait_until_settled());
+  hal::CameraImage first, second, after;
+  ASSERT_TRUE(driver_->capture_image("head_camera", first).ok);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(driver_->capture_image("head_camera", second).ok);
+  EXPECT_EQ(second.rgb, first.rgb);
+  EXPECT_GT(second.stamp_s, first.stamp_s);
+  EXPECT_TRUE(second.world_from_optical.isApprox(first.world_from_optical));
+  ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::FlatRed, 0, 0}).ok);
+  ASSERT_TRUE(wait_until_settled());
+  ASSERT_TRUE(driver_->capture_image("head_camera", after).ok);
+  EXPECT_NE(after.rgb, first.rgb);
+  EXPECT_GT(cloth_state().red_share_of_cloth, 0.99);  // the red shares follow the new frame
+}
+
 TEST_F(SimClothTest, TheRobotInFrontHidesTheCloth) {
   // A hand over the cloth, between it and the camera, takes cloth pixels away.
   ASSERT_TRUE(driver_->reset_scene({hal::SceneKind::FlatRed, 0, 0}).ok);

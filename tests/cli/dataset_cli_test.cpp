@@ -24,7 +24,9 @@ class DatasetCliTest : public ::testing::Test {
                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     learner::DatasetInfo info;
-    info.camera = {.width_px = 80, .height_px = 60, .frame_id = "head_camera"};
+    info.camera.width_px = 80;
+    info.camera.height_px = 60;
+    info.camera.frame_id = "head_camera";
     auto writer = learner::DatasetWriter::create(dir_, info);
     // Two episodes of red shares of the cloth; the second reaches the goal (> 0.8) twice.
     for (const auto& reds : {std::vector<double>{0.1, 0.3, 0.5}, std::vector<double>{0.2, 0.85, 0.95}}) {

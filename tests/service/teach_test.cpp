@@ -90,7 +90,9 @@ TEST_F(TeachTest, ScriptedDemonstrationsMakeADatasetThatChecksAndKillNineLosesOn
   EXPECT_EQ(check.episodes, static_cast<int>(saved.size()));
   r = nuno({"dataset", "check", dataset_.string()});
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
-  if (recording_one()) EXPECT_NE(r.out.find("an unfinished recording"), std::string::npos) << r.out;
+  if (recording_one()) {
+    EXPECT_NE(r.out.find("an unfinished recording"), std::string::npos) << r.out;
+  }
 }
 
 TEST_F(TeachTest, CtrlCInTheSecondEpisodeExits130AndKeepsTheFirst) {
