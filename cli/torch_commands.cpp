@@ -4,6 +4,7 @@
 // handkerchief task on the robot's topics, services/learner/). Each is exec'd from the folder
 // nuno itself is in, as git runs its subcommands, with every argument passed through.
 
+#include <algorithm>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
@@ -61,15 +62,22 @@ void add_experiment_command(CLI::App& app, Context& context) {
 
 namespace {
 
-// nuno COMMAND ARGS -> nuno-learner --domain D --robot R COMMAND ARGS
+// nuno COMMAND ARGS -> nuno-learner --domain D --robot R COMMAND ARGS (D and R of nuno, unless ARGS give them)
 void add_learner_command(CLI::App& app, Context& context, const std::string& command, const std::string& description) {
   auto* sub = app.add_subcommand(command, description);
   sub->set_help_flag();  // --help goes to nuno-learner
   sub->prefix_command();
   sub->allow_extras();
   sub->callback([sub, &context, command] {
-    std::vector<std::string> args{"--domain", std::to_string(context.domain_id), "--robot", context.robot, command};
     const auto rest = sub->remaining();
+    // nuno-learner takes one of each: a --domain or --robot after the command is the user's.
+    const auto given = [&rest](const std::string& option) {
+      return std::any_of(rest.begin(), rest.end(), [&](const std::string& a) { return a == option || a.rfind(option + "=", 0) == 0; });
+    };
+    std::vector<std::string> args;
+    if (!given("--domain")) args.insert(args.end(), {"--domain", std::to_string(context.domain_id)});
+    if (!given("--robot")) args.insert(args.end(), {"--robot", context.robot});
+    args.push_back(command);
     args.insert(args.end(), rest.begin(), rest.end());
     context.exit_code = exec_companion(command, "nuno-learner", args);
   });

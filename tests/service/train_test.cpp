@@ -87,7 +87,9 @@ TEST_F(TrainTest, TrainsThroughTheTopicsCheckpointsAndResumes) {
   r = nuno(args = train);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("is not empty; continue it with --resume"), std::string::npos) << r.err;
-  r = nuno({"train", "--demos", (dir_ / "missing").string(), "--out", (dir_ / "other").string()});
+  // (--domain after the command is nuno-learner's, as in `nuno train --domain D ...`.)
+  r = nuno({"train", "--domain", std::to_string(robot_->domain()), "--demos", (dir_ / "missing").string(), "--out",
+            (dir_ / "other").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("does not exist; record one with nuno teach"), std::string::npos) << r.err;
 
