@@ -28,9 +28,9 @@ export ROS_DOMAIN_ID=$domain
 export OPENBLAS_NUM_THREADS=1 QT_QPA_PLATFORM=offscreen
 mkdir -p "$out"
 
-# Measured on a 2-core machine (docs/benchmarks.md, issue 5): teaching about 1.5 min, an
-# iteration of 300 samples 3-4 min on one scene and about 2 on two, the evaluation about 3 min.
-per_iteration_s=$(( scenes > 1 ? 120 : 210 ))
+# Measured on a 2-core machine (docs/benchmarks.md, issue 5): teaching about 1 min, an
+# iteration of 300 samples 2-3 min on one scene and 40-110 s on two, the evaluation 2-4 min.
+per_iteration_s=$(( scenes > 1 ? 90 : 180 ))
 minutes=$(( 2 + iterations * per_iteration_s / 60 + 3 ))
 echo "main job: 5 demonstrations, GA-GAIL for $iterations iterations ($(( iterations * 300 )) samples), 9 evaluation trials,"
 echo "          $scenes simulated scenes: about $minutes minutes on two cores. Output in $out/; Ctrl-C stops, running this again continues."
