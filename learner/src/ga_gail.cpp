@@ -696,7 +696,7 @@ struct GaGailTrainer::Impl {
   }
 
   std::vector<Environment*> envs;  // instances of one task; episodes run on them in lockstep
-  bool concurrent = false;          // every one steps_concurrently(): they step at once
+  bool concurrent = false;          // every one steps_concurrently(): episodes_on_robots()
   Demonstrations demos;
   std::vector<Observation> goals;
   GaGailSettings settings;

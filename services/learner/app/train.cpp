@@ -1,6 +1,7 @@
 // nuno-learner train: GA-GAIL (or a baseline) on the handkerchief task through the robot's
 // topics, from a dataset recorded with nuno teach. Writes RUN/run.txt, RUN/metrics.csv (a row
-// per iteration), RUN/checkpoint and RUN/curve.png (after every iteration); --resume
+// per iteration), RUN/checkpoint and RUN/curve.png (after every iteration), RUN/test.csv with
+// --test-trials; --scenes runs episodes on several robots (one per domain) at once; --resume
 // continues; Ctrl-C finishes the running iteration, saves and exits; a second Ctrl-C stops
 // after the running pick-and-drop and loses that iteration.
 
