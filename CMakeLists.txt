@@ -8,6 +8,7 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+include(GNUInstallDirs)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
@@ -31,6 +32,7 @@ find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
 # Where the running binaries find the robot description, configs and QoS profiles
 # when started from the build tree (an installed tree uses its own paths).
@@ -45,5 +47,13 @@ add_subdirectory(hal)
 add_subdirectory(learner)
 add_subdirectory(sim)
 add_subdirectory(services)
+add_subdirectory(deploy)
 add_subdirectory(cli)
 add_subdirectory(tests)
+
+# `cmake --install build [--prefix P]`: the binaries, the units, share/nuno and etc/nuno
+# (deploy/CMakeLists.txt; docs/operations.md).
+set_target_properties(nuno nuno-hal nuno-perception nuno-skills nuno-learner PROPERTIES
+                      INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+install(TARGETS nuno nuno-hal nuno-perception nuno-skills nuno-learner nuno_idl
+        RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}" LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}")

@@ -9,6 +9,10 @@ target_include_directories(nuno_teach_window PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(nuno_teach_window PUBLIC nuno_scene_watch nuno_dataset nuno_common opencv_core
                       PRIVATE opencv_imgproc opencv_highgui)
 
+# nuno up's unit reader and supervisor (tested on their own in tests/deploy).
+add_library(nuno_supervisor STATIC units.cpp supervisor.cpp)
+target_include_directories(nuno_supervisor PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+
 add_executable(nuno
   main.cpp
   topic_command.cpp
@@ -23,6 +27,8 @@ add_executable(nuno
   sim_command.cpp
   teach_command.cpp
   dataset_command.cpp
-  torch_commands.cpp)
-target_link_libraries(nuno PRIVATE nuno_robot_client nuno_skill_client nuno_common nuno_dataset nuno_scene_watch nuno_handkerchief_environment nuno_teach_window CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
+  torch_commands.cpp
+  up_command.cpp)
+target_link_libraries(nuno PRIVATE nuno_supervisor nuno_robot_client nuno_skill_client nuno_common nuno_dataset nuno_scene_watch nuno_handkerchief_environment nuno_teach_window CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(nuno PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_definitions(nuno PRIVATE NUNO_BUILD_UNIT_DIR="${NUNO_BUILD_UNIT_DIR}")

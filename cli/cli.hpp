@@ -41,6 +41,9 @@ void add_experiment_command(CLI::App& app, Context& context);
 /// nuno train ..., nuno eval ... (exec nuno-learner, which links torch; torch_commands.cpp)
 void add_learner_commands(CLI::App& app, Context& context);
 
+/// nuno up|down|status (the stack from its systemd units, supervised; up_command.cpp)
+void add_up_commands(CLI::App& app, Context& context);
+
 /// "/nextage/joint_states" (a ROS name) or "rt/nextage/joint_states" (a DDS name) -> the DDS name.
 std::string to_dds_topic_name(const std::string& name);
 

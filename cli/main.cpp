@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   nuno::cli::add_dataset_commands(app, context);
   nuno::cli::add_experiment_command(app, context);
   nuno::cli::add_learner_commands(app, context);
+  nuno::cli::add_up_commands(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

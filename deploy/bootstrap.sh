@@ -19,7 +19,7 @@ packages=(
   libeigen3-dev libopencv-dev libsimbody-dev liburdfdom-dev liburdfdom-headers-dev libtinyxml2-dev
   liborocos-kdl-dev libkdl-parser-dev
   libtorch-dev libopenblas0-pthread
-  libcli11-dev libspdlog-dev nlohmann-json3-dev
+  libcli11-dev libspdlog-dev nlohmann-json3-dev libsystemd-dev systemd
   libgtest-dev libgmock-dev libbenchmark-dev
   cyclonedds-dev cyclonedds-tools
 )

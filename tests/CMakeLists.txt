@@ -39,6 +39,10 @@ target_link_libraries(handkerchief_test PRIVATE nlohmann_json::nlohmann_json ope
 target_compile_definitions(handkerchief_test PRIVATE NUNO_ARTIFACT_DIR="${CMAKE_BINARY_DIR}/artifacts")
 add_dependencies(handkerchief_test nuno-hal nuno-perception nuno-skills nuno)
 
+nuno_service_test(up_test service/up_test.cpp)
+target_link_libraries(up_test PRIVATE nuno_supervisor)
+add_dependencies(up_test nuno-hal nuno-perception nuno-skills nuno)
+
 # Benchmarks measure, tests assert: nuno_dds_bench is built, never run by ctest.
 # Its figures go to docs/benchmarks.md with the command that reproduces them.
 add_executable(nuno_dds_bench bench/dds_bench.cpp)
@@ -71,3 +75,14 @@ add_dependencies(teach_test nuno-hal nuno-perception nuno-skills nuno)
 
 nuno_service_test(train_test service/train_test.cpp)
 add_dependencies(train_test nuno-hal nuno-perception nuno-skills nuno nuno-learner)
+
+# deploy/: the units verify clean, the profiles differ only in the HAL's driver line, and
+# nuno up's unit reader and supervisor (shell services, no DDS).
+add_test(NAME deploy_check COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_deploy.sh" "${CMAKE_SOURCE_DIR}"
+                                   "${CMAKE_BINARY_DIR}")
+add_executable(supervisor_test deploy/supervisor_test.cpp)
+target_link_libraries(supervisor_test PRIVATE nuno_supervisor nuno_test_support GTest::gtest_main)
+target_compile_definitions(supervisor_test PRIVATE NUNO_BIN_DIR="${NUNO_BINARY_BIN_DIR}"
+                                                   NUNO_BUILD_UNIT_DIR="${NUNO_BUILD_UNIT_DIR}")
+add_dependencies(supervisor_test nuno)
+add_test(NAME supervisor_test COMMAND supervisor_test)

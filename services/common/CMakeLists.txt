@@ -1,5 +1,5 @@
 # Shared by every service and the CLI: DDS node and QoS profiles, config files, logging,
-# signals, paths. Links the generated DDS contract.
+# signals, paths, readiness (sd_notify). Links the generated DDS contract.
 add_library(nuno_common STATIC
   src/config.cpp
   src/dds.cpp
@@ -9,6 +9,7 @@ add_library(nuno_common STATIC
   src/signals.cpp
   src/time.cpp)
 target_include_directories(nuno_common PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(nuno_common PUBLIC nuno_idl nuno_hal fastrtps spdlog::spdlog Threads::Threads PRIVATE CLI11::CLI11)
+target_link_libraries(nuno_common PUBLIC nuno_idl nuno_hal fastrtps spdlog::spdlog Threads::Threads
+                      PRIVATE CLI11::CLI11 PkgConfig::SYSTEMD)
 target_compile_definitions(nuno_common PRIVATE NUNO_SOURCE_DEPLOY_DIR="${NUNO_SOURCE_DEPLOY_DIR}")
 set_target_properties(nuno_common PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -42,7 +42,7 @@ using common::Writer;
 using Clock = std::chrono::steady_clock;
 namespace TS = nuno_msgs::msg::TrajectoryStatus_Constants;
 
-HalSettings parse_hal_settings(common::ConfigFile& file) {
+HalSettings parse_hal_settings(common::ConfigFile& file, const std::vector<std::string>& known_drivers) {
   auto& section = file.section("hal");
   HalSettings s;
   s.robot = section.take_name("robot", s.robot);
@@ -57,7 +57,9 @@ HalSettings parse_hal_settings(common::ConfigFile& file) {
   s.realtime_priority = static_cast<int>(section.take_int("realtime_priority", s.realtime_priority, 0, 99));
   s.sim_state_rate_hz = section.take_double("sim_state_rate_hz", s.sim_state_rate_hz, 0, 100);
   section.finish();
-  file.check_sections({"hal", s.driver});
+  std::vector<std::string> sections{"hal", s.driver};
+  sections.insert(sections.end(), known_drivers.begin(), known_drivers.end());
+  file.check_sections(sections);
   return s;
 }
 

@@ -41,9 +41,11 @@ struct HalSettings {
   double sim_state_rate_hz = 10;        // simulation only: rt/<robot>/sim/cloth_state rate, 0..100 (0 = off)
 };
 
-/// Reads [hal] from `file` and leaves the driver's own section for the driver.
-/// Throws common::ConfigError naming file, line and key.
-HalSettings parse_hal_settings(common::ConfigFile& file);
+/// Reads [hal] from `file` and leaves the driver's own section for the driver. The sections
+/// of the other `known_drivers` may stay in the file unused, so that swapping `driver =`
+/// is a one-line change; any other section is an error. Throws common::ConfigError naming
+/// file, line and key.
+HalSettings parse_hal_settings(common::ConfigFile& file, const std::vector<std::string>& known_drivers);
 
 class HalService {
  public:

@@ -18,10 +18,14 @@ int main(int argc, char** argv) {
       argc, argv, service,
       [](nuno::common::ConfigFile& file, const std::string& config_path, bool check_only,
          nuno::common::ShutdownSignal&) -> std::function<void()> {
-        const auto settings = nuno::services::parse_hal_settings(file);
-        const auto model = nuno::hal::RobotModel::from_urdf_file(settings.urdf);
         nuno::hal::DriverRegistry registry;
         nuno::sim::register_sim_driver(registry);
+        // nextage-ros1 (issue 8) is named so that a robot config keeps its [nextage-ros1]
+        // section while it runs the simulation, and the other way round.
+        auto known_drivers = registry.names();
+        known_drivers.push_back("nextage-ros1");
+        const auto settings = nuno::services::parse_hal_settings(file, known_drivers);
+        const auto model = nuno::hal::RobotModel::from_urdf_file(settings.urdf);
         auto driver =
             registry.create(settings.driver, model, file.section(settings.driver).take_rest_as_driver_config());
 

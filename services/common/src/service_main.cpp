@@ -1,7 +1,11 @@
 #include "nuno/common/service_main.hpp"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
+#include <cstdint>
+
+#include <systemd/sd-daemon.h>
 
 #include "nuno/common/logging.hpp"
 #include "nuno/common/paths.hpp"
@@ -23,12 +27,24 @@ int run_service_main(int argc, char** argv, const ServiceMain& service, const St
     auto file = ConfigFile::load(config_path);
     const std::function<void()> stop = start(file, config_path, check_only, shutdown);
     if (!stop) return 0;
-    while (!shutdown.wait(std::chrono::milliseconds(500))) {
+    // Readiness and liveness for systemd (Type=notify, WatchdogSec=) and for `nuno up`, which
+    // speaks the same protocol; without $NOTIFY_SOCKET these calls do nothing.
+    sd_notify(0, "READY=1\nSTATUS=serving");
+    std::uint64_t watchdog_us = 0;
+    const bool watchdog = sd_watchdog_enabled(0, &watchdog_us) > 0;
+    // Ping at a third of the watchdog interval (at least every 500 ms): a late ping is a kill.
+    const auto wake = watchdog ? std::min(std::chrono::milliseconds(500),
+                                          std::chrono::milliseconds(std::max<std::uint64_t>(watchdog_us / 3000, 1)))
+                               : std::chrono::milliseconds(500);
+    while (!shutdown.wait(wake)) {
+      if (watchdog) sd_notify(0, "WATCHDOG=1");
     }
+    sd_notify(0, "STOPPING=1");
     log->info("shutting down");
     stop();
     return 0;
   } catch (const std::exception& e) {
+    sd_notifyf(0, "STATUS=failed: %s", e.what());
     log->error("{}", e.what());
     return 1;
   }

@@ -1,8 +1,10 @@
 #pragma once
 // What every nuno service's main() shares: the command line (-c/--config FILE,
 // --check-config), loading the config, serving until SIGINT/SIGTERM, and the exit codes
-// (0 clean, 1 a bad config or a failure to start, with the reason logged). A service
-// supplies only what it does between loading its config and being told to stop.
+// (0 clean, 1 a bad config or a failure to start, with the reason logged). Once started it
+// tells systemd (or `nuno up`) READY=1, then WATCHDOG=1 while its main loop runs, as a
+// Type=notify unit with WatchdogSec= expects (deploy/systemd/). A service supplies only what
+// it does between loading its config and being told to stop.
 
 #include <functional>
 #include <string>

@@ -1,0 +1,121 @@
+// The sim profile as a user brings it up where systemd is not PID 1: `nuno up sim` from the
+// build tree's units, `nuno status`, kill -9 of each service in turn (restarted, the others
+// keep running, the stack answers again), `nuno down`.
+
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <optional>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include "child_process.hpp"
+#include "supervisor.hpp"
+
+namespace nuno {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+constexpr const char* kNuno = NUNO_BIN_DIR "/nuno";
+
+class UpTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    // Short: the notify sockets' paths must fit in 107 bytes.
+    run_dir_ = fs::temp_directory_path() / ("nut-" + std::to_string(getpid()));
+    fs::remove_all(run_dir_);
+    fs::create_directories(run_dir_);
+  }
+  static void TearDownTestSuite() {
+    nuno({"down"});
+    fs::remove_all(run_dir_);
+  }
+  static testing::RunResult nuno(const std::vector<std::string>& args, std::chrono::milliseconds timeout = 120s) {
+    return testing::run(kNuno, args,
+                        {{"ROS_DOMAIN_ID", std::to_string(testing::test_domain(17))},
+                         {"NUNO_RUN_DIR", run_dir_.string()}},
+                        timeout);
+  }
+  static cli::StackState state() {
+    cli::StackState s;
+    cli::read_stack_state(run_dir_ / "nextage", s);
+    return s;
+  }
+  static cli::UnitStatus unit(const std::string& name) {
+    for (const auto& u : state().units)
+      if (u.unit == name) return u;
+    return {};
+  }
+  /// `name` active again after `restarts` restarts, within 30 s.
+  static std::optional<cli::UnitStatus> wait_active(const std::string& name, int restarts) {
+    for (auto deadline = std::chrono::steady_clock::now() + 30s; std::chrono::steady_clock::now() < deadline;) {
+      const auto u = unit(name);
+      if (u.state == "active" && u.restarts >= restarts) return u;
+      std::this_thread::sleep_for(100ms);
+    }
+    return std::nullopt;
+  }
+  /// The stack answers: the HAL's state, a camera image with perception's candidates drawn, a
+  /// skill request answered (refused: out of reach, so that nothing moves).
+  static void expect_answering(const std::string& after) {
+    const auto hal = nuno({"robot", "state", "--timeout", "10"});
+    EXPECT_EQ(hal.exit_code, 0) << after << ": nuno robot state\n" << hal.out << hal.err;
+    const fs::path png = run_dir_ / "show.png";
+    const auto perception = nuno({"perception", "show", "--out", png.string(), "--wait", "20"});
+    EXPECT_EQ(perception.exit_code, 0) << after << ": nuno perception show\n" << perception.out << perception.err;
+    const auto skill = nuno({"skill", "pick-place", "--pick", "0.80", "0.0", "--drop", "0.40", "0.0", "--timeout", "20"});
+    EXPECT_NE((skill.out + skill.err).find("out of reach"), std::string::npos)
+        << after << ": nuno skill pick-place\n" << skill.out << skill.err;
+  }
+
+  static inline fs::path run_dir_;
+};
+
+TEST_F(UpTest, TheSimProfileComesUpAndHealsAfterKillMinus9OfEachService) {
+  const auto up = nuno({"up", "sim"});
+  ASSERT_EQ(up.exit_code, 0) << up.out << up.err;
+  EXPECT_NE(up.out.find("nuno-hal@nextage.service           active"), std::string::npos) << up.out;
+
+  const auto status = nuno({"status"});
+  EXPECT_EQ(status.exit_code, 0) << status.out << status.err;
+  for (const char* shown : {"nuno-hal@nextage.service", "nuno-perception@nextage.service", "nuno-skills@nextage.service",
+                            "rt/nextage/joint_states", "rt/nextage/perception/grasp_candidates",
+                            "rt/nextage/skills/result"})
+    EXPECT_NE(status.out.find(shown), std::string::npos) << shown << " not in:\n" << status.out;
+  expect_answering("after nuno up");
+
+  const std::vector<std::string> units{"nuno-hal@nextage.service", "nuno-perception@nextage.service",
+                                       "nuno-skills@nextage.service"};
+  for (const std::string& killed : units) {
+    const auto before = state();
+    const int pid = unit(killed).pid;
+    ASSERT_GT(pid, 0) << killed;
+    ASSERT_EQ(kill(pid, SIGKILL), 0) << killed;
+    const auto again = wait_active(killed, unit(killed).restarts + 1);
+    ASSERT_TRUE(again) << killed << " not restarted:\n" << nuno({"status", "--no-topics"}).out;
+    EXPECT_NE(again->pid, pid);
+    for (const auto& other : before.units) {
+      if (other.unit != killed) {
+        EXPECT_EQ(unit(other.unit).pid, other.pid) << other.unit << " was restarted too";
+      }
+    }
+    expect_answering("after kill -9 of " + killed);
+  }
+
+  std::vector<int> pids;
+  for (const auto& u : state().units) pids.push_back(u.pid);
+  const auto down = nuno({"down"});
+  EXPECT_EQ(down.exit_code, 0) << down.out << down.err;
+  for (int pid : pids) EXPECT_NE(kill(pid, 0), 0) << "pid " << pid << " still runs after nuno down";
+  const auto after = nuno({"status", "--no-topics"});
+  EXPECT_EQ(after.exit_code, 3) << after.out;
+  EXPECT_NE(after.out.find("nothing is up"), std::string::npos) << after.out;
+}
+
+}  // namespace
+}  // namespace nuno
