@@ -217,7 +217,12 @@ double parse_time_span_s(const std::string& text) {
     const std::size_t number_start = k;
     while (k < t.size() && (std::isdigit(static_cast<unsigned char>(t[k])) || t[k] == '.')) ++k;
     if (k == number_start) throw std::invalid_argument("'" + text + "' is not a time span (write 90s, 500ms, 2min)");
-    const double number = std::stod(t.substr(number_start, k - number_start));
+    double number = 0;
+    try {
+      number = std::stod(t.substr(number_start, k - number_start));
+    } catch (const std::exception&) {  // "." alone, or beyond a double
+      throw std::invalid_argument("'" + text + "' is not a time span (write 90s, 500ms, 2min)");
+    }
     while (k < t.size() && std::isspace(static_cast<unsigned char>(t[k]))) ++k;
     const std::size_t unit_start = k;
     while (k < t.size() && std::isalpha(static_cast<unsigned char>(t[k]))) ++k;

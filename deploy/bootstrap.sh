@@ -22,6 +22,7 @@ packages=(
   libcli11-dev libspdlog-dev nlohmann-json3-dev libsystemd-dev systemd
   libgtest-dev libgmock-dev libbenchmark-dev
   cyclonedds-dev cyclonedds-tools
+  clang libclang-rt-14-dev
 )
 
 missing=()

@@ -86,3 +86,5 @@ target_compile_definitions(supervisor_test PRIVATE NUNO_BIN_DIR="${NUNO_BINARY_B
                                                    NUNO_BUILD_UNIT_DIR="${NUNO_BUILD_UNIT_DIR}")
 add_dependencies(supervisor_test nuno)
 add_test(NAME supervisor_test COMMAND supervisor_test)
+
+add_subdirectory(fuzz)

@@ -31,6 +31,7 @@
 #include "nuno/common/paths.hpp"
 #include "nuno/common/time.hpp"
 #include "nuno/common/topics.hpp"
+#include "nuno/common/trajectory_request.hpp"
 #include "nuno/hal/simulation_control.hpp"
 #include "nuno/hal/text.hpp"
 
@@ -442,7 +443,7 @@ void HalService::scene_reset_loop() {
 }
 
 void HalService::refuse_scene_reset_locked(const std::string& reason) {
-  common::logger("svc.hal")->warn("{}", reason);
+  common::Rejections::of_process().reject(topics::sim_control(settings_.robot), reason);
   scene_reset_error_ = reason;
   scene_reset_failures_.fetch_add(1);
 }
@@ -500,18 +501,7 @@ void HalService::publish_trajectory_status(GroupChannel& g, const builtin_interf
 }
 
 void HalService::on_trajectory(GroupChannel& g, const trajectory_msgs::msg::JointTrajectory& msg) {
-  hal::TrajectoryRequest request;
-  request.joint_names = msg.joint_names();
-  request.points.reserve(msg.points().size());
-  for (const auto& p : msg.points()) {
-    hal::TrajectoryRequest::Point point;
-    point.positions = p.positions();
-    point.velocities = p.velocities();
-    point.accelerations = p.accelerations();
-    point.effort = p.effort();
-    point.time_from_start_s = common::to_seconds(p.time_from_start());
-    request.points.push_back(std::move(point));
-  }
+  const hal::TrajectoryRequest request = common::to_trajectory_request(msg);
   const std::uint64_t id = next_trajectory_id_.fetch_add(1);
   std::lock_guard lock(g.mutex);
   const std::uint64_t previous_id = g.current_id;
@@ -521,10 +511,7 @@ void HalService::on_trajectory(GroupChannel& g, const trajectory_msgs::msg::Join
   const auto status = driver_->execute_trajectory(g.group->name, request, id);
   if (!status.ok) {
     publish_trajectory_status(g, msg.header().stamp(), TS::REJECTED, status.reason, 0);
-    static std::atomic<std::int64_t> last_log_s{0};
-    const auto now_s = std::chrono::duration_cast<std::chrono::seconds>(Clock::now().time_since_epoch()).count();
-    if (now_s - last_log_s.exchange(now_s) >= 1)
-      common::logger("svc.hal")->warn("rejected trajectory for {}: {}", g.group->name, status.reason);
+    common::Rejections::of_process().reject(topics::joint_trajectory(settings_.robot, g.group->name), status.reason);
     return;
   }
   if (previous_running) {
@@ -571,6 +558,7 @@ void HalService::on_gripper_command(HandChannel& h, const nuno_msgs::msg::Grippe
   } else {
     h.msg.rejected_commands(h.msg.rejected_commands() + 1);
     h.msg.last_rejection(status.reason);
+    common::Rejections::of_process().reject(topics::gripper_command(settings_.robot, h.gripper->hand), status.reason);
   }
   publish_gripper_state(h);
 }
@@ -589,7 +577,7 @@ void HalService::on_hal_command(const nuno_msgs::msg::HalCommand& msg) {
   if (status.ok)
     log->info("driver '{}' is now {}", driver_->name(), hal::to_string(driver_->state()));
   else
-    log->warn("lifecycle command refused: {}", status.reason);
+    common::Rejections::of_process().reject(topics::hal_command(settings_.robot), "lifecycle command refused: " + status.reason);
   publish_hal_state();
 }
 
@@ -599,8 +587,9 @@ void HalService::on_sim_control(const nuno_msgs::msg::SimControl& msg) {
   if (!sim) return;
   if (msg.command() == SC::RESET_ROBOT) {
     if (driver_->state() != hal::LifecycleState::Active) {
-      common::logger("svc.hal")->warn("sim reset refused: the driver is {}; activate it first",
-                                      hal::to_string(driver_->state()));
+      common::Rejections::of_process().reject(topics::sim_control(settings_.robot),
+                                              "sim robot reset refused: the driver is " +
+                                                  std::string(hal::to_string(driver_->state())) + "; activate it first");
       return;
     }
     reset_requested_ = true;  // done by the status loop: a reset waits for the physics thread

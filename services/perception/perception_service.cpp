@@ -13,6 +13,7 @@
 #include "sensor_msgs/msg/ImagePubSubTypes.h"
 
 #include "nuno/common/logging.hpp"
+#include "nuno/common/rejections.hpp"
 #include "nuno/common/topics.hpp"
 
 namespace nuno::services {
@@ -158,20 +159,14 @@ PerceptionStats PerceptionService::stats() const {
   return stats_;
 }
 
-// ---- DDS callbacks: copy and return; never process, log or throw here ----------------
+// ---- DDS callbacks: copy and return; never process or throw here (Rejections logs rate-limited) ----
 
 void PerceptionService::on_image(const sensor_msgs::msg::Image& msg) {
+  // common::Reader has checked the image's shape (check_message): what is left is ours.
   std::string problem;
-  const std::string& encoding = msg.encoding();
-  const bool rgb = encoding == "rgb8", bgr = encoding == "bgr8";
-  if (!rgb && !bgr) {
-    problem = "encoding '" + encoding + "' (fix: publish rgb8 or bgr8)";
-  } else if (msg.width() == 0 || msg.height() == 0 || msg.step() < 3 * msg.width() ||
-             msg.data().size() != std::size_t(msg.step()) * msg.height()) {
-    problem = std::to_string(msg.width()) + "x" + std::to_string(msg.height()) + " step " + std::to_string(msg.step()) +
-              " with " + std::to_string(msg.data().size()) + " bytes of data (fix: data must be step x height, step >= 3 x width)";
-  }
-  std::lock_guard lock(mutex_);
+  const bool rgb = msg.encoding() == "rgb8", bgr = msg.encoding() == "bgr8";
+  if (!rgb && !bgr) problem = "encoding '" + msg.encoding() + "' (fix: publish rgb8 or bgr8)";
+  std::unique_lock lock(mutex_);
   ++stats_.received;
   if (problem.empty() && has_info_ &&
       (static_cast<int>(msg.width()) != intrinsics_.width_px || static_cast<int>(msg.height()) != intrinsics_.height_px)) {
@@ -181,7 +176,8 @@ void PerceptionService::on_image(const sensor_msgs::msg::Image& msg) {
   }
   if (!problem.empty()) {
     ++stats_.malformed;
-    malformed_reason_ = std::move(problem);
+    lock.unlock();
+    common::Rejections::of_process().reject(topics::image_raw(settings_.robot, settings_.camera), problem);
     return;
   }
   if (has_pending_) ++stats_.dropped;  // the worker never saw the previous one
@@ -255,7 +251,7 @@ void PerceptionService::worker_loop() {
   auto last_stats = Clock::now();
   auto last_warning = Clock::now() - kWarningPeriod;
   auto next_allowed = Clock::now();
-  std::uint64_t malformed_logged = 0, pose_fallbacks_logged = 0;
+  std::uint64_t pose_fallbacks_logged = 0;
   bool waiting_logged = false, first_published = false;
   double busy_s = 0;
   std::uint64_t busy_count = 0;
@@ -270,12 +266,6 @@ void PerceptionService::worker_loop() {
     const auto now = Clock::now();
 
     // Rate-limited reports, from this thread (never from DDS's).
-    if (stats_.malformed > malformed_logged && now - last_warning >= kWarningPeriod) {
-      log->warn("skipped {} malformed image(s) on {}; latest: {}", stats_.malformed - malformed_logged,
-                topics::image_raw(settings_.robot, settings_.camera), malformed_reason_);
-      malformed_logged = stats_.malformed;
-      last_warning = now;
-    }
     if (stats_.pose_fallbacks > pose_fallbacks_logged && now - last_warning >= kWarningPeriod) {
       log->warn("{} image(s) came without their own pose on {} within {} ms and were projected with the newest "
                 "pose instead (fix: the driver must publish the pose with each image's stamp; check the network)",
@@ -316,9 +306,10 @@ void PerceptionService::worker_loop() {
     camera.world_from_optical = pose.world_from_optical;
     if (frame.width_px != camera.width_px || frame.height_px != camera.height_px) {
       ++stats_.malformed;  // camera_info changed after the image was taken
-      malformed_reason_ = fmt::format("image {}x{} but camera_info says {}x{} (fix: publish the camera_info of the "
-                                      "images sent)",
-                                      frame.width_px, frame.height_px, camera.width_px, camera.height_px);
+      common::Rejections::of_process().reject(
+          topics::image_raw(settings_.robot, settings_.camera),
+          fmt::format("image {}x{} but camera_info says {}x{} (fix: publish the camera_info of the images sent)",
+                      frame.width_px, frame.height_px, camera.width_px, camera.height_px));
       continue;
     }
     lock.unlock();

@@ -41,7 +41,7 @@ struct PerceptionStats {
   std::uint64_t received = 0;    // images that arrived
   std::uint64_t processed = 0;   // images turned into GraspCandidates
   std::uint64_t dropped = 0;     // images replaced by a newer one before the worker got to them, or over max_rate_hz
-  std::uint64_t malformed = 0;   // images refused (encoding, size, data length)
+  std::uint64_t malformed = 0;   // images refused here (encoding, size against camera_info; the rest: Rejections)
   std::uint64_t no_camera = 0;   // images skipped while camera_info or the pose was missing
   std::uint64_t pose_fallbacks = 0;  // images whose own pose did not come within 50 ms: the newest pose was used
 };
@@ -100,7 +100,6 @@ class PerceptionService {
   std::vector<Pose> poses_;     // ring of the newest poses
   std::size_t next_pose_ = 0;
   std::size_t pose_count_ = 0;
-  std::string malformed_reason_;  // the latest, for the worker to log
   std::string camera_info_problem_;  // why the latest camera_info cannot project; empty when it can
   PerceptionStats stats_;
 

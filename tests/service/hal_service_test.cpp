@@ -389,6 +389,27 @@ TEST_F(HalServiceTest, IgnoresUnknownLifecycleAndSimCommandsAndKeepsServing) {
   ASSERT_TRUE(client_->hal_state());
   EXPECT_EQ(client_->hal_state()->lifecycle_state(), nuno_msgs::msg::HalState_Constants::ACTIVE);
   EXPECT_TRUE(client_->move("larm", {"LARM_JOINT0"}, {0.2}, 1.0, 10s).ok) << "nuno-hal stopped serving";
+  EXPECT_NE(hal_->stderr_text().find("refused a message on rt/nextage/hal/command: command is 42"), std::string::npos)
+      << hal_->stderr_text();
+  // (The sim/control refusal is counted but not logged: that topic logged one within 10 s, in
+  // the scene-reset test.)
+}
+
+TEST_F(HalServiceTest, AFloodOfBadTrajectoriesIsAnsweredCountedAndLoggedOnce) {
+  // 200 trajectories with mismatched arrays: each refused on trajectory_status, one log line.
+  const auto log_before = hal_->stderr_text();
+  std::size_t refused = 0;
+  for (int i = 0; i < 200; ++i) {
+    const CommandResult result = client_->execute("rarm", one_point({"RARM_JOINT0", "RARM_JOINT1"}, {0.1}, 1.0), 10s);
+    refused += result.outcome == "REJECTED";
+  }
+  EXPECT_EQ(refused, 200u);
+  const std::string log = hal_->stderr_text().substr(log_before.size());
+  const std::string line = "refused a message on rt/nextage/rarm/joint_trajectory";
+  std::size_t lines = 0;
+  for (auto at = log.find(line); at != std::string::npos; at = log.find(line, at + 1)) ++lines;
+  EXPECT_LE(lines, 2u) << log;
+  EXPECT_TRUE(client_->move("rarm", {"RARM_JOINT0"}, {-0.1}, 1.0, 10s).ok) << "nuno-hal stopped serving";
 }
 
 TEST(HalServiceConfig, ExitsWithAClearErrorOnAnUnknownKey) {

@@ -263,8 +263,14 @@ TEST_F(PerceptionServiceTest, SkipsMalformedImagesLogsThemAndGoesOn) {
     writer.write(wrong_size);
     std::this_thread::sleep_for(20ms);
   }
-  EXPECT_TRUE(eventually([] { return perception_->stderr_text().find("malformed image") != std::string::npos; }, 10s))
+  const std::string refused = "refused a message on rt/nextage/head_camera/image_raw";
+  EXPECT_TRUE(eventually([&] { return perception_->stderr_text().find(refused) != std::string::npos; }, 10s))
       << perception_->stderr_text();
+  // 15 refused within a second: logged once, the rest counted for the next line (10 s later).
+  const std::string log = perception_->stderr_text();
+  std::size_t lines = 0;
+  for (auto at = log.find(refused); at != std::string::npos; at = log.find(refused, at + 1)) ++lines;
+  EXPECT_LE(lines, 2u) << log;
   EXPECT_TRUE(perception_->running());
   // And it goes on with the good ones.
   const auto before = candidates_->count();

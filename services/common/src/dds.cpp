@@ -6,6 +6,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 #include "nuno/common/logging.hpp"
+#include "nuno/common/rejections.hpp"
 #include "nuno/common/paths.hpp"
 
 namespace nuno::common {
@@ -28,15 +29,7 @@ std::uint32_t effective_domain_id(std::uint32_t configured) {
 }
 
 void report_callback_error(const std::string& topic, const char* what) noexcept {
-  // Rate-limited: a flood of bad messages must not flood the log too.
-  static std::atomic<std::int64_t> last_report_s{0};
-  const auto now_s = std::chrono::duration_cast<std::chrono::seconds>(
-                         std::chrono::steady_clock::now().time_since_epoch()).count();
-  if (now_s - last_report_s.exchange(now_s) < 1) return;
-  try {
-    logger("dds")->error("callback on {} threw: {}", topic, what);
-  } catch (...) {
-  }
+  Rejections::of_process().reject(topic, std::string("its callback threw: ") + what);
 }
 
 namespace {

@@ -9,6 +9,7 @@
 
 #include "nuno/common/logging.hpp"
 #include "nuno/common/paths.hpp"
+#include "nuno/common/rejections.hpp"
 
 namespace nuno::common {
 
@@ -36,8 +37,13 @@ int run_service_main(int argc, char** argv, const ServiceMain& service, const St
     const auto wake = watchdog ? std::min(std::chrono::milliseconds(500),
                                           std::chrono::milliseconds(std::max<std::uint64_t>(watchdog_us / 3000, 1)))
                                : std::chrono::milliseconds(500);
+    std::uint64_t refused = 0;
     while (!shutdown.wait(wake)) {
       if (watchdog) sd_notify(0, "WATCHDOG=1");
+      if (const auto now_refused = Rejections::of_process().total(); now_refused != refused) {
+        refused = now_refused;
+        sd_notifyf(0, "STATUS=serving; %s", Rejections::of_process().summary().c_str());
+      }
     }
     sd_notify(0, "STOPPING=1");
     log->info("shutting down");

@@ -25,6 +25,9 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "nuno/common/message_checks.hpp"
+#include "nuno/common/rejections.hpp"
+
 namespace nuno::common {
 
 /// DDS could not be set up (profile file missing, participant refused, ...).
@@ -104,7 +107,8 @@ class Writer {
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
 };
 
-/// A typed reader that calls `on_message` for every valid sample, from DDS's listener thread.
+/// A typed reader that calls `on_message` for every valid sample — one that check_message()
+/// (message_checks.hpp) passes — from DDS's listener thread.
 template <typename Msg, typename MsgPubSubType>
 class Reader {
  public:
@@ -142,6 +146,11 @@ class Reader {
       while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;
         received.fetch_add(1);
+        // Whole or not at all: a refused sample never reaches the callback.
+        if (std::string problem = check_message(sample); !problem.empty()) {
+          Rejections::of_process().reject(topic_name, problem);
+          continue;
+        }
         try {
           callback(sample);
         } catch (const std::exception& e) {

@@ -1,0 +1,137 @@
+// What every service shares: the message checks common::Reader runs before any callback, the
+// rate-limited count of refused messages, and the INI config parser's errors.
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "nuno/common/config.hpp"
+#include "nuno/common/message_checks.hpp"
+#include "nuno/common/rejections.hpp"
+
+namespace nuno::common {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+sensor_msgs::msg::Image image(std::uint32_t width, std::uint32_t height, const std::string& encoding, std::uint32_t step,
+                              std::size_t bytes) {
+  sensor_msgs::msg::Image msg;
+  msg.width(width);
+  msg.height(height);
+  msg.encoding(encoding);
+  msg.step(step);
+  msg.data(std::vector<std::uint8_t>(bytes, 0));
+  return msg;
+}
+
+TEST(MessageChecksTest, AnImageMustHoldExactlyStepTimesHeightBytes) {
+  EXPECT_EQ(check_message(image(4, 2, "rgb8", 12, 24)), "");
+  EXPECT_EQ(check_message(image(4, 2, "rgb8", 16, 32)), "") << "rows may be padded";
+  EXPECT_NE(check_message(image(4, 2, "rgb8", 12, 23)).find("data holds 23 bytes, not step x height = 24"),
+            std::string::npos);
+  EXPECT_NE(check_message(image(4, 2, "rgb8", 8, 16)).find("step 8 is less than width x 3"), std::string::npos);
+  EXPECT_NE(check_message(image(4, 2, "yuv422-ish", 12, 24)).find("encoding 'yuv422-ish'"), std::string::npos);
+  EXPECT_NE(check_message(image(0, 2, "rgb8", 0, 0)).find("0 x 2 pixels"), std::string::npos);
+  EXPECT_NE(check_message(image(100000, 1, "mono8", 100000, 100000)).find("each side 1 to"), std::string::npos);
+  auto stamp = image(4, 2, "mono8", 4, 8);
+  stamp.header().stamp().nanosec(1000000000u);
+  EXPECT_NE(check_message(stamp).find("header.stamp.nanosec"), std::string::npos);
+}
+
+TEST(MessageChecksTest, JointStateArraysMatchTheNamesAndAreFinite) {
+  sensor_msgs::msg::JointState msg;
+  msg.name({"A", "B"});
+  msg.position({0.1, 0.2});
+  EXPECT_EQ(check_message(msg), "");
+  msg.velocity({1.0});
+  EXPECT_NE(check_message(msg).find("velocity has 1 values for 2 names"), std::string::npos);
+  msg.velocity({});
+  msg.position({0.1, kNaN});
+  EXPECT_NE(check_message(msg).find("position holds a NaN or inf"), std::string::npos);
+  msg.position({0.1, 0.2});
+  msg.name({"A", "A"});
+  EXPECT_NE(check_message(msg).find("names 'A' twice"), std::string::npos);
+  msg.name(std::vector<std::string>(1000, "x"));
+  EXPECT_NE(check_message(msg).find("1000 names (at most 64)"), std::string::npos);
+}
+
+TEST(MessageChecksTest, UnknownEnumValuesAndSequenceLengthsAreNamed) {
+  nuno_msgs::msg::HalCommand command;
+  command.command(7);
+  EXPECT_NE(check_message(command).find("command is 7, not one of the known values (0, 1)"), std::string::npos);
+  nuno_msgs::msg::TrajectoryStatus status;
+  status.status(0);
+  EXPECT_NE(check_message(status).find("status is 0"), std::string::npos);
+  nuno_msgs::msg::ClothState cloth;
+  cloth.particles_per_side(25);
+  cloth.positions_m(std::vector<float>(25 * 25 * 3 - 1, 0.f));
+  EXPECT_NE(check_message(cloth).find("positions_m holds 1874 values"), std::string::npos);
+  nuno_msgs::msg::GraspCandidates candidates;
+  candidates.cloth_found(true);
+  candidates.picks(std::vector<nuno_msgs::msg::GraspPoint>(2));
+  EXPECT_EQ(check_message(candidates), "");
+  candidates.picks()[1].position().y(kNaN);
+  EXPECT_NE(check_message(candidates).find("a point's position is not finite"), std::string::npos);
+  sensor_msgs::msg::CameraInfo info;
+  info.width(640);
+  info.height(480);
+  EXPECT_NE(check_message(info).find("focal lengths"), std::string::npos);
+}
+
+TEST(MessageChecksTest, RequestsWithAnAnswerAreLeftToTheirService) {
+  // nuno-skills answers a NaN point or an unknown arm with a SkillResult; the HAL answers a
+  // trajectory with mismatched arrays on trajectory_status (hal::validate_trajectory).
+  nuno_msgs::msg::SkillRequest request;
+  request.arm(9);
+  request.pick().x(kNaN);
+  EXPECT_EQ(check_message(request), "");
+  trajectory_msgs::msg::JointTrajectory trajectory;
+  trajectory.joint_names({"LARM_JOINT0"});
+  trajectory.points(std::vector<trajectory_msgs::msg::JointTrajectoryPoint>(1));
+  EXPECT_EQ(check_message(trajectory), "");
+}
+
+TEST(RejectionsTest, CountsEveryOneAndSummarisesTheLast) {
+  auto& rejections = Rejections::of_process();
+  const auto before = rejections.total();
+  for (int i = 0; i < 100; ++i) rejections.reject("rt/test/flood", "bad " + std::to_string(i));
+  EXPECT_EQ(rejections.total(), before + 100);
+  EXPECT_EQ(rejections.on("rt/test/flood"), 100u);
+  EXPECT_NE(rejections.summary().find("the last on rt/test/flood: bad 99"), std::string::npos) << rejections.summary();
+}
+
+std::string config_error(const std::string& text) {
+  try {
+    auto file = ConfigFile::parse(text, "test.conf");
+    auto& hal = file.section("hal");
+    hal.take_int("rate_hz", 10, 1, 100);
+    hal.take_bool("on", false);
+    hal.finish();
+    file.check_sections({"hal"});
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ConfigTest, ErrorsNameTheFileTheLineAndTheKey) {
+  EXPECT_EQ(config_error("# a comment\n[hal]\nrate_hz = 20\non = yes\n"), "");
+  EXPECT_NE(config_error("[hal]\n\nrate_hz = 200\n").find("test.conf:3: [hal] key 'rate_hz': 200 is outside"),
+            std::string::npos);
+  EXPECT_NE(config_error("[hal]\nrate_hz = fast\n").find("test.conf:2: [hal] key 'rate_hz': 'fast' is not a whole number"),
+            std::string::npos);
+  EXPECT_NE(config_error("[hal]\nrate = 2\n").find("test.conf:2: [hal] key 'rate': unknown key"), std::string::npos);
+  EXPECT_NE(config_error("[hal]\non = maybe\n").find("'maybe' is not a boolean"), std::string::npos);
+  EXPECT_NE(config_error("[hal]\nrate_hz = 2\nrate_hz = 3\n").find("test.conf:3: key 'rate_hz' is already set"),
+            std::string::npos);
+  EXPECT_NE(config_error("rate_hz = 2\n").find("before any [section]"), std::string::npos);
+  EXPECT_NE(config_error("[hal\n").find("is not a section header"), std::string::npos);
+  EXPECT_NE(config_error("[hal]\nrate_hz\n").find("is not 'key = value'"), std::string::npos);
+  EXPECT_NE(config_error("[hall]\n").find("unknown section [hall]"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace nuno::common
