@@ -76,6 +76,8 @@ RobotClient::RobotClient(common::DdsNode& node, std::string robot, common::Shutd
       });
   hal_command_writer_ = std::make_unique<decltype(hal_command_writer_)::element_type>(
       node_, topics::hal_command(robot_), topics::kCommand);
+  emergency_stop_writer_ = std::make_unique<decltype(emergency_stop_writer_)::element_type>(
+      node_, topics::emergency_stop(robot_), topics::kLatched);
 }
 
 RobotClient::~RobotClient() {
@@ -314,11 +316,31 @@ CommandResult RobotClient::set_active(bool active, Duration timeout) {
   nuno_msgs::msg::HalCommand command;
   command.header().stamp(common::to_time_msg(common::wall_time_s()));
   command.command(active ? HC::ACTIVATE : HC::DEACTIVATE);
+  if (active && hal_state() && hal_state()->emergency_stop())
+    return {false, "REFUSED",
+            "the emergency stop on " + topics::emergency_stop(robot_) + " is engaged (nuno robot estop --release first)"};
   hal_command_writer_->write(command);
   const std::uint8_t wanted = active ? HS::ACTIVE : HS::INACTIVE;
   if (!wait_until([&] { return hal_state_ && hal_state_->lifecycle_state() == wanted; }, timeout))
     return {false, "TIMEOUT", "the driver did not become " + std::string(active ? "active" : "inactive")};
   return {true, active ? "ACTIVE" : "INACTIVE", ""};
+}
+
+CommandResult RobotClient::set_emergency_stop(bool engaged, Duration timeout) {
+  namespace HS = nuno_msgs::msg::HalState_Constants;
+  if (!wait_until_matched([&] { return emergency_stop_writer_->matched_readers() > 0; }, timeout))
+    return {false, "TIMEOUT", "nuno-hal does not serve " + topics::emergency_stop(robot_)};
+  std_msgs::msg::Bool stop;
+  stop.data(engaged);
+  emergency_stop_writer_->write(stop);
+  if (!wait_until(
+          [&] {
+            return hal_state_ && hal_state_->emergency_stop() == engaged &&
+                   (!engaged || hal_state_->lifecycle_state() != HS::ACTIVE);
+          },
+          timeout))
+    return {false, "TIMEOUT", std::string("nuno-hal did not report the emergency stop ") + (engaged ? "engaged" : "released")};
+  return {true, engaged ? "ENGAGED" : "RELEASED", ""};
 }
 
 }  // namespace nuno::cli

@@ -16,6 +16,7 @@
 #include "nuno_msgs/msg/GripperCommandPubSubTypes.h"
 #include "nuno_msgs/msg/GripperStatePubSubTypes.h"
 #include "nuno_msgs/msg/HalCommandPubSubTypes.h"
+#include "std_msgs/msg/BoolPubSubTypes.h"
 #include "nuno_msgs/msg/HalStatePubSubTypes.h"
 #include "nuno_msgs/msg/TrajectoryStatusPubSubTypes.h"
 #include "sensor_msgs/msg/ImagePubSubTypes.h"
@@ -67,6 +68,9 @@ class RobotClient {
                      const std::vector<double>& positions_rad, double duration_s, Duration timeout);
   CommandResult gripper(const std::string& hand, bool close, Duration timeout);
   CommandResult set_active(bool active, Duration timeout);
+  /// Engages (every group holds, the driver inactive, activation refused) or releases the
+  /// emergency stop on rt/<robot>/emergency_stop and waits for HalState to show it.
+  CommandResult set_emergency_stop(bool engaged, Duration timeout);
 
   /// Sleeps up to `timeout` unless SIGINT/SIGTERM arrives; false when interrupted.
   bool sleep(Duration timeout);
@@ -96,6 +100,7 @@ class RobotClient {
   std::unique_ptr<common::Reader<nuno_msgs::msg::HalState, nuno_msgs::msg::HalStatePubSubType>> hal_state_reader_;
   std::unique_ptr<common::Writer<nuno_msgs::msg::HalCommand, nuno_msgs::msg::HalCommandPubSubType>>
       hal_command_writer_;
+  std::unique_ptr<common::Writer<std_msgs::msg::Bool, std_msgs::msg::BoolPubSubType>> emergency_stop_writer_;
   std::map<std::string, std::unique_ptr<Group>> groups_;
   std::map<std::string, std::unique_ptr<Hand>> hands_;
   std::map<std::string, std::unique_ptr<Camera>> cameras_;

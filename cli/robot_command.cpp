@@ -1,4 +1,4 @@
-// nuno robot move|gripper|state|activate|deactivate: command the robot through nuno-hal.
+// nuno robot move|gripper|state|activate|deactivate|estop: command the robot through nuno-hal.
 
 #include <cmath>
 #include <cstdio>
@@ -92,8 +92,9 @@ void run_state(Context& context, const RobotOptions& options) {
   if (hal) {
     static const char* kStates[] = {"unconfigured", "inactive", "active", "finalized"};
     const auto s = hal->lifecycle_state();
-    std::printf("driver: %s (%s), clock: %s, real-time factor %.2f\n", hal->driver().c_str(),
-                s < 4 ? kStates[s] : "?", hal->clock_mode().c_str(), hal->real_time_factor());
+    std::printf("driver: %s (%s), clock: %s, real-time factor %.2f%s\n", hal->driver().c_str(),
+                s < 4 ? kStates[s] : "?", hal->clock_mode().c_str(), hal->real_time_factor(),
+                hal->emergency_stop() ? ", EMERGENCY STOP ENGAGED (nuno robot estop --release)" : "");
   }
   std::printf("time: %d.%09u s\n", state->header().stamp().sec(), state->header().stamp().nanosec());
   std::printf("%-14s %12s %10s %14s %11s\n", "joint", "position_rad", "deg", "velocity_rad_s", "effort_nm");
@@ -151,6 +152,14 @@ void run_lifecycle(Context& context, const RobotOptions& options, bool active) {
   context.exit_code = report(active ? "activate" : "deactivate", client->set_active(active, timeout));
 }
 
+void run_emergency_stop(Context& context, const RobotOptions& options, bool engage) {
+  common::DdsNode node("nuno-cli", context.domain_id);
+  auto client = connect(context, node, options.timeout_s);
+  if (!client) return;
+  const auto timeout = std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000));
+  context.exit_code = report(engage ? "estop" : "estop --release", client->set_emergency_stop(engage, timeout));
+}
+
 }  // namespace
 
 void add_robot_commands(CLI::App& app, Context& context) {
@@ -184,6 +193,12 @@ void add_robot_commands(CLI::App& app, Context& context) {
   activate->callback([&context, options] { run_lifecycle(context, *options, true); });
   auto* deactivate = robot->add_subcommand("deactivate", "deactivate the driver: groups hold, commands are refused");
   deactivate->callback([&context, options] { run_lifecycle(context, *options, false); });
+  auto release = std::make_shared<bool>(false);
+  auto* estop = robot->add_subcommand(
+      "estop", "emergency stop: every group holds where it is, the driver goes inactive and refuses activation "
+               "until the stop is released (--release) and the driver activated again");
+  estop->add_flag("--release", *release, "release the emergency stop (the driver stays inactive)");
+  estop->callback([&context, options, release] { run_emergency_stop(context, *options, !*release); });
 }
 
 }  // namespace nuno::cli

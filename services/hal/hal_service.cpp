@@ -15,6 +15,7 @@
 #include "nuno_msgs/msg/GripperCommandPubSubTypes.h"
 #include "nuno_msgs/msg/GripperStatePubSubTypes.h"
 #include "nuno_msgs/msg/HalCommandPubSubTypes.h"
+#include "std_msgs/msg/BoolPubSubTypes.h"
 #include "nuno_msgs/msg/HalStatePubSubTypes.h"
 #include "nuno_msgs/msg/SimControlPubSubTypes.h"
 #include "nuno_msgs/msg/TrajectoryStatusPubSubTypes.h"
@@ -110,6 +111,7 @@ struct HalService::Writers {
 
 struct HalService::Readers {
   std::unique_ptr<Reader<nuno_msgs::msg::HalCommand, nuno_msgs::msg::HalCommandPubSubType>> hal_command;
+  std::unique_ptr<Reader<std_msgs::msg::Bool, std_msgs::msg::BoolPubSubType>> emergency_stop;
   std::unique_ptr<Reader<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType>> sim_control;
 };
 
@@ -211,6 +213,10 @@ HalService::HalService(const HalSettings& settings, std::unique_ptr<hal::Driver>
   readers_->hal_command = std::make_unique<decltype(readers_->hal_command)::element_type>(
       *node_, topics::hal_command(robot), topics::kCommand,
       [this](const nuno_msgs::msg::HalCommand& msg) { on_hal_command(msg); });
+  // Latched: a HAL that starts while a stop is engaged (and its writer alive) stops at once.
+  readers_->emergency_stop = std::make_unique<decltype(readers_->emergency_stop)::element_type>(
+      *node_, topics::emergency_stop(robot), topics::kLatched,
+      [this](const std_msgs::msg::Bool& msg) { on_emergency_stop(msg.data()); });
   if (dynamic_cast<hal::SimulationControl*>(driver_.get()))
     readers_->sim_control = std::make_unique<decltype(readers_->sim_control)::element_type>(
         *node_, topics::sim_control(robot), topics::kCommand,
@@ -566,8 +572,12 @@ void HalService::on_gripper_command(HandChannel& h, const nuno_msgs::msg::Grippe
 void HalService::on_hal_command(const nuno_msgs::msg::HalCommand& msg) {
   namespace HC = nuno_msgs::msg::HalCommand_Constants;
   auto log = common::logger("svc.hal");
+  std::lock_guard lifecycle(lifecycle_mutex_);
   hal::Status status;
-  if (msg.command() == HC::ACTIVATE) {
+  if (msg.command() == HC::ACTIVATE && emergency_stop_.load()) {
+    status = hal::Status::failure("the emergency stop on " + topics::emergency_stop(settings_.robot) +
+                                  " is engaged (fix: release it, nuno robot estop --release, then activate)");
+  } else if (msg.command() == HC::ACTIVATE) {
     status = driver_->activate();
   } else if (msg.command() == HC::DEACTIVATE) {
     status = driver_->deactivate();
@@ -578,6 +588,25 @@ void HalService::on_hal_command(const nuno_msgs::msg::HalCommand& msg) {
     log->info("driver '{}' is now {}", driver_->name(), hal::to_string(driver_->state()));
   else
     common::Rejections::of_process().reject(topics::hal_command(settings_.robot), "lifecycle command refused: " + status.reason);
+  publish_hal_state();
+}
+
+void HalService::on_emergency_stop(bool engaged) {
+  auto log = common::logger("svc.hal");
+  std::lock_guard lifecycle(lifecycle_mutex_);
+  const bool was = emergency_stop_.exchange(engaged);
+  if (engaged) {
+    // Deactivating aborts every trajectory and holds every group where it is, at once.
+    if (driver_->state() == hal::LifecycleState::Active) {
+      const auto status = driver_->deactivate();
+      if (!status.ok) log->error("EMERGENCY STOP: deactivating the driver failed: {}", status.reason);
+    }
+    if (!was) log->warn("EMERGENCY STOP engaged on {}: every group holds, commands are refused until it is "
+                        "released and the driver activated again", topics::emergency_stop(settings_.robot));
+  } else if (was) {
+    log->warn("emergency stop released; the driver stays {} until activated (nuno robot activate)",
+              hal::to_string(driver_->state()));
+  }
   publish_hal_state();
 }
 
@@ -643,6 +672,7 @@ void HalService::publish_hal_state() {
   }
   msg.clock_mode(driver_->clock_mode());
   msg.real_time_factor(real_time_factor_);
+  msg.emergency_stop(emergency_stop_.load());
   writers_->hal_state->write(msg);
 }
 

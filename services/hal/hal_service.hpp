@@ -75,6 +75,7 @@ class HalService {
   void on_trajectory(GroupChannel& group, const trajectory_msgs::msg::JointTrajectory& msg);
   void on_gripper_command(HandChannel& hand, const nuno_msgs::msg::GripperCommand& msg);
   void on_hal_command(const nuno_msgs::msg::HalCommand& msg);
+  void on_emergency_stop(bool engaged);
   void on_sim_control(const nuno_msgs::msg::SimControl& msg);
   void publish_trajectory_status(GroupChannel& group, const builtin_interfaces::msg::Time& stamp,
                                  std::uint8_t status, const std::string& reason, double progress);
@@ -95,7 +96,11 @@ class HalService {
   std::atomic<bool> running_{false};
   std::vector<std::thread> threads_;
   std::atomic<std::uint64_t> next_trajectory_id_{1};
-  std::atomic<bool> reset_requested_{false};  // SimControl RESET_ROBOT, done by the status loop
+  std::atomic<bool> reset_requested_{false};
+  // Engaged by rt/<robot>/emergency_stop; lifecycle_mutex_ orders it against HalCommands, so
+  // that an activation never slips in after a stop.
+  std::atomic<bool> emergency_stop_{false};
+  std::mutex lifecycle_mutex_;  // SimControl RESET_ROBOT, done by the status loop
   std::mutex scene_mutex_;  // guards the scene_ members below that are not atomic
   std::condition_variable scene_wake_;
   std::optional<hal::SceneReset> scene_requested_;  // SimControl RESET_SCENE, done by scene_reset_loop

@@ -18,6 +18,7 @@
 #include "sensor_msgs/msg/CameraInfoPubSubTypes.h"
 #include "sensor_msgs/msg/ImagePubSubTypes.h"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
+#include "std_msgs/msg/BoolPubSubTypes.h"
 #include "std_msgs/msg/StringPubSubTypes.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
 
@@ -40,6 +41,7 @@
   X(14, nuno_msgs::msg, SkillRequest)       \
   X(15, nuno_msgs::msg, SkillResult)        \
   X(16, nuno_msgs::msg, TrajectoryStatus)   \
-  X(17, nuno_msgs::msg, LearnerStatus)
+  X(17, nuno_msgs::msg, LearnerStatus)     \
+  X(18, std_msgs::msg, Bool)
 
-inline constexpr unsigned kFuzzMessageTypeCount = 18;
+inline constexpr unsigned kFuzzMessageTypeCount = 19;

@@ -157,6 +157,21 @@ TEST_F(CliTest, RobotGripperClosesAndOpens) {
   EXPECT_NE(opened.out.find("OPEN"), std::string::npos) << opened.out;
 }
 
+TEST_F(CliTest, RobotEstopStopsEverythingUntilReleasedAndActivated) {
+  const auto engaged = nuno({"robot", "estop"});
+  ASSERT_EQ(engaged.exit_code, 0) << engaged.out << engaged.err;
+  const auto state = nuno({"robot", "state"});
+  EXPECT_NE(state.out.find("(inactive)"), std::string::npos) << state.out;
+  EXPECT_NE(state.out.find("EMERGENCY STOP ENGAGED"), std::string::npos) << state.out;
+  const auto activate = nuno({"robot", "activate", "--timeout", "3"});
+  EXPECT_NE(activate.exit_code, 0);
+  EXPECT_NE((activate.out + activate.err).find("estop --release"), std::string::npos) << activate.out << activate.err;
+  const auto released = nuno({"robot", "estop", "--release"});
+  ASSERT_EQ(released.exit_code, 0) << released.out << released.err;
+  EXPECT_EQ(nuno({"robot", "activate"}).exit_code, 0);
+  EXPECT_EQ(nuno({"robot", "move", "larm", "LARM_JOINT0=0.05"}).exit_code, 0) << "commands are accepted again";
+}
+
 TEST_F(CliTest, RobotCommandsWithoutAHalSayWhatToCheck) {
   const auto result = testing::run(kNuno, {"robot", "state", "--timeout", "1"}, {{"ROS_DOMAIN_ID", std::to_string(testing::test_domain(9))}}, 30s);
   EXPECT_NE(result.exit_code, 0);

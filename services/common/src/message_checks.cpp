@@ -144,6 +144,8 @@ std::string check_message(const std_msgs::msg::String& msg) {
   return p.first;
 }
 
+std::string check_message(const std_msgs::msg::Bool&) { return ""; }
+
 std::string check_message(const rosgraph_msgs::msg::Clock& msg) {
   Problems p;
   time(p, "clock", msg.clock());

@@ -32,6 +32,7 @@
 #include "sensor_msgs/msg/CameraInfo.h"
 #include "sensor_msgs/msg/Image.h"
 #include "sensor_msgs/msg/JointState.h"
+#include "std_msgs/msg/Bool.h"
 #include "std_msgs/msg/String.h"
 #include "trajectory_msgs/msg/JointTrajectory.h"
 
@@ -54,6 +55,7 @@ std::string check_message(const sensor_msgs::msg::CameraInfo& msg);
 std::string check_message(const sensor_msgs::msg::JointState& msg);
 std::string check_message(const trajectory_msgs::msg::JointTrajectory& msg);
 std::string check_message(const std_msgs::msg::String& msg);
+std::string check_message(const std_msgs::msg::Bool& msg);
 std::string check_message(const rosgraph_msgs::msg::Clock& msg);
 std::string check_message(const geometry_msgs::msg::PoseStamped& msg);
 std::string check_message(const nuno_msgs::msg::GripperCommand& msg);

@@ -40,6 +40,7 @@ inline std::string camera_pose(const std::string& robot, const std::string& came
 }
 inline std::string hal_state(const std::string& robot) { return ns(robot) + "hal/state"; }
 inline std::string hal_command(const std::string& robot) { return ns(robot) + "hal/command"; }
+inline std::string emergency_stop(const std::string& robot) { return ns(robot) + "emergency_stop"; }
 inline std::string grasp_candidates(const std::string& robot) { return ns(robot) + "perception/grasp_candidates"; }
 inline std::string skill_request(const std::string& robot) { return ns(robot) + "skills/request"; }
 inline std::string skill_result(const std::string& robot) { return ns(robot) + "skills/result"; }
