@@ -16,7 +16,7 @@ function(nuno_service_test name)
 endfunction()
 
 nuno_service_test(hal_service_test service/hal_service_test.cpp)
-add_dependencies(hal_service_test nuno-hal)
+add_dependencies(hal_service_test nuno-hal nuno)
 
 nuno_service_test(cli_test service/cli_test.cpp)
 target_link_libraries(cli_test PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)

@@ -40,6 +40,13 @@
               <count>10</count>
               <period><nanosec>50000000</nanosec></period>
             </initialAnnouncements>
+            <!-- A process that dies (kill -9, a crash, a pulled cable) is dropped after 5 s, not
+                 Fast DDS's default 20 s: nuno-hal then stops the trajectory it was sending.
+                 (Writer liveliness would say it per writer, but Fast DDS 2.9's AUTOMATIC
+                 liveliness stays alive while any other writer of that kind is: eProsima/Fast-DDS
+                 issue 4373, fixed in 2.10+.) -->
+            <leaseDuration><sec>5</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
           </discovery_config>
         </builtin>
         <sendSocketBufferSize>4194304</sendSocketBufferSize>

@@ -281,6 +281,15 @@ Status Driver::command_gripper(const std::string& hand, GripperAction action) {
   return do_command_gripper(*gripper, action);
 }
 
+Status Driver::stop_trajectory(const std::string& group, const std::string& reason) {
+  std::lock_guard lifecycle(lifecycle_mutex_);
+  std::lock_guard command(command_mutex_);
+  const JointGroup* g = model_->group(group);
+  if (g == nullptr) return Status::failure("unknown group '" + group + "'; known groups: " + known_groups(*model_));
+  if (state_ != LifecycleState::Active) return Status::success();
+  return do_stop_trajectory(*g, reason);
+}
+
 CameraIntrinsics intrinsics_of(const CameraSpec& camera) {
   CameraIntrinsics k;
   k.width_px = camera.width_px;

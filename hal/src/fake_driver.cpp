@@ -136,6 +136,18 @@ class FakeDriver final : public Driver {
     return Status::success();
   }
 
+  Status do_stop_trajectory(const JointGroup& group, const std::string& reason) override {
+    std::lock_guard lock(mutex_);
+    advance_locked(now_locked());
+    GroupState& g = groups_[group_index(group)];
+    if (g.progress.phase == TrajectoryPhase::Executing) {
+      g.progress.phase = TrajectoryPhase::Aborted;
+      g.progress.reason = reason;
+      g.trajectory.reset();  // hold where advance_locked left the joints
+    }
+    return Status::success();
+  }
+
   Status do_command_gripper(const Gripper& gripper, GripperAction action) override {
     std::lock_guard lock(mutex_);
     const double now = now_locked();

@@ -75,6 +75,7 @@ struct HalService::GroupChannel {
   std::mutex mutex;  // guards the fields below and `status`
   std::map<std::uint64_t, builtin_interfaces::msg::Time> stamps;  // trajectory id -> its header stamp
   std::uint64_t current_id = 0;
+  common::Sender current_sender;  // the writer of the current trajectory
   hal::TrajectoryPhase last_phase = hal::TrajectoryPhase::Idle;
   Clock::time_point last_progress_report{};
   nuno_msgs::msg::TrajectoryStatus msg;
@@ -117,11 +118,27 @@ struct HalService::Readers {
 
 // ---------------------------------------------------------------------------------------
 
+class HalService::ParticipantWatch : public eprosima::fastdds::dds::DomainParticipantListener {
+ public:
+  explicit ParticipantWatch(HalService& hal) : hal_(hal) {}
+  void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    // DROPPED: the lease ran out; REMOVED: it left cleanly, and what it sent may run to its end.
+    if (info.status == eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DROPPED_PARTICIPANT)
+      hal_.on_participant_dropped(info.info.m_guid.guidPrefix);
+  }
+
+ private:
+  HalService& hal_;
+};
+
 HalService::HalService(const HalSettings& settings, std::unique_ptr<hal::Driver> driver)
     : settings_(settings), driver_(std::move(driver)) {
   auto log = common::logger("svc.hal");
   const auto& model = driver_->model();
-  node_ = std::make_unique<common::DdsNode>("nuno-hal", common::effective_domain_id(settings_.domain_id));
+  participant_watch_ = std::make_unique<ParticipantWatch>(*this);
+  node_ = std::make_unique<common::DdsNode>("nuno-hal", common::effective_domain_id(settings_.domain_id),
+                                            common::default_qos_profiles_path(), participant_watch_.get());
   const std::string& robot = settings_.robot;
 
   writers_ = std::make_unique<Writers>();
@@ -201,7 +218,7 @@ HalService::HalService(const HalSettings& settings, std::unique_ptr<hal::Driver>
     GroupChannel* g = channel.get();
     g->trajectories = std::make_unique<decltype(g->trajectories)::element_type>(
         *node_, topics::joint_trajectory(robot, g->group->name), topics::kCommand,
-        [this, g](const trajectory_msgs::msg::JointTrajectory& msg) { on_trajectory(*g, msg); });
+        [this, g](const trajectory_msgs::msg::JointTrajectory& msg) { on_trajectory(*g, msg, g->trajectories->sender()); });
   }
   for (auto& channel : hands_) {
     HandChannel* h = channel.get();
@@ -506,7 +523,8 @@ void HalService::publish_trajectory_status(GroupChannel& g, const builtin_interf
   g.status->write(g.msg);
 }
 
-void HalService::on_trajectory(GroupChannel& g, const trajectory_msgs::msg::JointTrajectory& msg) {
+void HalService::on_trajectory(GroupChannel& g, const trajectory_msgs::msg::JointTrajectory& msg,
+                               const common::Sender& sender) {
   const hal::TrajectoryRequest request = common::to_trajectory_request(msg);
   const std::uint64_t id = next_trajectory_id_.fetch_add(1);
   std::lock_guard lock(g.mutex);
@@ -527,9 +545,27 @@ void HalService::on_trajectory(GroupChannel& g, const trajectory_msgs::msg::Join
   g.stamps.clear();
   g.stamps[id] = msg.header().stamp();
   g.current_id = id;
+  g.current_sender = sender;
   g.last_phase = hal::TrajectoryPhase::Idle;
   publish_trajectory_status(g, msg.header().stamp(), TS::ACCEPTED, "", 0);
 }
+
+void HalService::on_participant_dropped(const eprosima::fastrtps::rtps::GuidPrefix_t& participant) {
+  if (!running_.load()) return;  // groups_ is complete once run() started
+  for (auto& channel : groups_) {
+    GroupChannel& g = *channel;
+    std::lock_guard lock(g.mutex);
+    if (g.current_id == 0 || !g.stamps.contains(g.current_id) || !(common::participant_of(g.current_sender) == participant))
+      continue;
+    const std::string reason = "the client that sent it on " + topics::joint_trajectory(settings_.robot, g.group->name) +
+                               " vanished (its DDS participant's lease ran out: the process died or lost the "
+                               "network): holding position";
+    const auto status = driver_->stop_trajectory(g.group->name, reason);
+    common::logger("svc.hal")->warn("{}: stopped the running trajectory: {}{}", g.group->name, reason,
+                                    status.ok ? "" : " (the driver refused: " + status.reason + ")");
+  }
+}
+
 
 void HalService::publish_gripper_state(HandChannel& h) {
   hal::GripperStateSample sample;

@@ -72,7 +72,10 @@ class HalService {
   void sim_state_loop();    // simulation only: ClothState at sim_state_rate_hz
   void scene_reset_loop();  // simulation only: runs SimControl RESET_SCENE requests
   void refuse_scene_reset_locked(const std::string& reason);  // under scene_mutex_: logged and published
-  void on_trajectory(GroupChannel& group, const trajectory_msgs::msg::JointTrajectory& msg);
+  void on_trajectory(GroupChannel& group, const trajectory_msgs::msg::JointTrajectory& msg, const common::Sender& sender);
+  /// A participant that vanished without saying goodbye (its lease ran out): the trajectories
+  /// it sent are stopped, so that no arm goes on blindly for a dead client.
+  void on_participant_dropped(const eprosima::fastrtps::rtps::GuidPrefix_t& participant);
   void on_gripper_command(HandChannel& hand, const nuno_msgs::msg::GripperCommand& msg);
   void on_hal_command(const nuno_msgs::msg::HalCommand& msg);
   void on_emergency_stop(bool engaged);
@@ -84,6 +87,8 @@ class HalService {
 
   HalSettings settings_;
   std::unique_ptr<hal::Driver> driver_;
+  class ParticipantWatch;
+  std::unique_ptr<ParticipantWatch> participant_watch_;  // before node_: it outlives the participant
   std::unique_ptr<common::DdsNode> node_;
   std::vector<std::unique_ptr<GroupChannel>> groups_;
   std::vector<std::unique_ptr<HandChannel>> hands_;
@@ -96,11 +101,11 @@ class HalService {
   std::atomic<bool> running_{false};
   std::vector<std::thread> threads_;
   std::atomic<std::uint64_t> next_trajectory_id_{1};
-  std::atomic<bool> reset_requested_{false};
+  std::atomic<bool> reset_requested_{false};  // SimControl RESET_ROBOT, done by the status loop
   // Engaged by rt/<robot>/emergency_stop; lifecycle_mutex_ orders it against HalCommands, so
   // that an activation never slips in after a stop.
   std::atomic<bool> emergency_stop_{false};
-  std::mutex lifecycle_mutex_;  // SimControl RESET_ROBOT, done by the status loop
+  std::mutex lifecycle_mutex_;
   std::mutex scene_mutex_;  // guards the scene_ members below that are not atomic
   std::condition_variable scene_wake_;
   std::optional<hal::SceneReset> scene_requested_;  // SimControl RESET_SCENE, done by scene_reset_loop

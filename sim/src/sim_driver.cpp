@@ -737,15 +737,27 @@ void SimDriver::apply_reset_locked() {
 }
 
 void SimDriver::abort_all_locked(const std::string& reason) {
-  for (GroupSlot& slot : groups_) {
-    if (slot.phase == hal::TrajectoryPhase::Executing) {
-      slot.phase = hal::TrajectoryPhase::Aborted;
-      slot.reason = reason;
-    }
-    for (std::size_t k = 0; k < slot.joints.size(); ++k) {
-      slot.hold[k] = snapshot_.position[static_cast<std::size_t>(slot.joints[k])];
-    }
+  for (GroupSlot& slot : groups_) abort_locked(slot, reason);
+}
+
+void SimDriver::abort_locked(GroupSlot& slot, const std::string& reason) {
+  if (slot.phase == hal::TrajectoryPhase::Executing) {
+    slot.phase = hal::TrajectoryPhase::Aborted;
+    slot.reason = reason;
   }
+  for (std::size_t k = 0; k < slot.joints.size(); ++k) {
+    slot.hold[k] = snapshot_.position[static_cast<std::size_t>(slot.joints[k])];
+  }
+}
+
+hal::Status SimDriver::do_stop_trajectory(const hal::JointGroup& group, const std::string& reason) {
+  std::lock_guard lock(mutex_);
+  for (GroupSlot& slot : groups_)
+    if (slot.group->name == group.name) {
+      if (slot.phase == hal::TrajectoryPhase::Executing) abort_locked(slot, reason);
+      return hal::Status::success();
+    }
+  return hal::Status::failure("no group '" + group.name + "' in the simulation");
 }
 
 double SimDriver::now_locked() const {

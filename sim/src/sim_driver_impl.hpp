@@ -164,6 +164,7 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
   hal::Status do_execute_trajectory(const hal::Trajectory& trajectory, std::uint64_t trajectory_id) override;
   bool do_wait_for_state_after(double stamp_s, double timeout_s) override;
   hal::Status do_command_gripper(const hal::Gripper& gripper, hal::GripperAction action) override;
+  hal::Status do_stop_trajectory(const hal::JointGroup& group, const std::string& reason) override;
 
   void start_physics();
   void stop_physics();
@@ -179,6 +180,7 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
   double now_locked() const;
   double gripper_width_locked(const GripperSlot& slot) const;
   void abort_all_locked(const std::string& reason);
+  void abort_locked(GroupSlot& slot, const std::string& reason);  // one group: Aborted, holding where it is
   /// Grasps for hands whose fingers just closed, releases for hands told to open. Physics
   /// thread, under mutex_, after control_locked(). Returns whether a hold changed.
   bool grasp_and_release_locked();

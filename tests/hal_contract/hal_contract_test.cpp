@@ -259,6 +259,31 @@ TEST_P(HalContract, DeactivateMidTrajectoryAbortsAndHolds) {
   EXPECT_EQ(driver_->trajectory_progress("larm").phase, TrajectoryPhase::Aborted);
 }
 
+TEST_P(HalContract, StopTrajectoryAbortsOneGroupAndHoldsItWhileTheOthersGoOn) {
+  bring_up();
+  ASSERT_TRUE(driver_->execute_trajectory("larm", larm_lift(-1.0, -1.0, 6.0), 41).ok);
+  TrajectoryRequest head;
+  head.joint_names = {"HEAD_JOINT0"};
+  head.points.push_back({{0.3}, {}, {}, {}, 1.5});
+  ASSERT_TRUE(driver_->execute_trajectory("head", head, 42).ok);
+  ASSERT_TRUE(wait_for([&] { return driver_->trajectory_progress("larm").progress > 0.1; }));
+  ASSERT_TRUE(driver_->stop_trajectory("larm", "its client is gone").ok);
+  const TrajectoryProgress p = driver_->trajectory_progress("larm");
+  EXPECT_EQ(p.trajectory_id, 41u);
+  EXPECT_EQ(p.phase, TrajectoryPhase::Aborted);
+  EXPECT_EQ(p.reason, "its client is gone");
+  let_time_pass(0.2);  // a physical arm comes to rest
+  const auto held = positions();
+  EXPECT_GT(std::abs(held[index("LARM_JOINT1")] - (-1.0)), 0.05) << "stopped short of the goal";
+  ASSERT_TRUE(wait_for_phase("head", TrajectoryPhase::Succeeded, 42)) << "the head's trajectory was stopped too";
+  let_time_pass(0.5);
+  EXPECT_NEAR(positions()[index("LARM_JOINT1")], held[index("LARM_JOINT1")], kJointTolRad) << "larm held";
+  EXPECT_EQ(driver_->state(), LifecycleState::Active) << "stopping one group keeps the driver active";
+  EXPECT_TRUE(driver_->stop_trajectory("larm", "again").ok) << "stopping a group at rest is no error";
+  EXPECT_FALSE(driver_->stop_trajectory("tail", "x").ok);
+  EXPECT_TRUE(driver_->execute_trajectory("larm", larm_lift(-0.3, -1.6, 1.0), 43).ok) << "the group takes new ones";
+}
+
 // Every kind of bad trajectory is refused, with a reason, and nothing moves.
 TEST_P(HalContract, RefusesBadTrajectoriesAndDoesNotMove) {
   bring_up();

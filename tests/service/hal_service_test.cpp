@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <limits>
 #include <functional>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -43,6 +45,7 @@ bool eventually(const std::function<bool()>& condition, std::chrono::millisecond
 using common::Latest;
 
 constexpr const char* kHalBinary = NUNO_BIN_DIR "/nuno-hal";
+constexpr const char* kNuno = NUNO_BIN_DIR "/nuno";
 
 std::string sim_config(const std::string& clock) {
   return "[hal]\nrobot = nextage\ndriver = sim\njoint_states_rate_hz = 200\ncamera_rate_hz = 10\n"
@@ -298,6 +301,57 @@ TEST_F(HalServiceTest, EmergencyStopHoldsAMovingArmAndRefusesActivationUntilRele
   EXPECT_EQ(client_->hal_state()->lifecycle_state(), HS::INACTIVE) << "releasing the stop must not activate";
   ASSERT_TRUE(client_->set_active(true, 10s).ok);
   EXPECT_TRUE(client_->move("larm", {"LARM_JOINT0"}, {start}, 0.0, 20s).ok);
+}
+
+// On its own nuno-hal with the realtime clock: a client's trajectory must still be running
+// when the dead client's lease runs out, which the fast clock would not wait for.
+TEST(HalServiceFaults, ATrajectoryWhoseClientDiesMidWayIsStoppedAndTheArmHolds) {
+  namespace TS = nuno_msgs::msg::TrajectoryStatus_Constants;
+  const std::uint32_t domain = testing::test_domain(18);
+  const std::map<std::string, std::string> env{{"ROS_DOMAIN_ID", std::to_string(domain)}};
+  testing::ChildProcess hal(kHalBinary,
+                            {"--config", testing::write_temp_file("faults-hal.conf",
+                                                                  "[hal]\ndriver = sim\ncamera_rate_hz = 0\n"
+                                                                  "realtime_priority = 0\n[sim]\nclock = realtime\n"
+                                                                  "realtime_priority = 0\n")
+                                             .string()},
+                            env);
+  common::DdsNode node("hal-faults-test", domain);
+  RobotClient watcher(node, "nextage");
+  ASSERT_EQ(watcher.connect(30s), "") << hal.stderr_text();
+  std::mutex mutex;
+  std::string aborted_reason;
+  common::Reader<nuno_msgs::msg::TrajectoryStatus, nuno_msgs::msg::TrajectoryStatusPubSubType> reader(
+      node, "rt/nextage/larm/trajectory_status", "command", [&](const nuno_msgs::msg::TrajectoryStatus& msg) {
+        std::lock_guard lock(mutex);
+        if (msg.status() == TS::ABORTED) aborted_reason = msg.reason();
+      });
+  auto larm0 = [&] {
+    const auto state = watcher.joint_state();
+    for (std::size_t i = 0; i < state->name().size(); ++i)
+      if (state->name()[i] == "LARM_JOINT0") return state->position()[i];
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  // A client in its own process: 0.4 rad in 60 s, killed with SIGKILL part-way.
+  const double start = larm0();
+  testing::ChildProcess client(kNuno,
+                               {"robot", "move", "larm", "LARM_JOINT0=" + std::to_string(start + 0.4), "--duration",
+                                "60", "--timeout", "120"},
+                               env);
+  ASSERT_TRUE(eventually([&] { return larm0() > start + 0.002; }, 20s)) << "the arm did not move: " << client.stderr_text();
+  ASSERT_EQ(kill(client.pid(), SIGKILL), 0);
+  // Its participant's 5 s lease runs out; the HAL stops the trajectory and holds.
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard lock(mutex);
+    return !aborted_reason.empty();
+  }, 15s)) << "the dead client's trajectory was not stopped:\n" << hal.stderr_text();
+  EXPECT_NE(aborted_reason.find("vanished"), std::string::npos) << aborted_reason;
+  watcher.sleep(300ms);
+  const double held = larm0();
+  EXPECT_LT(held, start + 0.2) << "the trajectory ran on";
+  watcher.sleep(1000ms);
+  EXPECT_NEAR(larm0(), held, 2e-3) << "the arm went on after its client died";
+  EXPECT_TRUE(watcher.move("larm", {"LARM_JOINT0"}, {start}, 0.0, 20s).ok) << "the group takes new trajectories";
 }
 
 TEST_F(HalServiceTest, CameraImagesHaveTheirSizeAndShowTheArmMoving) {

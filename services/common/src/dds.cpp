@@ -28,6 +28,10 @@ std::uint32_t effective_domain_id(std::uint32_t configured) {
   return static_cast<std::uint32_t>(id);
 }
 
+eprosima::fastrtps::rtps::GuidPrefix_t participant_of(const Sender& sender) {
+  return eprosima::fastrtps::rtps::iHandle2GUID(sender).guidPrefix;
+}
+
 void report_callback_error(const std::string& topic, const char* what) noexcept {
   Rejections::of_process().reject(topic, std::string("its callback threw: ") + what);
 }

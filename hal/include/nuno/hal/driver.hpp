@@ -139,6 +139,10 @@ class Driver {
   Status execute_trajectory(const std::string& group, const TrajectoryRequest& request,
                             std::uint64_t trajectory_id);
   Status command_gripper(const std::string& hand, GripperAction action);
+  /// Stops `group`'s running trajectory (Aborted, with `reason`) and holds the group where it
+  /// is, as cancelling a FollowJointTrajectory goal does. Nothing to do when none runs (or the
+  /// driver is not Active, which has stopped them all already).
+  Status stop_trajectory(const std::string& group, const std::string& reason);
 
  protected:
   /// Subclasses call this first in their destructor, so that hooks never run on a
@@ -162,6 +166,8 @@ class Driver {
   virtual Status do_execute_trajectory(const Trajectory& trajectory,
                                        std::uint64_t trajectory_id) = 0;
   virtual Status do_command_gripper(const Gripper& gripper, GripperAction action) = 0;
+  /// Must abort the group's running trajectory, if any, and hold the group where it is.
+  virtual Status do_stop_trajectory(const JointGroup& group, const std::string& reason) = 0;
   virtual bool do_wait_for_state_after(double stamp_s, double timeout_s);
 
   bool readable() const;  // Inactive or Active

@@ -107,6 +107,12 @@ class Writer {
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
 };
 
+/// Which writer sent a sample (DDS's publication handle).
+using Sender = eprosima::fastdds::dds::InstanceHandle_t;
+
+/// The participant (process) a sender belongs to.
+eprosima::fastrtps::rtps::GuidPrefix_t participant_of(const Sender& sender);
+
 /// A typed reader that calls `on_message` for every valid sample — one that check_message()
 /// (message_checks.hpp) passes — from DDS's listener thread.
 template <typename Msg, typename MsgPubSubType>
@@ -137,6 +143,8 @@ class Reader {
     return status.current_count;
   }
   std::uint64_t received() const { return listener_.received.load(); }
+  /// The writer of the sample being handled; call it from within the callback only.
+  const Sender& sender() const { return listener_.current_sender; }
 
  private:
   struct Listener : eprosima::fastdds::dds::DataReaderListener {
@@ -146,6 +154,7 @@ class Reader {
       while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;
         received.fetch_add(1);
+        current_sender = info.publication_handle;
         // Whole or not at all: a refused sample never reaches the callback.
         if (std::string problem = check_message(sample); !problem.empty()) {
           Rejections::of_process().reject(topic_name, problem);
@@ -162,6 +171,7 @@ class Reader {
     }
     std::string topic_name;
     Callback callback;
+    Sender current_sender;  // listener thread only
     Msg sample;  // reused: no allocation per sample once sequences have grown
     std::atomic<std::uint64_t> received{0};
   };
