@@ -199,7 +199,12 @@ int up(const UpOptions& options, Context& context) {
   std::map<std::string, std::int64_t> starting_ms;
   const auto started = std::chrono::steady_clock::now();
   for (;;) {
-    std::this_thread::sleep_for(100ms);
+    if (context.shutdown->wait(100ms)) {  // Ctrl-C: nothing half up
+      std::fprintf(stderr, "nuno up: interrupted; stopping what started\n");
+      kill(pid, SIGTERM);
+      wait_gone(pid, 60s);
+      return 130;
+    }
     StackState state;
     const bool have = read_stack_state(plan.state_dir, state);
     if (!alive(pid)) {
