@@ -1,5 +1,6 @@
 // nuno robot move|gripper|state|activate|deactivate|estop: command the robot through nuno-hal.
 
+#include <functional>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -144,20 +145,24 @@ void run_snapshot(Context& context, const RobotOptions& options) {
               image->header().stamp().sec(), image->header().stamp().nanosec() / 1000000, options.out.c_str());
 }
 
-void run_lifecycle(Context& context, const RobotOptions& options, bool active) {
+/// Connects, sends one lifecycle-like request to nuno-hal and reports its outcome.
+void run_hal_request(Context& context, const RobotOptions& options, const char* what,
+                     const std::function<CommandResult(RobotClient&, RobotClient::Duration)>& request) {
   common::DdsNode node("nuno-cli", context.domain_id);
   auto client = connect(context, node, options.timeout_s);
   if (!client) return;
   const auto timeout = std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000));
-  context.exit_code = report(active ? "activate" : "deactivate", client->set_active(active, timeout));
+  context.exit_code = report(what, request(*client, timeout));
+}
+
+void run_lifecycle(Context& context, const RobotOptions& options, bool active) {
+  run_hal_request(context, options, active ? "activate" : "deactivate",
+                  [active](RobotClient& c, RobotClient::Duration t) { return c.set_active(active, t); });
 }
 
 void run_emergency_stop(Context& context, const RobotOptions& options, bool engage) {
-  common::DdsNode node("nuno-cli", context.domain_id);
-  auto client = connect(context, node, options.timeout_s);
-  if (!client) return;
-  const auto timeout = std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000));
-  context.exit_code = report(engage ? "estop" : "estop --release", client->set_emergency_stop(engage, timeout));
+  run_hal_request(context, options, engage ? "estop" : "estop --release",
+                  [engage](RobotClient& c, RobotClient::Duration t) { return c.set_emergency_stop(engage, t); });
 }
 
 }  // namespace
