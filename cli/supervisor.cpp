@@ -265,8 +265,10 @@ void Supervisor::on_exit(Service& s, int wait_status) {
     set_state(s, "inactive", how);
     return;
   }
-  const bool restart = s.unit->restart == ServiceUnit::Restart::kAlways ||
-                       (s.unit->restart == ServiceUnit::Restart::kOnFailure && failure);
+  const bool prevented = s.kill_reason.empty() && WIFEXITED(wait_status) &&
+                         s.unit->restart_prevent_exit_status.count(WEXITSTATUS(wait_status)) > 0;
+  const bool restart = !prevented && (s.unit->restart == ServiceUnit::Restart::kAlways ||
+                                      (s.unit->restart == ServiceUnit::Restart::kOnFailure && failure));
   if (!restart) {
     set_state(s, failure ? "failed" : "inactive", how);
     return;

@@ -279,6 +279,15 @@ ServiceUnit load_service_unit(const fs::path& unit_dir, const std::string& name)
         else if (a.value == "always") unit.restart = ServiceUnit::Restart::kAlways;
         else fail(a, "'" + a.value + "': nuno up knows Restart=no, on-failure and always");
       } else if (a.key == "RestartSec") unit.restart_s = time_span(a);
+      else if (a.key == "RestartPreventExitStatus") {
+        if (a.value.empty()) unit.restart_prevent_exit_status.clear();  // a reset, as in a drop-in
+        for (const auto& word : split_words(a, a.value)) {
+          if (word.empty() || word.size() > 3 || word.find_first_not_of("0123456789") != std::string::npos ||
+              std::stoi(word) > 255)
+            fail(a, "'" + word + "' is not an exit code (0 to 255; nuno up takes no signal names here)");
+          unit.restart_prevent_exit_status.insert(std::stoi(word));
+        }
+      }
       else if (a.key == "TimeoutStartSec") unit.timeout_start_s = time_span(a);
       else if (a.key == "TimeoutStopSec") unit.timeout_stop_s = time_span(a);
       else if (a.key == "TimeoutSec") unit.timeout_start_s = unit.timeout_stop_s = time_span(a);
@@ -291,7 +300,7 @@ ServiceUnit load_service_unit(const fs::path& unit_dir, const std::string& name)
         unit.limit_rtprio = priority;
       } else if (kIgnoredServiceKeys.count(a.key) == 0)
         fail(a, "nuno up does not honour this [Service] key (it knows Type, Environment, ExecStart, Restart, "
-                "RestartSec, TimeoutStartSec, TimeoutStopSec, TimeoutSec, WatchdogSec, LimitRTPRIO)");
+                "RestartSec, RestartPreventExitStatus, TimeoutStartSec, TimeoutStopSec, TimeoutSec, WatchdogSec, LimitRTPRIO)");
     } else if (a.section != "Install") {  // [Install] matters to systemctl enable only
       throw UnitError(a.where + ": [" + a.section + "] is not a section of a service unit ([Unit], [Service], [Install])");
     }

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 #include <stdexcept>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,7 @@ struct ServiceUnit {
   std::vector<std::string> exec_start;
   Restart restart = Restart::kNo;
   double restart_s = 0.1;  // RestartSec=
+  std::set<int> restart_prevent_exit_status;  // RestartPreventExitStatus=: exit codes never restarted
   double timeout_start_s = 90;
   double timeout_stop_s = 90;
   double watchdog_s = 0;  // 0: no watchdog

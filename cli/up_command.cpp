@@ -36,6 +36,7 @@ using namespace std::chrono_literals;
 struct UpOptions {
   std::string profile;
   bool foreground = false;
+  std::vector<std::string> with;  // more units than the target's: "learner" -> nuno-learner@ROBOT.service
 };
 
 struct StatusOptions {
@@ -126,6 +127,13 @@ SupervisorPlan make_plan(const UpOptions& options, const Context& context) {
   const fs::path units = unit_dir();
   const TargetUnit target = load_target_unit(units, "nuno@" + context.robot + ".target");
   for (const std::string& name : target.wants) plan.units.push_back(load_service_unit(units, name));
+  for (const std::string& service : options.with) {
+    const std::string name = "nuno-" + service + "@" + context.robot + ".service";
+    if (!fs::exists(units / ("nuno-" + service + "@.service")) && !fs::exists(units / name))
+      throw UnitError("--with " + service + ": there is no unit " + name + " in " + units.string() +
+                      " (nuno's units outside nuno@.target: learner)");
+    plan.units.push_back(load_service_unit(units, name));
+  }
   for (char** e = environ; *e; ++e) {
     const std::string entry(*e);
     const auto eq = entry.find('=');
@@ -167,8 +175,10 @@ int up(const UpOptions& options, Context& context) {
   }
   fs::create_directories(plan.state_dir);
   fs::remove(plan.state_dir / "state");  // a stale one of a supervisor that was killed
-  std::printf("nuno up %s: %zu units of nuno@%s.target on DDS domain %u; logs in %s\n", plan.profile.c_str(),
-              plan.units.size(), context.robot.c_str(), plan.domain_id, (plan.state_dir / "logs").c_str());
+  std::printf("nuno up %s: %zu units of nuno@%s.target%s on DDS domain %u; logs in %s\n", plan.profile.c_str(),
+              plan.units.size() - options.with.size(), context.robot.c_str(),
+              options.with.empty() ? "" : (" and " + std::to_string(options.with.size()) + " more").c_str(),
+              plan.domain_id, (plan.state_dir / "logs").c_str());
   std::fflush(stdout);
   if (options.foreground) return run_supervisor(plan, stderr);
 
@@ -231,6 +241,10 @@ int up(const UpOptions& options, Context& context) {
         std::fflush(stdout);
       }
       if (u.state == "active") ++active;
+      if (u.state == "inactive" && u.detail == "exited with code 0") {  // a job already done (a learner's run)
+        ++active;
+        continue;
+      }
       if (u.state == "failed" || u.state == "auto-restart" || u.state == "inactive") {
         const std::string why = u.detail.substr(0, u.detail.find("; restarting"));  // it will not be
         std::fprintf(stderr, "nuno up: %s did not come up: %s\n  the end of its log (%s):\n%s", u.unit.c_str(),
@@ -340,6 +354,9 @@ void add_up_commands(CLI::App& app, Context& context) {
             "supervised, where systemd is not PID 1; returns once every service is ready");
   up_command->add_option("profile", up_options->profile, "sim (the simulation) or robot (the NEXTAGE), or a folder")
       ->required();
+  up_command->add_option("--with", up_options->with,
+                         "also start these units that the target leaves out: learner (nuno-learner@.service, the "
+                         "training run of the profile's learner.conf, resumed after a restart)");
   up_command->add_flag("--foreground", up_options->foreground,
                        "supervise in this process until Ctrl-C (containers, debugging) instead of in the background");
   up_command->callback([up_options, &context] { context.exit_code = up(*up_options, context); });

@@ -1,7 +1,7 @@
 # deploy/: the systemd units, configs, profiles, QoS profiles and URDF, for the build tree
 # (what `nuno up` reads when run from build/bin) and for `cmake --install`.
 
-set(NUNO_SYSTEMD_UNITS nuno-hal@.service nuno-perception@.service nuno-skills@.service)
+set(NUNO_SYSTEMD_UNITS nuno-hal@.service nuno-perception@.service nuno-skills@.service nuno-learner@.service)
 # The profile whose configs `cmake --install` puts in etc/nuno/nextage/ for robot instance nextage.
 set(NUNO_INSTALL_PROFILE "sim" CACHE STRING "profile installed as the nextage robot's configs (sim or robot)")
 

@@ -41,7 +41,8 @@ add_dependencies(handkerchief_test nuno-hal nuno-perception nuno-skills nuno)
 
 nuno_service_test(up_test service/up_test.cpp)
 target_link_libraries(up_test PRIVATE nuno_supervisor)
-add_dependencies(up_test nuno-hal nuno-perception nuno-skills nuno)
+add_dependencies(up_test nuno-hal nuno-perception nuno-skills nuno-learner nuno)
+target_compile_definitions(up_test PRIVATE NUNO_DEPLOY_DIR="${CMAKE_SOURCE_DIR}/deploy")
 
 # Benchmarks measure, tests assert: nuno_dds_bench is built, never run by ctest.
 # Its figures go to docs/benchmarks.md with the command that reproduces them.

@@ -8,6 +8,7 @@ add_library(nuno_common STATIC
   src/rejections.cpp
   src/paths.cpp
   src/service_main.cpp
+  src/service_notify.cpp
   src/signals.cpp
   src/time.cpp)
 target_include_directories(nuno_common PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")

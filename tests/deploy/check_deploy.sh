@@ -32,13 +32,18 @@ else
   for f in bin/nuno bin/nuno-hal bin/nuno-perception bin/nuno-skills bin/nuno-learner lib/libnuno_idl.so \
            etc/nuno/nextage/hal.conf etc/nuno/nextage/perception.conf etc/nuno/nextage/skills.conf \
            share/nuno/urdf/nextage.urdf share/nuno/dds/nuno_qos.xml share/nuno/profiles/sim/hal.conf \
-           share/nuno/profiles/robot/hal.conf; do
+           share/nuno/profiles/robot/hal.conf share/nuno/config/learner.conf lib/systemd/system/nuno-learner@.service; do
     [ -e "$prefix/$f" ] || { echo "FAIL: cmake --install did not make $f"; failed=1; }
   done
   if out=$("$prefix/bin/nuno-hal" --config "$prefix/etc/nuno/nextage/hal.conf" --check-config 2>&1); then
     echo "ok: the installed nuno-hal checks the installed config"
   else
     echo "FAIL: installed nuno-hal --check-config:"; echo "$out"; failed=1
+  fi
+  if out=$("$prefix/bin/nuno-learner" train --config "$prefix/share/nuno/config/learner.conf" --check-config 2>&1); then
+    echo "ok: the installed nuno-learner checks the example learner.conf"
+  else
+    echo "FAIL: installed nuno-learner train --check-config:"; echo "$out"; failed=1
   fi
 fi
 

@@ -2,9 +2,11 @@
 // services (readiness over $NOTIFY_SOCKET with systemd-notify, restarts, the watchdog, a
 // unit that cannot start, nuno down): no DDS, a few seconds.
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <set>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -65,6 +67,11 @@ TEST(UnitFileTest, ReadsOurHalUnitAsAnInstance) {
                                                     "nuno-skills@nextage.service"}));
   const auto skills = cli::load_service_unit(NUNO_BUILD_UNIT_DIR, "nuno-skills@nextage.service");
   EXPECT_EQ(skills.after, std::vector<std::string>{"nuno-hal@nextage.service"});
+  // The learner: not in the target; a setting to fix (exit 2) is not restarted.
+  const auto learner = cli::load_service_unit(NUNO_BUILD_UNIT_DIR, "nuno-learner@nextage.service");
+  EXPECT_EQ(learner.restart_prevent_exit_status, std::set<int>{2});
+  EXPECT_EQ(learner.after.size(), 3u);
+  EXPECT_NE(std::find(learner.exec_start.begin(), learner.exec_start.end(), "nextage"), learner.exec_start.end());
 }
 
 TEST(UnitFileTest, ABadUnitNamesTheFileLineAndKey) {
@@ -86,6 +93,10 @@ TEST(UnitFileTest, ABadUnitNamesTheFileLineAndKey) {
       << error_of(dir, "f.service");
   write(dir / "g.service", "[Service]\nExecStart=/bin/echo \"not closed\n");
   EXPECT_NE(error_of(dir, "g.service").find("quote is not closed"), std::string::npos);
+  write(dir / "i.service", "[Service]\nExecStart=/bin/true\nRestartPreventExitStatus=2 SIGKILL\n");
+  EXPECT_NE(error_of(dir, "i.service").find("i.service:3: RestartPreventExitStatus=: 'SIGKILL' is not an exit code"),
+            std::string::npos)
+      << error_of(dir, "i.service");
   write(dir / "h.service", "[Servcie]\nExecStart=/bin/true\n");
   EXPECT_NE(error_of(dir, "h.service").find("h.service:2: [Servcie] is not a section"), std::string::npos);
   EXPECT_NE(error_of(dir, "x@y.service").find("no such unit"), std::string::npos);
@@ -213,6 +224,27 @@ TEST_F(SupervisorTest, AServiceThatFailsToStartStopsTheRestAndShowsItsLog) {
   EXPECT_NE(up.err.find("bad@t.service did not come up: exited with code 1"), std::string::npos) << up.err;
   EXPECT_NE(up.err.find("no config here"), std::string::npos) << up.err;
   EXPECT_EQ(nuno({"status", "--no-topics"}).exit_code, 3) << "nothing stays half up";
+}
+
+TEST_F(SupervisorTest, WithStartsAUnitOutsideTheTargetAndRestartPreventExitStatusHolds) {
+  unit("ok@.service", kReadySleeper);
+  target("ok@t.service");
+  // A job that fails with the exit code its unit says a restart cannot mend.
+  unit("nuno-job@.service",
+       "Type=notify\nExecStart=/bin/sh -c \"systemd-notify --ready; sleep 2; exit 2\"\nRestart=on-failure\n"
+       "RestartSec=0.2\nRestartPreventExitStatus=2\n");
+  const auto up = nuno({"up", profile_.string(), "--with", "job"});
+  ASSERT_EQ(up.exit_code, 0) << up.out << up.err;
+  EXPECT_NE(up.out.find("1 units of nuno@t.target and 1 more"), std::string::npos) << up.out;
+  const auto failed = wait_for("nuno-job@t.service", "failed", 0);
+  ASSERT_TRUE(failed) << nuno({"status", "--no-topics"}).out;
+  EXPECT_EQ(failed->restarts, 0);
+  EXPECT_EQ(failed->detail, "exited with code 2");
+  EXPECT_EQ(nuno({"down"}).exit_code, 0);
+
+  const auto unknown = nuno({"up", profile_.string(), "--with", "nothing"});
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_NE(unknown.err.find("--with nothing: there is no unit nuno-nothing@t.service"), std::string::npos) << unknown.err;
 }
 
 TEST_F(SupervisorTest, UpRefusesAProfileOrUnitItCannotRun) {

@@ -85,12 +85,12 @@ TEST_F(TrainTest, TrainsThroughTheTopicsCheckpointsAndResumes) {
 
   // The same folder without --resume, and a dataset that is not there.
   r = nuno(args = train);
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);  // a setting to fix
   EXPECT_NE(r.err.find("is not empty; continue it with --resume"), std::string::npos) << r.err;
   // (--domain after the command is nuno-learner's, as in `nuno train --domain D ...`.)
   r = nuno({"train", "--domain", std::to_string(robot_->domain()), "--demos", (dir_ / "missing").string(), "--out",
             (dir_ / "other").string()});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("does not exist; record one with nuno teach"), std::string::npos) << r.err;
 
   // Ctrl-C twice in the middle of an iteration: it stops after the running pick-and-drop,

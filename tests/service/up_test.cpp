@@ -1,11 +1,17 @@
 // The sim profile as a user brings it up where systemd is not PID 1: `nuno up sim` from the
 // build tree's units, `nuno status`, kill -9 of each service in turn (restarted, the others
-// keep running, the stack answers again), `nuno down`.
+// keep running, the stack answers again), `nuno down`. Then a profile of one's own with a
+// learner.conf, `nuno up PROFILE --with learner`: kill -9 of the learner mid-run, which is
+// restarted and continues the run from its last checkpoint to the end.
 
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <fstream>
+#include <functional>
 #include <optional>
+#include <string>
+#include <vector>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -115,6 +121,72 @@ TEST_F(UpTest, TheSimProfileComesUpAndHealsAfterKillMinus9OfEachService) {
   const auto after = nuno({"status", "--no-topics"});
   EXPECT_EQ(after.exit_code, 3) << after.out;
   EXPECT_NE(after.out.find("nothing is up"), std::string::npos) << after.out;
+}
+
+TEST_F(UpTest, TheLearnerUnitResumesItsRunAfterKillMinus9AndFinishesIt) {
+  // A profile of one's own: the fast-clock simulation, perception, skills, and a learner.conf
+  // with relative paths (from its folder).
+  const fs::path profile = run_dir_ / "train", demos = run_dir_ / "demos", run = run_dir_ / "run";
+  fs::create_directories(profile);
+  const fs::path configs = fs::path(NUNO_DEPLOY_DIR) / "config";
+  fs::create_symlink(configs / "hal-sim-fast.conf", profile / "hal.conf");
+  fs::create_symlink(configs / "perception.conf", profile / "perception.conf");
+  fs::create_symlink(configs / "skills.conf", profile / "skills.conf");
+  const auto without = nuno({"up", profile.string(), "--with", "learner"});
+  EXPECT_EQ(without.exit_code, 1);
+  EXPECT_NE(without.err.find("has no learner.conf"), std::string::npos) << without.err;
+
+  // Demonstrations first, on the stack without the learner.
+  auto r = nuno({"up", profile.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  r = nuno({"teach", "--dataset", demos.string(), "--scripted", "--seed", "5", "--episodes", "1", "--max-steps", "2"},
+           300s);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  r = nuno({"dataset", "label", demos.string(), "--episode", "0", "--frame", "1"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  ASSERT_EQ(nuno({"down"}).exit_code, 0);
+
+  std::ofstream(profile / "learner.conf") << "[train]\ndemos = ../demos\nout = ../run\nmethod = ga-gail\n"
+                                             "iterations = 2\nepisodes = 1\nsteps = 2\nseed = 3\nthreads = 1\n";
+  r = nuno({"up", profile.string(), "--with", "learner"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("nuno-learner@nextage.service       active"), std::string::npos) << r.out;
+  const auto rows = [&] {
+    std::ifstream in(run / "metrics.csv");
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    return lines;
+  };
+  const std::string learner = "nuno-learner@nextage.service";
+  const auto wait_for = [&](const std::function<bool()>& done, std::chrono::seconds timeout) {
+    for (auto deadline = std::chrono::steady_clock::now() + timeout; std::chrono::steady_clock::now() < deadline;) {
+      if (done()) return true;
+      std::this_thread::sleep_for(200ms);
+    }
+    return false;
+  };
+  // Killed once the first iteration's checkpoint is written, during the second.
+  ASSERT_TRUE(wait_for([&] { return fs::exists(run / "checkpoint" / "trainer.txt"); }, 300s))
+      << nuno({"status", "--no-topics"}).out;
+  const int pid = unit(learner).pid;
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  ASSERT_TRUE(wait_for([&] { return unit(learner).state == "inactive"; }, 300s)) << nuno({"status", "--no-topics"}).out;
+  const auto done = unit(learner);
+  EXPECT_EQ(done.detail, "exited with code 0");
+  EXPECT_EQ(done.restarts, 1);
+  const auto metrics = rows();
+  ASSERT_EQ(metrics.size(), 3u) << "a header and iterations 1 and 2, once each";
+  EXPECT_EQ(metrics[1].rfind("1,", 0), 0u) << metrics[1];
+  EXPECT_EQ(metrics[2].rfind("2,", 0), 0u) << metrics[2];
+  std::ifstream log_file(done.log);
+  const std::string log((std::istreambuf_iterator<char>(log_file)), std::istreambuf_iterator<char>());
+  EXPECT_NE(log.find("resumed " + run.string() + " at iteration 1"), std::string::npos) << log;
+  EXPECT_NE(log.find("done: "), std::string::npos) << log;
+  // The rest of the stack kept running.
+  for (const auto& u : state().units)
+    if (u.unit != learner) EXPECT_EQ(u.restarts, 0) << u.unit;
+  EXPECT_EQ(nuno({"down"}).exit_code, 0);
 }
 
 }  // namespace

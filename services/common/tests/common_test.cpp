@@ -1,15 +1,22 @@
 // What every service shares: the message checks common::Reader runs before any callback, the
 // rate-limited count of refused messages, and the INI config parser's errors.
 
+#include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
 #include "nuno/common/config.hpp"
 #include "nuno/common/message_checks.hpp"
 #include "nuno/common/rejections.hpp"
+#include "nuno/common/service_notify.hpp"
 
 namespace nuno::common {
 namespace {
@@ -131,6 +138,49 @@ TEST(ConfigTest, ErrorsNameTheFileTheLineAndTheKey) {
   EXPECT_NE(config_error("[hal\n").find("is not a section header"), std::string::npos);
   EXPECT_NE(config_error("[hal]\nrate_hz\n").find("is not 'key = value'"), std::string::npos);
   EXPECT_NE(config_error("[hall]\n").find("unknown section [hall]"), std::string::npos);
+}
+
+// ProgressWatchdog against a notify socket of the test's own (as nuno up's supervisor makes):
+// WATCHDOG=1 while beats come, none once they stop.
+TEST(ProgressWatchdogTest, PingsWhileProgressIsMadeAndStopsWhenItIsNot) {
+  const std::string path = "/tmp/nuno-watchdog-test-" + std::to_string(getpid());
+  const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::snprintf(address.sun_path, sizeof address.sun_path, "%s", path.c_str());
+  unlink(path.c_str());
+  ASSERT_EQ(bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address), 0);
+  timeval wait{0, 100000};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait);
+  setenv("NOTIFY_SOCKET", path.c_str(), 1);
+  setenv("WATCHDOG_USEC", "600000", 1);  // pings every 200 ms, while the last beat is under 300 ms old
+  unsetenv("WATCHDOG_PID");
+  const auto pings_within = [&](std::chrono::milliseconds span, bool beating, ProgressWatchdog& watchdog) {
+    int pings = 0;
+    char buffer[256];
+    for (auto end = std::chrono::steady_clock::now() + span; std::chrono::steady_clock::now() < end;) {
+      if (beating) watchdog.beat();
+      const ssize_t n = recv(fd, buffer, sizeof buffer - 1, 0);
+      if (n > 0) pings += std::string(buffer, static_cast<std::size_t>(n)) == "WATCHDOG=1";
+    }
+    return pings;
+  };
+  {
+    ProgressWatchdog watchdog;
+    EXPECT_GE(pings_within(std::chrono::milliseconds(1500), true, watchdog), 3);
+    pings_within(std::chrono::milliseconds(1000), false, watchdog);  // the last beat goes stale
+    EXPECT_EQ(pings_within(std::chrono::milliseconds(1000), false, watchdog), 0);
+    EXPECT_GE(pings_within(std::chrono::milliseconds(1000), true, watchdog), 1) << "pings again with progress";
+  }
+  unsetenv("NOTIFY_SOCKET");
+  unsetenv("WATCHDOG_USEC");
+  {
+    ProgressWatchdog without;  // no WatchdogSec=: nothing, and no thread
+    without.beat();
+  }
+  close(fd);
+  unlink(path.c_str());
 }
 
 }  // namespace

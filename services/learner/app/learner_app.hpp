@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <memory>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -76,10 +77,34 @@ class StatusBoard {
   bool line_open_ = false;
 };
 
-/// `test_trials` > 0: after every iteration that many trials from flat green-up (laid out by
-/// the simulation) with the policy as it is, into RUN/test.csv and metrics.csv's test columns.
-int train_command(const RunSpec& spec, const std::filesystem::path& out, bool resume, int iterations, int test_trials,
-                  const Connection& connection, common::ShutdownSignal& shutdown);
+/// Settings that cannot work as given (a config, a run folder holding another run, a dataset
+/// it cannot use): fixed by a person, not by a restart. nuno-learner exits with 2.
+class SettingsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct TrainOptions {
+  std::filesystem::path out;  // the run folder
+  bool resume = false;        // continue the run in `out` (--resume)
+  int iterations = 14;        // the paper's 4,200 samples at M x T = 300
+  /// > 0: after every iteration that many trials from flat green-up (laid out by the
+  /// simulation) with the policy as it is, into RUN/test.csv and metrics.csv's test columns.
+  int test_trials = 0;
+  /// As nuno-learner@.service (train --config): the run in `out` is continued when there is
+  /// one (a restart resumes from the last checkpoint) and started otherwise; READY=1 and
+  /// WATCHDOG=1 go to systemd or `nuno up`; SIGTERM stops at the next pick-and-drop (the
+  /// iteration in progress is lost, the checkpoint before it kept).
+  bool service = false;
+};
+
+/// train --config FILE: the [train] section (docs/configuration.md), the same settings as
+/// train's options; relative paths are from the file's folder. Sets options.service.
+/// Throws common::ConfigError naming the file, line and key.
+TrainOptions read_train_config(const std::filesystem::path& file, RunSpec& spec, Connection& connection);
+
+int train_command(const RunSpec& spec, const TrainOptions& options, const Connection& connection,
+                  common::ShutdownSignal& shutdown);
 
 struct EvalOptions {
   std::string inits = "flat-green";  // comma-separated: random, flat-green, flat-red, crumpled

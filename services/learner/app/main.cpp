@@ -1,6 +1,7 @@
 // nuno-learner: the learner on the robot's topics (links torch; the nuno command runs it
 // for `nuno train` and `nuno eval`).
 //   nuno-learner train --demos DIR --method ga-gail --iterations 14 --out RUN [--resume]
+//   nuno-learner train --config learner.conf        (nuno-learner@.service: resumes by itself)
 //   nuno-learner eval RUN --init random,flat-green,crumpled --trials 5
 //   nuno-learner plot RUN... --out PNG
 
@@ -9,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "learner_app.hpp"
+#include "nuno/common/config.hpp"
 #include "nuno/learner/ga_gail.hpp"
 
 int main(int argc, char** argv) {
@@ -29,33 +31,41 @@ int main(int argc, char** argv) {
   app.add_option("--threads", connection.threads, "torch threads")->check(CLI::PositiveNumber)->capture_default_str();
 
   learner_app::RunSpec spec;
-  std::string out;
-  bool resume = false;
-  int iterations = 14;  // the paper's 4,200 samples at M x T = 300
+  learner_app::TrainOptions options;
+  std::string out, config;
   auto* train = app.add_subcommand("train", "learn from a dataset recorded with nuno teach; writes RUN/metrics.csv, "
                                             "RUN/curve.png and RUN/checkpoint after every iteration");
   train->add_option("--task", spec.task, "handkerchief")->capture_default_str();
-  train->add_option("--demos", spec.demos, "the dataset recorded with nuno teach")->required();
-  train->add_option("--method", spec.method, learner::method_keys())->capture_default_str();
-  train->add_option("--iterations", iterations, "GA-GAIL iterations (the paper: 14 = 4,200 samples)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  train->add_option("--out", out, "the run folder")->required();
-  train->add_flag("--resume", resume, "continue the run in --out from its checkpoint");
-  train->add_option("--episodes", spec.episodes, "M, episodes per iteration")->check(CLI::PositiveNumber)->capture_default_str();
-  train->add_option("--steps", spec.steps, "T, pick-and-drops per episode")->check(CLI::PositiveNumber)->capture_default_str();
-  train->add_option("--seed", spec.seed, "networks, sampling and the episodes' resets")->capture_default_str();
-  int test_trials = 0;
-  train->add_option("--test-trials", test_trials,
+  auto* config_option = train->add_option(
+      "--config", config,
+      "the settings below from a file's [train] section instead (docs/configuration.md), as nuno-learner@.service "
+      "runs it: the run in its out = folder is continued when there is one, so a restart resumes from the last "
+      "checkpoint; SIGTERM stops at the next pick-and-drop");
+  bool check_config = false;
+  train->add_flag("--check-config", check_config, "with --config: check it, print the effective settings, exit")
+      ->needs(config_option);
+  std::vector<CLI::Option*> settings;
+  settings.push_back(train->add_option("--demos", spec.demos, "the dataset recorded with nuno teach (required)"));
+  settings.push_back(train->add_option("--method", spec.method, learner::method_keys())->capture_default_str());
+  settings.push_back(train->add_option("--iterations", options.iterations, "GA-GAIL iterations (the paper: 14 = 4,200 samples)")
+                         ->check(CLI::PositiveNumber)
+                         ->capture_default_str());
+  settings.push_back(train->add_option("--out", out, "the run folder (required)"));
+  settings.push_back(train->add_flag("--resume", options.resume, "continue the run in --out from its checkpoint"));
+  settings.push_back(train->add_option("--episodes", spec.episodes, "M, episodes per iteration")->check(CLI::PositiveNumber)->capture_default_str());
+  settings.push_back(train->add_option("--steps", spec.steps, "T, pick-and-drops per episode")->check(CLI::PositiveNumber)->capture_default_str());
+  settings.push_back(train->add_option("--seed", spec.seed, "networks, sampling and the episodes' resets")->capture_default_str());
+  settings.push_back(train->add_option("--test-trials", options.test_trials,
                     "after every iteration, trials of T steps from flat green-up with the policy as it is (the paper's "
                     "learning curves: 3; the simulation lays the cloth out): RUN/test.csv and metrics.csv's test columns")
       ->check(CLI::Range(0, 100))
-      ->capture_default_str();
-  train->add_option("--scenes", connection.scenes,
+      ->capture_default_str());
+  settings.push_back(train->add_option("--scenes", connection.scenes,
                     "robots to run episodes on at once, one per DDS domain from --domain on, each with its own "
                     "nuno-hal, nuno-perception and nuno-skills (deploy/main-job.sh starts 2 simulated ones)")
       ->check(CLI::Range(1, 16))
-      ->capture_default_str();
+      ->capture_default_str());
+  for (CLI::Option* option : settings) option->excludes(config_option);
 
   std::string run;
   learner_app::EvalOptions eval_options;
@@ -79,12 +89,33 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*train) return learner_app::train_command(spec, out, resume, iterations, test_trials, connection, shutdown);
+    if (*train) {
+      if (!config.empty()) {
+        options = learner_app::read_train_config(config, spec, connection);
+        if (check_config) {
+          std::printf("[train]\ntask = %s\ndemos = %s\nmethod = %s\niterations = %d\nout = %s\nepisodes = %d\n"
+                      "steps = %d\nseed = %llu\ntest_trials = %d\nscenes = %d\nthreads = %d\n",
+                      spec.task.c_str(), spec.demos.c_str(), spec.method.c_str(), options.iterations, options.out.c_str(),
+                      spec.episodes, spec.steps, spec.seed, options.test_trials, connection.scenes, connection.threads);
+          return 0;
+        }
+      } else {
+        if (spec.demos.empty() || out.empty()) throw learner_app::SettingsError("train needs --demos DIR and --out RUN (or --config FILE)");
+        options.out = out;
+      }
+      return learner_app::train_command(spec, options, connection, shutdown);
+    }
     if (*eval) return learner_app::eval_command(run, eval_options, connection, shutdown);
     std::vector<std::filesystem::path> folders(runs.begin(), runs.end());
     learner_app::plot_runs(folders, png);
     std::fprintf(stderr, "wrote %s\n", png.c_str());
     return 0;
+  } catch (const learner_app::SettingsError& e) {
+    std::fprintf(stderr, "nuno-learner: %s\n", e.what());
+    return 2;  // for a person to fix: nuno-learner@.service does not restart on it (RestartPreventExitStatus=2)
+  } catch (const common::ConfigError& e) {
+    std::fprintf(stderr, "nuno-learner: %s\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "nuno-learner: %s\n", e.what());
     return 1;

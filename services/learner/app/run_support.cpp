@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -11,6 +12,7 @@
 #include <stdexcept>
 
 #include "learner_app.hpp"
+#include "nuno/common/config.hpp"
 #include "nuno/common/topics.hpp"
 #include "nuno/learner/curve_plot.hpp"
 #include "nuno/learner/dataset.hpp"
@@ -52,6 +54,41 @@ RunSpec RunSpec::read(const fs::path& run) {
     throw std::runtime_error(file.string() + " holds a value that is not a number (fix: it was not written by nuno train)");
   }
   return spec;
+}
+
+TrainOptions read_train_config(const fs::path& file, RunSpec& spec, Connection& connection) {
+  auto config = common::ConfigFile::load(file);
+  config.check_sections({"train"});
+  auto& train = config.section("train");
+  const fs::path base = fs::absolute(file).parent_path();
+  const auto path_of = [&](const std::string& key, const std::string& what) {
+    const auto value = train.take(key);
+    if (!value || value->empty())
+      throw common::ConfigError(file.string() + ": [train] needs " + key + " = (" + what + ")");
+    const fs::path p(*value);
+    return (p.is_absolute() ? p : base / p).lexically_normal();
+  };
+  spec.task = train.take_choice("task", spec.task, {"handkerchief"});
+  spec.demos = path_of("demos", "the dataset recorded with nuno teach").string();
+  std::vector<std::string> methods;
+  for (std::string rest = learner::method_keys(); !rest.empty();) {
+    const auto comma = rest.find(", ");
+    methods.push_back(rest.substr(0, comma));
+    rest = comma == std::string::npos ? "" : rest.substr(comma + 2);
+  }
+  spec.method = train.take_choice("method", spec.method, methods);
+  spec.episodes = static_cast<int>(train.take_int("episodes", spec.episodes, 1, 1000));
+  spec.steps = static_cast<int>(train.take_int("steps", spec.steps, 1, 1000));
+  spec.seed = static_cast<unsigned long long>(train.take_int("seed", static_cast<std::int64_t>(spec.seed), 0, INT64_MAX));
+  TrainOptions options;
+  options.service = true;
+  options.out = path_of("out", "the run folder; a restart continues the run in it");
+  options.iterations = static_cast<int>(train.take_int("iterations", options.iterations, 1, 100000));
+  options.test_trials = static_cast<int>(train.take_int("test_trials", options.test_trials, 0, 100));
+  connection.scenes = static_cast<int>(train.take_int("scenes", connection.scenes, 1, 16));
+  connection.threads = static_cast<int>(train.take_int("threads", connection.threads, 1, 64));
+  train.finish();
+  return options;
 }
 
 std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, std::vector<learner::Environment*> envs) {

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <mutex>
@@ -15,6 +16,7 @@
 #include <stdexcept>
 
 #include "learner_app.hpp"
+#include "nuno/common/service_notify.hpp"
 #include "nuno/common/topics.hpp"
 #include "nuno/learner/runtime.hpp"
 #include "nuno/learner_service/handkerchief_environment.hpp"
@@ -29,9 +31,11 @@ struct StoppedNow {};
 
 /// What the scenes' environments share: the status board, Ctrl-C, the sample count.
 struct SharedProgress {
-  SharedProgress(StatusBoard& b, common::ShutdownSignal& s) : board(b), shutdown(s) {}
+  SharedProgress(StatusBoard& b, common::ShutdownSignal& s, bool service) : board(b), shutdown(s), service(service) {}
   StatusBoard& board;
   common::ShutdownSignal& shutdown;
+  const bool service;  // TrainOptions::service: the first SIGTERM stops now
+  common::ProgressWatchdog watchdog;  // every reset and pick-and-drop is progress
   std::mutex mutex;  // the scenes step on threads of their own: everything here under it
   bool announced = false;
   std::int64_t steps_taken = 0;
@@ -85,10 +89,12 @@ class ScoredEnvironment final : public learner::Environment {
     tally_.final_red_share_sum += env_.scene().candidates.red_share_of_cloth();
   }
   int do_action_count() const override { return env_.action_count(); }
-  // Between robot actions: the first Ctrl-C lets the iteration finish, the second stops here.
+  // Between robot actions: the first Ctrl-C lets the iteration finish, the second stops here
+  // (a service stops at the first: systemd waits TimeoutStopSec=, not an iteration).
   void check_shutdown() {
+    shared_.watchdog.beat();
     const int signals = shared_.shutdown.count();
-    if (signals >= 2) throw StoppedNow{};
+    if (signals >= 2 || (signals == 1 && shared_.service)) throw StoppedNow{};
     std::lock_guard lock(shared_.mutex);
     if (signals == 1 && !shared_.announced) {
       shared_.announced = true;
@@ -195,6 +201,24 @@ std::string read_text(const fs::path& p) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
+/// Keeps `csv`'s header and the rows of iterations up to `iteration` (its first column): a
+/// run killed after writing an iteration's rows but before its checkpoint does that
+/// iteration again, and must not count it twice. Replaced by a rename.
+void keep_rows_up_to(const fs::path& csv, int iteration) {
+  if (!fs::exists(csv)) return;
+  std::ifstream in(csv);
+  std::string kept, line;
+  bool first = true;
+  while (std::getline(in, line)) {
+    if (first || std::atoi(line.c_str()) <= iteration) kept += line + "\n";
+    first = false;
+  }
+  in.close();
+  const fs::path partial = csv.string() + ".partial";
+  std::ofstream(partial, std::ios::trunc) << kept;
+  fs::rename(partial, csv);
+}
+
 void copy_log(const learner::IterationLog& log, nuno_msgs::msg::LearnerStatus& s) {
   s.iteration(static_cast<std::uint32_t>(log.iteration));
   s.samples(static_cast<std::uint64_t>(log.environment_steps));
@@ -211,22 +235,30 @@ void copy_log(const learner::IterationLog& log, nuno_msgs::msg::LearnerStatus& s
 
 }  // namespace
 
-int train_command(const RunSpec& spec, const fs::path& out, bool resume, int iterations, int test_trials,
-                  const Connection& connection, common::ShutdownSignal& shutdown) {
-  if (spec.task != "handkerchief") throw std::invalid_argument("--task " + spec.task + ": only handkerchief runs on the robot");
+int train_command(const RunSpec& spec, const TrainOptions& options, const Connection& connection,
+                  common::ShutdownSignal& shutdown) {
+  const fs::path& out = options.out;
+  const int iterations = options.iterations, test_trials = options.test_trials;
+  if (spec.task != "handkerchief") throw SettingsError("--task " + spec.task + ": only handkerchief runs on the robot");
   const fs::path checkpoint = out / "checkpoint", metrics = out / "metrics.csv", run_txt = out / "run.txt",
                  test_csv = out / "test.csv";
+  // A service continues its run after a restart; a person says --resume.
+  const bool resume = options.resume || (options.service && fs::exists(run_txt));
+  const std::string same_settings = options.service ? "put back the [train] settings it was started with"
+                                                    : "resume with the same --demos, --method, --episodes, --steps and --seed";
   if (resume) {
-    if (!fs::exists(run_txt)) throw std::runtime_error(out.string() + " holds no run to resume (no run.txt); drop --resume");
+    if (!fs::exists(run_txt)) throw SettingsError(out.string() + " holds no run to resume (no run.txt); drop --resume");
     if (read_text(run_txt) != spec.describe())
-      throw std::runtime_error(run_txt.string() + " was written with other settings; resume with the same --demos, "
-                               "--method, --episodes, --steps and --seed, or choose another --out");
+      throw SettingsError(run_txt.string() + " was written with other settings; " + same_settings +
+                          ", or choose another " + (options.service ? "out =" : "--out"));
   } else if (fs::exists(out) && !fs::is_empty(out)) {
-    throw std::runtime_error(out.string() + " is not empty; continue it with --resume or choose another --out");
+    if (fs::exists(run_txt)) throw SettingsError(out.string() + " is not empty; continue it with --resume or choose another --out");
+    throw SettingsError(out.string() + " is not empty and holds no run (no run.txt); choose another " +
+                        (options.service ? "out =" : "--out"));
   }
   if (connection.domain + connection.scenes - 1 > 232)
-    throw std::invalid_argument("--scenes " + std::to_string(connection.scenes) + " from --domain " +
-                                std::to_string(connection.domain) + " goes past DDS domain 232; start lower");
+    throw SettingsError("--scenes " + std::to_string(connection.scenes) + " from --domain " +
+                        std::to_string(connection.domain) + " goes past DDS domain 232; start lower");
   learner::set_compute_threads(connection.threads, 1);
   learner::seed_torch(spec.seed);
 
@@ -257,7 +289,7 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
     std::vector<std::unique_ptr<learner_service::HandkerchiefEnvironment>> robots;
     std::vector<std::unique_ptr<ScoredEnvironment>> scenes;
     std::vector<learner::Environment*> envs;
-    SharedProgress shared(board, shutdown);
+    SharedProgress shared(board, shutdown, options.service);
     for (int k = 0; k < connection.scenes; ++k) {
       common::DdsNode* scene_node = &node;
       if (k > 0) {
@@ -277,7 +309,13 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
       sum.timing.reset_s /= n, sum.timing.step_skill_s /= n, sum.timing.step_planning_s /= n, sum.timing.step_scene_s /= n;
       return sum;
     };
-    const auto trainer = make_trainer(spec, envs);
+    const auto trainer = [&] {
+      try {
+        return make_trainer(spec, envs);
+      } catch (const std::exception& e) {  // the dataset: nothing a restart mends
+        throw SettingsError(e.what());
+      }
+    }();
     // The test trials' scenes are laid out by the simulation: the first scene's robot.
     std::optional<learner_service::HandkerchiefEnvironment> test_env;
     if (test_trials > 0) {
@@ -288,10 +326,16 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
 
     fs::create_directories(out);
     if (resume && read_text(metrics).rfind(csv_header() + "\n", 0) != 0)
-      throw std::runtime_error(metrics.string() + " is not a metrics.csv of this version (fix: move the run folder away)");
+      throw SettingsError(metrics.string() + " is not a metrics.csv of this version (fix: move the run folder away)");
     if (resume && fs::exists(checkpoint / "trainer.txt")) {
       trainer->load_checkpoint(checkpoint);
+      keep_rows_up_to(metrics, trainer->iteration());
+      keep_rows_up_to(test_csv, trainer->iteration());
       std::fprintf(stderr, "resumed %s at iteration %d\n", out.c_str(), trainer->iteration());
+    } else if (resume) {
+      // Killed before its first checkpoint: that iteration again, from the start.
+      std::ofstream(metrics, std::ios::trunc) << csv_header() << "\n";
+      fs::remove(test_csv);
     } else {
       std::ofstream(run_txt) << spec.describe();
       std::ofstream(metrics) << csv_header() << "\n";
@@ -307,7 +351,16 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
                  board.status().method().c_str(), spec.episodes, spec.steps, iterations,
                  static_cast<long long>(board.status().samples_planned()), where.c_str(),
                  common::topics::learner_status().c_str());
+    const auto progress = [&] {
+      return "iteration " + std::to_string(trainer->iteration()) + "/" + std::to_string(iterations) + " done, " +
+             out.string();
+    };
+    common::notify_ready(progress());
+    struct Stopping {  // however train ends
+      ~Stopping() { common::notify_stopping(); }
+    } stopping;
     while (trainer->iteration() < iterations) {
+      shared.watchdog.beat();
       board.status().state("collecting");
       shared.full_episodes = 0;
       board.status().message("");  // an earlier iteration's abort reason is in its own line of the log
@@ -319,12 +372,14 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
       } catch (const StoppedNow&) {
         board.break_line();
         board.status().state("stopped");
-        board.status().message("Ctrl-C twice during iteration " + std::to_string(trainer->iteration() + 1) +
-                               ": it is lost; --resume continues after iteration " + std::to_string(trainer->iteration()));
+        const std::string how = options.service ? "stopped" : "Ctrl-C twice";
+        const std::string next = options.service ? "the next start continues" : "--resume continues";
+        board.status().message(how + " during iteration " + std::to_string(trainer->iteration() + 1) + ": it is lost; " +
+                               next + " after iteration " + std::to_string(trainer->iteration()));
         board.publish();
-        std::fprintf(stderr, "stopped during iteration %d, which is lost; --resume continues after iteration %d\n",
-                     trainer->iteration() + 1, trainer->iteration());
-        return 130;
+        std::fprintf(stderr, "stopped during iteration %d, which is lost; %s after iteration %d\n",
+                     trainer->iteration() + 1, next.c_str(), trainer->iteration());
+        return options.service ? 0 : 130;  // a service asked to stop has stopped as asked
       }
       const auto tally = take_tally();
       TestTally test;
@@ -348,6 +403,8 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
                                             << test.success_rate() << ',' << test.mean_final_red_share() << "\n";
       trainer->save_checkpoint(checkpoint);
       plot_runs({out}, out / "curve.png");
+      shared.watchdog.beat();
+      common::notify_status(progress());
       if (!test_error.empty())
         throw std::runtime_error("test trials after iteration " + std::to_string(trainer->iteration()) + ": " +
                                  test_error + " (the iteration is saved: --resume without --test-trials goes on)");
@@ -378,7 +435,7 @@ int train_command(const RunSpec& spec, const fs::path& out, bool resume, int ite
         board.status().message("Ctrl-C after iteration " + std::to_string(trainer->iteration()) + "; continue with --resume");
         board.publish();
         std::fprintf(stderr, "stopped after iteration %d; continue with --resume\n", trainer->iteration());
-        return 130;
+        return options.service ? 0 : 130;  // a service asked to stop has stopped as asked
       }
     }
     board.break_line();
