@@ -1,11 +1,12 @@
 # Interop: a Cyclone DDS peer (C API; idlc's output compiled as C) built from ROS 2's message
-# definitions in idl/, run against nuno-hal.
+# definitions and nuno's published layouts in idl/, run against the services.
 find_package(CycloneDDS REQUIRED)
-idlc_generate(TARGET nuno_ros2_messages_c FILES "${CMAKE_CURRENT_SOURCE_DIR}/idl/ros2_messages.idl")
+idlc_generate(TARGET nuno_interop_messages_c FILES "${CMAKE_CURRENT_SOURCE_DIR}/idl/ros2_messages.idl"
+              "${CMAKE_CURRENT_SOURCE_DIR}/idl/nuno_messages.idl" INCLUDES "${CMAKE_CURRENT_SOURCE_DIR}/idl")
 add_executable(nuno_cyclone_peer cyclone_peer.c)
-target_link_libraries(nuno_cyclone_peer PRIVATE nuno_ros2_messages_c CycloneDDS::ddsc m)
+target_link_libraries(nuno_cyclone_peer PRIVATE nuno_interop_messages_c CycloneDDS::ddsc m)
 set_target_properties(nuno_cyclone_peer PROPERTIES C_STANDARD 11)
 
 nuno_service_test(interop_test interop_test.cpp)
-add_dependencies(interop_test nuno-hal nuno_cyclone_peer)
+add_dependencies(interop_test nuno-hal nuno-perception nuno-skills nuno_cyclone_peer)
 set_tests_properties(interop_test PROPERTIES LABELS "service;interop")
