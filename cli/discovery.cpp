@@ -62,10 +62,42 @@ void Discovery::ignore_participant(const rtps::GuidPrefix_t& participant) {
   ignored_ = participant;
 }
 
+std::string vendor_name(std::uint8_t high, std::uint8_t low) {
+  if (high == 0x01) {
+    switch (low) {
+      case 0x01: return "RTI Connext DDS";
+      case 0x02: return "ADLINK OpenSplice";
+      case 0x03: return "OCI OpenDDS";
+      case 0x06: return "Twin Oaks CoreDX";
+      case 0x0F: return "eProsima Fast DDS";
+      case 0x10: return "Eclipse Cyclone DDS";
+      case 0x11: return "GurumNetworks GurumDDS";
+      case 0x12: return "Atostek RustDDS";
+      default: break;
+    }
+  }
+  char text[24];
+  std::snprintf(text, sizeof text, "vendor %02x.%02x", high, low);
+  return text;
+}
+
+std::vector<std::string> incompatibilities(const EndpointInfo& writer, const EndpointInfo& reader) {
+  std::vector<std::string> why;
+  if (writer.type_name != reader.type_name)
+    why.push_back("types differ (" + ros_type_name(writer.type_name) + " written, " + ros_type_name(reader.type_name) +
+                  " read)");
+  if (reader.reliable && !writer.reliable) why.push_back("a RELIABLE subscription does not match a BEST_EFFORT publisher");
+  if (reader.transient_local && !writer.transient_local)
+    why.push_back("a TRANSIENT_LOCAL subscription does not match a VOLATILE publisher");
+  return why;
+}
+
 EndpointInfo Discovery::resolved(const Endpoint& endpoint) const {
   EndpointInfo info = endpoint.info;
   if (auto it = participant_names_.find(endpoint.participant); it != participant_names_.end())
     info.participant_name = it->second;
+  if (auto it = participant_vendors_.find(endpoint.participant); it != participant_vendors_.end())
+    info.vendor = it->second;
   return info;
 }
 
@@ -111,11 +143,13 @@ void Discovery::on_participant_discovery(eprosima::fastdds::dds::DomainParticipa
       case rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT:
       case rtps::ParticipantDiscoveryInfo::CHANGED_QOS_PARTICIPANT:
         participant_names_[prefix] = info.info.m_participantName.to_string();
+        participant_vendors_[prefix] = vendor_name(info.info.m_VendorId[0], info.info.m_VendorId[1]);
         break;
       case rtps::ParticipantDiscoveryInfo::REMOVED_PARTICIPANT:
       case rtps::ParticipantDiscoveryInfo::DROPPED_PARTICIPANT:
         // A participant that went away takes its endpoints with it.
         participant_names_.erase(prefix);
+        participant_vendors_.erase(prefix);
         for (auto it = endpoints_.begin(); it != endpoints_.end();)
           it = it->second.participant == prefix ? endpoints_.erase(it) : std::next(it);
         break;

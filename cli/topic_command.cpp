@@ -224,6 +224,7 @@ int run_info(Context& context, const InfoOptions& options) {
     for (const auto& e : endpoints) {
       if (e.is_writer != writers) continue;
       out += "Participant name: " + (e.participant_name.empty() ? std::string("<unknown>") : e.participant_name) + "\n";
+      if (!e.vendor.empty()) out += "Vendor: " + e.vendor + "\n";
       out += "Topic type: " + ros_type_name(e.type_name) + "\n";
       out += std::string("Endpoint type: ") + (writers ? "PUBLISHER" : "SUBSCRIPTION") + "\n";
       out += "GID: " + e.guid + "\n";
@@ -233,15 +234,40 @@ int run_info(Context& context, const InfoOptions& options) {
     }
     return out;
   };
+  // Every publisher-subscription pair, matched or not by the announced QoS (another vendor's
+  // refusal is not in Fast DDS's own match count; docs/interop.md).
+  const auto name_of = [](const EndpointInfo& e) {
+    return (e.participant_name.empty() ? std::string("<unknown>") : e.participant_name) +
+           (e.vendor.empty() ? "" : " (" + e.vendor + ")");
+  };
+  std::size_t pairs = 0, matching = 0;
+  std::string incompatible;
+  for (const auto& w : endpoints) {
+    if (!w.is_writer) continue;
+    for (const auto& r : endpoints) {
+      if (r.is_writer) continue;
+      ++pairs;
+      const auto why = incompatibilities(w, r);
+      if (why.empty()) {
+        ++matching;
+        continue;
+      }
+      incompatible += "  " + name_of(r) + "'s subscription <- " + name_of(w) + "'s publisher: " + hal::text::join(why) + "\n";
+    }
+  }
+  std::string matches = "Matching pairs: " + std::to_string(matching) + " of " + std::to_string(pairs) + "\n";
+  if (!incompatible.empty()) matches += "Incompatible:\n" + incompatible;
   std::string out;
   if (!options.verbose) {
     out += "Type: " + type_list + "\n";
     out += "Publisher count: " + std::to_string(count(true)) + "\n";
     out += "Subscription count: " + std::to_string(count(false)) + "\n";
+    out += matches;
   } else {
     out += "Type: " + type_list + "\n\n";
     out += "Publisher count: " + std::to_string(count(true)) + "\n\n" + describe(true);
     out += "Subscription count: " + std::to_string(count(false)) + "\n\n" + describe(false);
+    out += matches;
   }
   write_stdout(out);
   return 0;

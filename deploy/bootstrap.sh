@@ -21,7 +21,7 @@ packages=(
   libtorch-dev libopenblas0-pthread
   libcli11-dev libspdlog-dev nlohmann-json3-dev libsystemd-dev systemd
   libgtest-dev libgmock-dev libbenchmark-dev
-  cyclonedds-dev cyclonedds-tools
+  cyclonedds-dev cyclonedds-tools fastdds-tools iproute2
   clang libclang-rt-14-dev
 )
 

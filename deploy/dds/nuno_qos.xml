@@ -22,6 +22,9 @@
         <type>UDPv4</type>
         <sendBufferSize>4194304</sendBufferSize>
         <receiveBufferSize>4194304</receiveBufferSize>
+        <!-- With ROS_STATIC_PEERS (docs/interop.md) each peer machine is tried on the ports of
+             its first 32 participants, not Fast DDS's 4: a robot PC runs more nuno processes. -->
+        <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
 

@@ -10,3 +10,8 @@ set_target_properties(nuno_cyclone_peer PROPERTIES C_STANDARD 11)
 nuno_service_test(interop_test interop_test.cpp)
 add_dependencies(interop_test nuno-hal nuno-perception nuno-skills nuno_cyclone_peer)
 set_tests_properties(interop_test PROPERTIES LABELS "service;interop")
+
+# Two hosts on one machine (network namespaces): root only; skipped (77) without it.
+add_test(NAME two_hosts_test COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/two_hosts.sh" "${NUNO_BINARY_BIN_DIR}"
+         "${CMAKE_SOURCE_DIR}/deploy")
+set_tests_properties(two_hosts_test PROPERTIES LABELS "service;interop" SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -10,7 +10,10 @@
      skills  against nuno-hal, nuno-perception and nuno-skills: GraspCandidates read, a
              SkillRequest (PICK_PLACE between two of them) sent, its SkillResult received.
      camera  against nuno-perception alone: this program is the camera (camera_info, pose,
-             images of a red square on the table), and reads the GraspCandidates it causes. */
+             images of a red square on the table), and reads the GraspCandidates it causes.
+     listen  two subscriptions of joint_states for SECONDS (argument 3), one best effort and
+             one RELIABLE, which cannot match nuno-hal's best-effort publisher: what
+             `nuno topic info` must tell apart. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -315,12 +318,26 @@ static int camera_role(dds_entity_t pp) {
   return found;
 }
 
+static int listen_role(dds_entity_t pp, double seconds) {
+  reader(pp, &sensor_msgs_msg_dds__JointState__desc, "rt/" ROBOT "/joint_states", sensor_data_qos());
+  reader(pp, &sensor_msgs_msg_dds__JointState__desc, "rt/" ROBOT "/joint_states", reliable_qos(10));
+  printf("listening on rt/" ROBOT "/joint_states for %.0f s: one best-effort and one RELIABLE subscription\n", seconds);
+  fflush(stdout);
+  dds_sleepfor(DDS_SECS(1) * seconds);
+  return 1;
+}
+
 int main(int argc, char** argv) {
-  if (argc < 3 || (strcmp(argv[1], "hal") != 0 && strcmp(argv[1], "skills") != 0 && strcmp(argv[1], "camera") != 0)) {
-    fprintf(stderr, "usage: %s hal|skills|camera DOMAIN\n", argv[0]);
+  const int known = argc >= 3 && (strcmp(argv[1], "hal") == 0 || strcmp(argv[1], "skills") == 0 ||
+                                  strcmp(argv[1], "camera") == 0 || (strcmp(argv[1], "listen") == 0 && argc >= 4));
+  if (!known) {
+    fprintf(stderr, "usage: %s hal|skills|camera DOMAIN, or %s listen DOMAIN SECONDS\n", argv[0], argv[0]);
     return 2;
   }
-  const dds_entity_t pp = dds_create_participant((dds_domainid_t)atoi(argv[2]), NULL, NULL);
+  dds_qos_t* named = dds_create_qos();
+  dds_qset_entity_name(named, "nuno_cyclone_peer");  /* the participant's name, as ROS 2 nodes announce theirs */
+  const dds_entity_t pp = dds_create_participant((dds_domainid_t)atoi(argv[2]), named, NULL);
+  dds_delete_qos(named);
   if (pp < 0) {
     fprintf(stderr, "dds_create_participant: %s\n", dds_strretcode(pp));
     return 2;
@@ -328,7 +345,8 @@ int main(int argc, char** argv) {
   int ok = 0;
   if (strcmp(argv[1], "hal") == 0) ok = hal_role(pp);
   else if (strcmp(argv[1], "skills") == 0) ok = skills_role(pp);
-  else ok = camera_role(pp);
+  else if (strcmp(argv[1], "camera") == 0) ok = camera_role(pp);
+  else ok = listen_role(pp, atof(argv[3]));
   dds_delete(pp);
   return ok ? 0 : 1;
 }

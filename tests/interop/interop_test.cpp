@@ -42,6 +42,25 @@ TEST_F(CycloneInterop, ReadsNunoHalsTopicsAndMovesAnArm) {
   EXPECT_NE(r.out.find("<robot name=\"NextageOpen\">"), std::string::npos) << r.out;
 }
 
+// A subscription another vendor made that cannot match (RELIABLE on a best-effort topic):
+// `nuno topic info` names it and its vendor, worked out from both sides' announcements.
+TEST_F(CycloneInterop, TopicInfoShowsAnotherVendorsSubscriptionThatCannotMatch) {
+  testing::ChildProcess listener(kPeer, {"listen", std::to_string(robot_->domain()), "30"});
+  testing::RunResult info;
+  for (int attempt = 0; attempt < 10; ++attempt) {  // until the peer's subscriptions are discovered
+    info = testing::run(NUNO_BIN_DIR "/nuno", {"topic", "info", "rt/nextage/joint_states", "--verbose"},
+                        robot_->environment(), 30s);
+    if (info.out.find("Vendor: Eclipse Cyclone DDS") != std::string::npos) break;
+  }
+  EXPECT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_NE(info.out.find("Participant name: nuno_cyclone_peer\nVendor: Eclipse Cyclone DDS"), std::string::npos)
+      << info.out;
+  EXPECT_NE(info.out.find("nuno_cyclone_peer (Eclipse Cyclone DDS)'s subscription <- nuno-hal (eProsima Fast DDS)'s "
+                          "publisher: a RELIABLE subscription does not match a BEST_EFFORT publisher"),
+            std::string::npos)
+      << info.out;
+}
+
 // nuno-perception alone, with the Cyclone program as its camera (921,600-byte images from
 // another vendor over UDP: nuno's 4 MiB socket buffers, docs/interop.md).
 TEST(CycloneCamera, NunoPerceptionFindsTheClothInAnotherVendorsImages) {

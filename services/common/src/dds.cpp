@@ -4,6 +4,10 @@
 #include <cstdlib>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastrtps/utils/IPLocator.h>
+
+#include <arpa/inet.h>
+#include <netdb.h>
 
 #include "nuno/common/logging.hpp"
 #include "nuno/common/rejections.hpp"
@@ -51,6 +55,71 @@ void load_profiles_once(const std::filesystem::path& path) {
   loaded = path.string();
 }
 
+// "10.0.0.2" or a host name, as one IPv4 address; empty when it is neither.
+std::string ipv4_of(const std::string& peer) {
+  in_addr address{};
+  if (inet_pton(AF_INET, peer.c_str(), &address) == 1) return peer;
+  addrinfo hints{};
+  hints.ai_family = AF_INET;
+  addrinfo* found = nullptr;
+  if (getaddrinfo(peer.c_str(), nullptr, &hints, &found) != 0 || !found) return "";
+  char text[INET_ADDRSTRLEN] = "";
+  inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(found->ai_addr)->sin_addr, text, sizeof text);
+  freeaddrinfo(found);
+  return text;
+}
+
+}  // namespace
+
+std::vector<std::string> static_peers() {
+  const char* env = std::getenv("ROS_STATIC_PEERS");
+  std::vector<std::string> peers;
+  if (!env) return peers;
+  std::string rest = env;
+  for (char& c : rest)
+    if (c == ',') c = ';';
+  while (!rest.empty()) {
+    const auto end = rest.find(';');
+    std::string peer = rest.substr(0, end);
+    rest = end == std::string::npos ? "" : rest.substr(end + 1);
+    peer.erase(0, peer.find_first_not_of(" \t"));
+    peer.erase(peer.find_last_not_of(" \t") + 1);
+    if (peer.empty()) continue;
+    const std::string ip = ipv4_of(peer);
+    if (ip.empty())
+      throw DdsError("ROS_STATIC_PEERS: '" + peer + "' is neither an IPv4 address nor a host name that resolves (fix: " +
+                     "list the other machines as 10.0.0.2;robot-pc, or unset it)");
+    peers.push_back(ip);
+  }
+  return peers;
+}
+
+namespace {
+
+void add_static_peers(eprosima::fastdds::dds::DomainParticipantQos& qos, std::uint32_t domain_id,
+                      const std::vector<std::string>& peers) {
+  using eprosima::fastrtps::rtps::IPLocator;
+  using eprosima::fastrtps::rtps::Locator_t;
+  if (peers.empty()) return;
+  auto& initial = qos.wire_protocol().builtin.initialPeersList;
+  // Set, the list replaces Fast DDS's default (the multicast group): keep that, and this
+  // machine, so that discovery goes on as before where multicast works.
+  Locator_t multicast;
+  multicast.kind = LOCATOR_KIND_UDPv4;
+  IPLocator::setIPv4(multicast, "239.255.0.1");
+  multicast.port = qos.wire_protocol().port.getMulticastPort(domain_id);
+  initial.push_back(multicast);
+  std::vector<std::string> unicast{"127.0.0.1"};
+  unicast.insert(unicast.end(), peers.begin(), peers.end());
+  for (const std::string& ip : unicast) {
+    Locator_t peer;  // port 0: Fast DDS tries the ports of participants 0 .. maxInitialPeersRange - 1
+    peer.kind = LOCATOR_KIND_UDPv4;
+    IPLocator::setIPv4(peer, ip);
+    peer.port = 0;
+    initial.push_back(peer);
+  }
+}
+
 }  // namespace
 
 DdsNode::DdsNode(const std::string& name, std::uint32_t domain_id, const std::filesystem::path& qos_profiles,
@@ -62,6 +131,7 @@ DdsNode::DdsNode(const std::string& name, std::uint32_t domain_id, const std::fi
   if (factory->get_participant_qos_from_profile("nuno_participant", qos) != ReturnCode_t::RETCODE_OK)
     throw DdsError(qos_profiles.string() + ": no participant profile 'nuno_participant'");
   qos.name(name);
+  add_static_peers(qos, domain_id, static_peers());
   // A participant listener that also takes data_on_readers would receive every sample in place
   // of the readers' own listeners: hand it everything else (discovery does not need the mask).
   auto mask = eprosima::fastdds::dds::StatusMask::all();

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -14,6 +15,7 @@
 #include <unistd.h>
 
 #include "nuno/common/config.hpp"
+#include "nuno/common/dds.hpp"
 #include "nuno/common/message_checks.hpp"
 #include "nuno/common/rejections.hpp"
 #include "nuno/common/service_notify.hpp"
@@ -181,6 +183,22 @@ TEST(ProgressWatchdogTest, PingsWhileProgressIsMadeAndStopsWhenItIsNot) {
   }
   close(fd);
   unlink(path.c_str());
+}
+
+TEST(StaticPeersTest, ReadsRosStaticPeersAsAddressesAndRefusesANameThatDoesNotResolve) {
+  setenv("ROS_STATIC_PEERS", "10.77.1.2; localhost ,,10.77.2.2;", 1);
+  EXPECT_EQ(static_peers(), (std::vector<std::string>{"10.77.1.2", "127.0.0.1", "10.77.2.2"}));
+  setenv("ROS_STATIC_PEERS", "10.77.1.2;no-such-host.invalid", 1);
+  try {
+    static_peers();
+    ADD_FAILURE() << "no error for a peer that does not resolve";
+  } catch (const DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("'no-such-host.invalid' is neither an IPv4 address nor a host name"),
+              std::string::npos)
+        << e.what();
+  }
+  unsetenv("ROS_STATIC_PEERS");
+  EXPECT_TRUE(static_peers().empty());
 }
 
 }  // namespace

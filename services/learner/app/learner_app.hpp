@@ -46,6 +46,9 @@ struct Connection {
   /// train: robots (simulated scenes) on domains domain .. domain + scenes - 1, an episode
   /// on each at once; eval uses the first.
   int scenes = 1;
+  /// train, instead of `scenes`: robots on `domain` told apart by their namespaces
+  /// (rt/sim0/..., rt/sim1/...), an episode on each at once.
+  std::vector<std::string> robots;
 };
 
 /// The trainer for `spec` on `envs` (instances of the task, in lockstep), with its demonstrations and goal labels from the

@@ -65,6 +65,13 @@ int main(int argc, char** argv) {
                     "nuno-hal, nuno-perception and nuno-skills (deploy/main-job.sh starts 2 simulated ones)")
       ->check(CLI::Range(1, 16))
       ->capture_default_str());
+  auto* robots_option = train->add_option(
+      "--robots", connection.robots,
+      "instead of --scenes: robots on this one domain, told apart by their namespaces (sim0,sim1: rt/sim0/..., "
+      "rt/sim1/...), an episode on each at once, each with its own nuno-hal, nuno-perception and nuno-skills")
+      ->delimiter(',');
+  robots_option->excludes(settings.back());  // --scenes
+  settings.push_back(robots_option);
   for (CLI::Option* option : settings) option->excludes(config_option);
 
   std::string run;

@@ -86,6 +86,17 @@ TrainOptions read_train_config(const fs::path& file, RunSpec& spec, Connection& 
   options.iterations = static_cast<int>(train.take_int("iterations", options.iterations, 1, 100000));
   options.test_trials = static_cast<int>(train.take_int("test_trials", options.test_trials, 0, 100));
   connection.scenes = static_cast<int>(train.take_int("scenes", connection.scenes, 1, 16));
+  if (const auto robots = train.take("robots")) {
+    connection.robots.clear();
+    for (std::string rest = *robots; !rest.empty();) {
+      const auto comma = rest.find(',');
+      std::string robot = rest.substr(0, comma);
+      rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
+      robot.erase(0, robot.find_first_not_of(' '));
+      robot.erase(robot.find_last_not_of(' ') + 1);
+      connection.robots.push_back(robot);
+    }
+  }
   connection.threads = static_cast<int>(train.take_int("threads", connection.threads, 1, 64));
   train.finish();
   return options;

@@ -256,6 +256,9 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
     throw SettingsError(out.string() + " is not empty and holds no run (no run.txt); choose another " +
                         (options.service ? "out =" : "--out"));
   }
+  for (const std::string& robot : connection.robots)
+    if (robot.empty() || robot.find_first_of("/ \t") != std::string::npos)
+      throw SettingsError("--robots: '" + robot + "' is not a robot namespace (fix: names like sim0,sim1, without '/' or spaces)");
   if (connection.domain + connection.scenes - 1 > 232)
     throw SettingsError("--scenes " + std::to_string(connection.scenes) + " from --domain " +
                         std::to_string(connection.domain) + " goes past DDS domain 232; start lower");
@@ -290,13 +293,17 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
     std::vector<std::unique_ptr<ScoredEnvironment>> scenes;
     std::vector<learner::Environment*> envs;
     SharedProgress shared(board, shutdown, options.service);
-    for (int k = 0; k < connection.scenes; ++k) {
+    const int scene_count = connection.robots.empty() ? connection.scenes : static_cast<int>(connection.robots.size());
+    for (int k = 0; k < scene_count; ++k) {
       common::DdsNode* scene_node = &node;
-      if (k > 0) {
+      learner_service::HandkerchiefSettings scene_settings = env_settings;
+      if (!connection.robots.empty()) {
+        scene_settings.robot = connection.robots[static_cast<std::size_t>(k)];  // all on this node's domain
+      } else if (k > 0) {
         scene_nodes.push_back(std::make_unique<common::DdsNode>("nuno-learner", connection.domain + k));
         scene_node = scene_nodes.back().get();
       }
-      robots.push_back(std::make_unique<learner_service::HandkerchiefEnvironment>(*scene_node, env_settings));
+      robots.push_back(std::make_unique<learner_service::HandkerchiefEnvironment>(*scene_node, scene_settings));
       scenes.push_back(std::make_unique<ScoredEnvironment>(*robots.back(), shared, spec.steps));
       envs.push_back(scenes.back().get());
     }
@@ -320,6 +327,7 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
     std::optional<learner_service::HandkerchiefEnvironment> test_env;
     if (test_trials > 0) {
       learner_service::HandkerchiefSettings as_laid_out = env_settings;
+      if (!connection.robots.empty()) as_laid_out.robot = connection.robots.front();
       as_laid_out.reset_pick_places = 0;
       test_env.emplace(node, as_laid_out);
     }
@@ -342,11 +350,16 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
     }
     board.status().iteration(static_cast<std::uint32_t>(trainer->iteration()));
     board.status().samples(static_cast<std::uint64_t>(trainer->iteration()) * spec.episodes * spec.steps);
+    std::string robot_list;
+    for (const auto& r : connection.robots) robot_list += (robot_list.empty() ? "" : ", ") + r;
     const std::string where =
-        connection.scenes == 1 ? "domain " + std::to_string(connection.domain)
-                               : std::to_string(connection.scenes) + " scenes at once, domains " +
-                                     std::to_string(connection.domain) + "-" +
-                                     std::to_string(connection.domain + connection.scenes - 1);
+        !connection.robots.empty()
+            ? std::to_string(connection.robots.size()) + " robots at once (" + robot_list + ") on domain " +
+                  std::to_string(connection.domain)
+        : connection.scenes == 1 ? "domain " + std::to_string(connection.domain)
+                                 : std::to_string(connection.scenes) + " scenes at once, domains " +
+                                       std::to_string(connection.domain) + "-" +
+                                       std::to_string(connection.domain + connection.scenes - 1);
     std::fprintf(stderr, "%s on the handkerchief task: M %d x T %d, %d iterations (%lld samples), %s; status on %s\n",
                  board.status().method().c_str(), spec.episodes, spec.steps, iterations,
                  static_cast<long long>(board.status().samples_planned()), where.c_str(),

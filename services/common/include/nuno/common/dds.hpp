@@ -13,6 +13,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -41,6 +42,13 @@ std::filesystem::path default_qos_profiles_path();
 
 /// The domain to use: $ROS_DOMAIN_ID when set (as ROS 2 does), else `configured`.
 std::uint32_t effective_domain_id(std::uint32_t configured);
+
+/// $ROS_STATIC_PEERS (ROS 2's name): other machines to announce this participant to by
+/// unicast, for networks without multicast, "10.0.0.2;robot-pc" (',' works too), as IPv4
+/// addresses. Throws DdsError naming a peer that does not resolve. Every DdsNode adds them to
+/// its initial peers (with the multicast group and 127.0.0.1, so that discovery goes on as
+/// before where multicast works). docs/interop.md.
+std::vector<std::string> static_peers();
 
 /// Logs a caught exception from a DDS callback (rate-limited) instead of letting it escape.
 void report_callback_error(const std::string& topic, const char* what) noexcept;
