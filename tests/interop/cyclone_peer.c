@@ -11,6 +11,9 @@
              SkillRequest (PICK_PLACE between two of them) sent, its SkillResult received.
      camera  against nuno-perception alone: this program is the camera (camera_info, pose,
              images of a red square on the table), and reads the GraspCandidates it causes.
+     images  640x480 rgb8 images at RATE Hz for SECONDS (arguments 3 and 4), best effort keep
+             last 5 as ROS 2's camera drivers send them: the benchmark of large samples from
+             another vendor (docs/benchmarks.md).
      listen  two subscriptions of joint_states for SECONDS (argument 3), one best effort and
              one RELIABLE, which cannot match nuno-hal's best-effort publisher: what
              `nuno topic info` must tell apart. */
@@ -225,6 +228,20 @@ static int skills_role(dds_entity_t pp) {
 
 enum { kWidth = 640, kHeight = 480 };
 
+/* A 640x480 rgb8 head-camera image of `pixels` (kWidth * kHeight * 3 bytes, not copied). */
+static sensor_msgs_msg_dds__Image_ head_camera_image(uint8_t* pixels) {
+  sensor_msgs_msg_dds__Image_ image;
+  memset(&image, 0, sizeof image);
+  image.header_.frame_id_ = "head_camera_optical_frame";
+  image.width_ = kWidth;
+  image.height_ = kHeight;
+  image.encoding_ = "rgb8";
+  image.step_ = kWidth * 3;
+  image.data_._length = image.data_._maximum = kWidth * kHeight * 3;
+  image.data_._buffer = pixels;
+  return image;
+}
+
 static int camera_role(dds_entity_t pp) {
   dds_entity_t info_writer =
       writer(pp, &sensor_msgs_msg_dds__CameraInfo__desc, "rt/" ROBOT "/head_camera/camera_info", latched_qos());
@@ -273,15 +290,7 @@ static int camera_role(dds_entity_t pp) {
       px[1] = cloth ? 30 : 133;
       px[2] = cloth ? 35 : 148;
     }
-  sensor_msgs_msg_dds__Image_ image;
-  memset(&image, 0, sizeof image);
-  image.header_.frame_id_ = "head_camera_optical_frame";
-  image.width_ = kWidth;
-  image.height_ = kHeight;
-  image.encoding_ = "rgb8";
-  image.step_ = kWidth * 3;
-  image.data_._length = image.data_._maximum = sizeof pixels;
-  image.data_._buffer = pixels;
+  sensor_msgs_msg_dds__Image_ image = head_camera_image(pixels);
 
   int images = 0, info_sent = 0, candidates = 0, found = 0;
   double next_image = 0;
@@ -318,6 +327,27 @@ static int camera_role(dds_entity_t pp) {
   return found;
 }
 
+static int images_role(dds_entity_t pp, double rate_hz, double seconds) {
+  dds_entity_t image_writer =
+      writer(pp, &sensor_msgs_msg_dds__Image__desc, "rt/" ROBOT "/head_camera/image_raw", sensor_data_qos());
+  static uint8_t pixels[kWidth * kHeight * 3];
+  for (size_t k = 0; k < sizeof pixels; ++k) pixels[k] = (uint8_t)(k * 7);
+  sensor_msgs_msg_dds__Image_ image = head_camera_image(pixels);
+  for (const double t0 = now_s(); !matched(image_writer) && now_s() - t0 < 10;) dds_sleepfor(DDS_MSECS(10));
+  dds_sleepfor(DDS_MSECS(500));
+  int sent = 0;
+  const double t0 = now_s();
+  while (now_s() - t0 < seconds) {
+    image.header_.stamp_.sec_ = sent;
+    dds_write(image_writer, &image);
+    ++sent;
+    const double due = t0 + sent / rate_hz;
+    while (now_s() < due) dds_sleepfor(DDS_USECS(200));
+  }
+  printf("sent %d images of %u bytes in %.1f s (%.1f Hz)\n", sent, image.data_._length, now_s() - t0, sent / (now_s() - t0));
+  return 1;
+}
+
 static int listen_role(dds_entity_t pp, double seconds) {
   reader(pp, &sensor_msgs_msg_dds__JointState__desc, "rt/" ROBOT "/joint_states", sensor_data_qos());
   reader(pp, &sensor_msgs_msg_dds__JointState__desc, "rt/" ROBOT "/joint_states", reliable_qos(10));
@@ -329,9 +359,11 @@ static int listen_role(dds_entity_t pp, double seconds) {
 
 int main(int argc, char** argv) {
   const int known = argc >= 3 && (strcmp(argv[1], "hal") == 0 || strcmp(argv[1], "skills") == 0 ||
-                                  strcmp(argv[1], "camera") == 0 || (strcmp(argv[1], "listen") == 0 && argc >= 4));
+                                  strcmp(argv[1], "camera") == 0 || (strcmp(argv[1], "listen") == 0 && argc >= 4) ||
+                                  (strcmp(argv[1], "images") == 0 && argc >= 5));
   if (!known) {
-    fprintf(stderr, "usage: %s hal|skills|camera DOMAIN, or %s listen DOMAIN SECONDS\n", argv[0], argv[0]);
+    fprintf(stderr, "usage: %s hal|skills|camera DOMAIN, %s listen DOMAIN SECONDS, %s images DOMAIN RATE SECONDS\n",
+            argv[0], argv[0], argv[0]);
     return 2;
   }
   dds_qos_t* named = dds_create_qos();
@@ -346,6 +378,7 @@ int main(int argc, char** argv) {
   if (strcmp(argv[1], "hal") == 0) ok = hal_role(pp);
   else if (strcmp(argv[1], "skills") == 0) ok = skills_role(pp);
   else if (strcmp(argv[1], "camera") == 0) ok = camera_role(pp);
+  else if (strcmp(argv[1], "images") == 0) ok = images_role(pp, atof(argv[3]), atof(argv[4]));
   else ok = listen_role(pp, atof(argv[3]));
   dds_delete(pp);
   return ok ? 0 : 1;
