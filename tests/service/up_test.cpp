@@ -184,8 +184,11 @@ TEST_F(UpTest, TheLearnerUnitResumesItsRunAfterKillMinus9AndFinishesIt) {
   EXPECT_NE(log.find("resumed " + run.string() + " at iteration 1"), std::string::npos) << log;
   EXPECT_NE(log.find("done: "), std::string::npos) << log;
   // The rest of the stack kept running.
-  for (const auto& u : state().units)
-    if (u.unit != learner) EXPECT_EQ(u.restarts, 0) << u.unit;
+  for (const auto& u : state().units) {
+    if (u.unit != learner) {
+      EXPECT_EQ(u.restarts, 0) << u.unit;
+    }
+  }
   EXPECT_EQ(nuno({"down"}).exit_code, 0);
 }
 
