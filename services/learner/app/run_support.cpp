@@ -56,6 +56,24 @@ RunSpec RunSpec::read(const fs::path& run) {
   return spec;
 }
 
+namespace {
+
+// "a, b,c" -> {"a", "b", "c"}: the items of a comma-separated list, spaces around them dropped.
+std::vector<std::string> comma_list(const std::string& text) {
+  std::vector<std::string> items;
+  for (std::string rest = text; !rest.empty();) {
+    const auto comma = rest.find(',');
+    std::string item = rest.substr(0, comma);
+    rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
+    item.erase(0, item.find_first_not_of(' '));
+    item.erase(item.find_last_not_of(' ') + 1);
+    items.push_back(item);
+  }
+  return items;
+}
+
+}  // namespace
+
 TrainOptions read_train_config(const fs::path& file, RunSpec& spec, Connection& connection) {
   auto config = common::ConfigFile::load(file);
   config.check_sections({"train"});
@@ -70,13 +88,7 @@ TrainOptions read_train_config(const fs::path& file, RunSpec& spec, Connection& 
   };
   spec.task = train.take_choice("task", spec.task, {"handkerchief"});
   spec.demos = path_of("demos", "the dataset recorded with nuno teach").string();
-  std::vector<std::string> methods;
-  for (std::string rest = learner::method_keys(); !rest.empty();) {
-    const auto comma = rest.find(", ");
-    methods.push_back(rest.substr(0, comma));
-    rest = comma == std::string::npos ? "" : rest.substr(comma + 2);
-  }
-  spec.method = train.take_choice("method", spec.method, methods);
+  spec.method = train.take_choice("method", spec.method, comma_list(learner::method_keys()));
   spec.episodes = static_cast<int>(train.take_int("episodes", spec.episodes, 1, 1000));
   spec.steps = static_cast<int>(train.take_int("steps", spec.steps, 1, 1000));
   spec.seed = static_cast<unsigned long long>(train.take_int("seed", static_cast<std::int64_t>(spec.seed), 0, INT64_MAX));
@@ -86,17 +98,7 @@ TrainOptions read_train_config(const fs::path& file, RunSpec& spec, Connection& 
   options.iterations = static_cast<int>(train.take_int("iterations", options.iterations, 1, 100000));
   options.test_trials = static_cast<int>(train.take_int("test_trials", options.test_trials, 0, 100));
   connection.scenes = static_cast<int>(train.take_int("scenes", connection.scenes, 1, 16));
-  if (const auto robots = train.take("robots")) {
-    connection.robots.clear();
-    for (std::string rest = *robots; !rest.empty();) {
-      const auto comma = rest.find(',');
-      std::string robot = rest.substr(0, comma);
-      rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
-      robot.erase(0, robot.find_first_not_of(' '));
-      robot.erase(robot.find_last_not_of(' ') + 1);
-      connection.robots.push_back(robot);
-    }
-  }
+  if (const auto robots = train.take("robots")) connection.robots = comma_list(*robots);
   connection.threads = static_cast<int>(train.take_int("threads", connection.threads, 1, 64));
   train.finish();
   return options;
