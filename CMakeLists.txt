@@ -40,6 +40,7 @@ set(NUNO_SOURCE_DEPLOY_DIR "${CMAKE_SOURCE_DIR}/deploy")
 set(NUNO_BINARY_BIN_DIR "${CMAKE_BINARY_DIR}/bin")
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 
+option(NUNO_NEXTAGE_ROS1 "build the nextage-ros1 driver of the real robot and its ROS 1 emulator (ROS 1 from Debian; deploy/bootstrap.sh installs it)" ON)
 option(NUNO_FUZZ "also build the libFuzzer targets (clang only; tests/fuzz/run_fuzzers.sh does it)" OFF)
 
 enable_testing()

@@ -96,6 +96,7 @@ void run_state(Context& context, const RobotOptions& options) {
     std::printf("driver: %s (%s), clock: %s, real-time factor %.2f%s\n", hal->driver().c_str(),
                 s < 4 ? kStates[s] : "?", hal->clock_mode().c_str(), hal->real_time_factor(),
                 hal->emergency_stop() ? ", EMERGENCY STOP ENGAGED (nuno robot estop --release)" : "");
+    if (!hal->fault().empty()) std::printf("fault: %s\n", hal->fault().c_str());
   }
   std::printf("time: %d.%09u s\n", state->header().stamp().sec(), state->header().stamp().nanosec());
   std::printf("%-14s %12s %10s %14s %11s\n", "joint", "position_rad", "deg", "velocity_rad_s", "effort_nm");

@@ -406,6 +406,8 @@ void print(Yaml& y, const nuno_msgs::msg::HalState& m) {
                                         {c::ACTIVE, "ACTIVE"}, {c::FINALIZED, "FINALIZED"}}));
   y.field("clock_mode", m.clock_mode());
   y.field("real_time_factor", m.real_time_factor());
+  y.field("emergency_stop", m.emergency_stop());
+  y.field("fault", m.fault());
 }
 void print(Yaml& y, const nuno_msgs::msg::HalCommand& m) {
   namespace c = nuno_msgs::msg::HalCommand_Constants;

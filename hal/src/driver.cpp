@@ -113,6 +113,7 @@ Status Driver::activate() {
     return not_allowed("activate", s,
                        s == LifecycleState::Active ? "it is already active" : next_step(s));
   }
+  if (const std::string why = fault(); !why.empty()) return Status::failure("cannot activate: " + why);
   Status status = do_activate();
   if (!status.ok) return Status::failure("activate failed: " + status.reason);
   state_ = LifecycleState::Active;
@@ -158,6 +159,32 @@ void Driver::shutdown() {
 }
 
 void Driver::shutdown_from_destructor() { shutdown(); }
+
+std::string Driver::fault() const {
+  std::lock_guard lock(fault_mutex_);
+  return fault_;
+}
+
+bool Driver::report_fault(const std::string& reason) {
+  {
+    std::lock_guard fault_lock(fault_mutex_);
+    fault_ = reason.empty() ? "the driver reported a fault" : reason;
+  }
+  // try_lock: a transition in progress (say, a cleanup joining the caller's thread) must not
+  // wait for us. The fault already refuses new commands; the caller reports again.
+  std::unique_lock lock(lifecycle_mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) return state_ != LifecycleState::Active;
+  if (state_ == LifecycleState::Active) {
+    (void)do_deactivate();  // the robot may be unreachable: holding is best effort
+    state_ = LifecycleState::Inactive;
+  }
+  return true;
+}
+
+void Driver::clear_fault() {
+  std::lock_guard lock(fault_mutex_);
+  fault_.clear();
+}
 
 LifecycleState Driver::state() const { return state_; }
 
@@ -250,6 +277,7 @@ Status Driver::execute_trajectory(const std::string& group, const TrajectoryRequ
                                 ? "configure and activate it first (nuno robot configure, nuno robot activate)"
                                 : next_step(s)));
   }
+  if (const std::string why = fault(); !why.empty()) return Status::failure(group + ": " + why);
   const std::size_t n = model_->joints().size();
   if (validation_state_.position_rad.size() != n) {
     validation_state_.position_rad.assign(n, 0.0);
@@ -278,6 +306,7 @@ Status Driver::command_gripper(const std::string& hand, GripperAction action) {
                                 ? "configure and activate it first (nuno robot configure, nuno robot activate)"
                                 : next_step(s)));
   }
+  if (const std::string why = fault(); !why.empty()) return Status::failure(hand + ": " + why);
   return do_command_gripper(*gripper, action);
 }
 

@@ -10,6 +10,7 @@
 
 #include "nuno/hal/kinematics.hpp"
 #include "nuno/hal/registry.hpp"
+#include "nuno/hal/timed_gripper.hpp"
 
 namespace nuno::hal {
 namespace {
@@ -26,7 +27,6 @@ class FakeDriver final : public Driver {
       state.sample_velocity_rad_s.resize(g.joint_indices.size());
       groups_.push_back(std::move(state));
     }
-    grippers_.resize(m.grippers().size());
     reset_locked();
   }
 
@@ -42,14 +42,6 @@ class FakeDriver final : public Driver {
     std::vector<double> sample_position_rad;  // scratch, group size
     std::vector<double> sample_velocity_rad_s;
   };
-  struct GripperState {
-    GripperPhase phase = GripperPhase::Open;
-    double from_width_m = 0;
-    double to_width_m = 0;
-    double start_s = 0;
-    double duration_s = 0;
-  };
-
   // --- lifecycle -------------------------------------------------------------------------
   Status do_configure() override {
     std::lock_guard lock(mutex_);
@@ -96,12 +88,7 @@ class FakeDriver final : public Driver {
 
   Status do_read_gripper(const Gripper& gripper, GripperStateSample& out) override {
     std::lock_guard lock(mutex_);
-    const double now = now_locked();
-    GripperState& g = gripper_state(gripper);
-    advance_gripper(g, now);
-    out.stamp_s = now;
-    out.phase = g.phase;
-    out.width_m = width_of(g, now);
+    out = gripper_state(gripper).sample(now_locked());
     return Status::success();
   }
 
@@ -150,23 +137,7 @@ class FakeDriver final : public Driver {
 
   Status do_command_gripper(const Gripper& gripper, GripperAction action) override {
     std::lock_guard lock(mutex_);
-    const double now = now_locked();
-    GripperState& g = gripper_state(gripper);
-    advance_gripper(g, now);
-    const double target = action == GripperAction::Open ? gripper.open_width_m : gripper.closed_width_m;
-    const double current = width_of(g, now);
-    const double span = gripper.open_width_m - gripper.closed_width_m;
-    g.from_width_m = current;
-    g.to_width_m = target;
-    g.start_s = now;
-    // A reversal midway takes only the time of the remaining distance.
-    g.duration_s = gripper.motion_time_s * std::abs(target - current) / span;
-    const bool there = g.duration_s <= 0;
-    if (action == GripperAction::Open) {
-      g.phase = there ? GripperPhase::Open : GripperPhase::Opening;
-    } else {
-      g.phase = there ? GripperPhase::Closed : GripperPhase::Closing;
-    }
+    gripper_state(gripper).command(action, now_locked());
     return Status::success();
   }
 
@@ -181,10 +152,8 @@ class FakeDriver final : public Driver {
       g.trajectory.reset();
       g.progress = TrajectoryProgress{};
     }
-    for (std::size_t i = 0; i < grippers_.size(); ++i) {
-      grippers_[i] = GripperState{};
-      grippers_[i].from_width_m = grippers_[i].to_width_m = m.grippers()[i].open_width_m;
-    }
+    grippers_.clear();
+    for (const Gripper& gripper : m.grippers()) grippers_.emplace_back(gripper);
   }
 
   // Moves every executing group to time `now` (no allocation).
@@ -213,24 +182,11 @@ class FakeDriver final : public Driver {
     }
   }
 
-  static void advance_gripper(GripperState& g, double now) {
-    if ((g.phase == GripperPhase::Opening || g.phase == GripperPhase::Closing) && now - g.start_s >= g.duration_s) {
-      g.phase = g.phase == GripperPhase::Opening ? GripperPhase::Open : GripperPhase::Closed;
-      g.from_width_m = g.to_width_m;
-    }
-  }
-
-  static double width_of(const GripperState& g, double now) {
-    if (g.duration_s <= 0 || now - g.start_s >= g.duration_s) return g.to_width_m;
-    const double s = std::clamp((now - g.start_s) / g.duration_s, 0.0, 1.0);
-    return g.from_width_m + s * (g.to_width_m - g.from_width_m);
-  }
-
   std::size_t group_index(const JointGroup& group) const {
     return static_cast<std::size_t>(&group - model().groups().data());
   }
 
-  GripperState& gripper_state(const Gripper& gripper) {
+  TimedGripper& gripper_state(const Gripper& gripper) {
     return grippers_[static_cast<std::size_t>(&gripper - model().grippers().data())];
   }
 
@@ -240,7 +196,7 @@ class FakeDriver final : public Driver {
   mutable std::vector<double> position_rad_;    // every model joint
   mutable std::vector<double> velocity_rad_s_;  // every model joint
   mutable std::vector<GroupState> groups_;      // RobotModel::groups() order
-  std::vector<GripperState> grippers_;          // RobotModel::grippers() order
+  std::vector<TimedGripper> grippers_;          // RobotModel::grippers() order
 };
 
 }  // namespace

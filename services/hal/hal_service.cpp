@@ -388,8 +388,26 @@ void HalService::status_loop() {
   const auto gripper_period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / settings_.gripper_state_rate_hz));
   auto last_hal_state = Clock::now();
+  std::string last_fault;
+  auto last_lifecycle = driver_->state();
   while (running_) {
     std::this_thread::sleep_for(10ms);
+    // A driver's own fault (lost link, servos off) changes its state without a command:
+    // said at once on hal/state and in the log, not at the next 1 Hz report.
+    if (std::string fault = driver_->fault(); fault != last_fault || driver_->state() != last_lifecycle) {
+      if (fault != last_fault) {
+        if (fault.empty()) {
+          common::logger("svc.hal")->info("driver '{}': fault cleared (activate to command: nuno robot activate)",
+                                          driver_->name());
+        } else {
+          common::logger("svc.hal")->error("driver '{}' is {}: {}", driver_->name(),
+                                           hal::to_string(driver_->state()), fault);
+        }
+      }
+      last_fault = std::move(fault);
+      last_lifecycle = driver_->state();
+      publish_hal_state();
+    }
     if (reset_requested_.exchange(false)) {
       if (const auto status = dynamic_cast<hal::SimulationControl&>(*driver_).reset_robot(); !status.ok)
         common::logger("svc.hal")->warn("sim reset failed: {}", status.reason);
@@ -709,6 +727,7 @@ void HalService::publish_hal_state() {
   msg.clock_mode(driver_->clock_mode());
   msg.real_time_factor(real_time_factor_);
   msg.emergency_stop(emergency_stop_.load());
+  msg.fault(driver_->fault());
   writers_->hal_state->write(msg);
 }
 

@@ -1,5 +1,6 @@
 // nuno-hal --config FILE: serve the configured robot driver on DDS until SIGINT/SIGTERM.
 
+#include <algorithm>
 #include <memory>
 
 #include "hal_service.hpp"
@@ -7,6 +8,9 @@
 #include "nuno/common/service_main.hpp"
 #include "nuno/hal/registry.hpp"
 #include "nuno/sim/sim_driver.hpp"
+#ifdef NUNO_HAVE_NEXTAGE_ROS1
+#include "nuno/nextage_ros1/driver.hpp"
+#endif
 
 int main(int argc, char** argv) {
   const nuno::common::ServiceMain service{
@@ -20,10 +24,14 @@ int main(int argc, char** argv) {
          nuno::common::ShutdownSignal&) -> std::function<void()> {
         nuno::hal::DriverRegistry registry;
         nuno::sim::register_sim_driver(registry);
-        // nextage-ros1 (issue 8) is named so that a robot config keeps its [nextage-ros1]
-        // section while it runs the simulation, and the other way round.
+#ifdef NUNO_HAVE_NEXTAGE_ROS1
+        nuno::nextage_ros1::register_nextage_ros1_driver(registry);
+#endif
+        // nextage-ros1 is known even in a build without it (-DNUNO_NEXTAGE_ROS1=OFF), so that
+        // a config keeps its [nextage-ros1] section while it runs the simulation.
         auto known_drivers = registry.names();
-        known_drivers.push_back("nextage-ros1");
+        if (std::find(known_drivers.begin(), known_drivers.end(), "nextage-ros1") == known_drivers.end())
+          known_drivers.push_back("nextage-ros1");
         const auto settings = nuno::services::parse_hal_settings(file, known_drivers);
         const auto model = nuno::hal::RobotModel::from_urdf_file(settings.urdf);
         auto driver =

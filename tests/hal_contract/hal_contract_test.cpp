@@ -7,13 +7,23 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <limits>
+#include <map>
 #include <thread>
+
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include "nuno/hal/kinematics.hpp"
 #include "nuno/hal/registry.hpp"
 #include "nuno/sim/sim_driver.hpp"
+#ifdef NUNO_HAVE_NEXTAGE_ROS1
+#include "child_process.hpp"
+#include "nuno/nextage_ros1/driver.hpp"
+#endif
 
 namespace nuno::hal {
 namespace {
@@ -27,12 +37,54 @@ struct DriverUnderTest {
   std::string name;
   std::function<void(DriverRegistry&)> register_driver;  // empty for drivers built in
   DriverConfig config;
+  /// Starts what the driver talks to for one test (a robot), kept while the handle lives.
+  std::function<std::shared_ptr<void>()> start_robot;
 };
+
+#ifdef NUNO_HAVE_NEXTAGE_ROS1
+// A TCP port free now on loopback (ctest runs the cases as parallel processes: each
+// needs a rosmaster of its own).
+std::uint16_t free_port() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t length = sizeof address;
+  if (fd < 0 || bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0 ||
+      getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
+    throw std::runtime_error("no free TCP port on loopback for a rosmaster");
+  }
+  close(fd);
+  return ntohs(address.sin_port);
+}
+
+// nextage-ros1 talks to a robot: the emulator, fresh for every test (each starts at the
+// initial pose), on a rosmaster that this test process starts once, on a port of its own.
+const std::string& ros_master_uri() {
+  static const std::uint16_t port = free_port();
+  static const std::string uri = "http://127.0.0.1:" + std::to_string(port);
+  static const std::map<std::string, std::string> env = {
+      {"ROS_LOG_DIR", (std::filesystem::temp_directory_path() / "nuno-hal-contract-ros").string()}};
+  static nuno::testing::ChildProcess master("/usr/bin/rosmaster", {"--core", "-p", std::to_string(port)}, env);
+  return uri;
+}
+
+std::shared_ptr<void> start_emulator() {
+  const std::string& uri = ros_master_uri();
+  return std::make_shared<nuno::testing::ChildProcess>(std::string(NUNO_BIN_DIR) + "/nuno-nextage-emulator",
+                                                       std::vector<std::string>{"--robot", "fake", "--master-uri", uri,
+                                                                                "--urdf", NUNO_URDF_PATH});
+}
+#endif
 
 const std::vector<DriverUnderTest>& drivers_under_test() {
   static const std::vector<DriverUnderTest> drivers = {
-      {"fake", {}, {}},
-      {"sim", &nuno::sim::register_sim_driver, {{{"clock", {"fast", "hal_contract_test"}}}}},
+      {"fake", {}, {}, {}},
+      {"sim", &nuno::sim::register_sim_driver, {{{"clock", {"fast", "hal_contract_test"}}}}, {}},
+#ifdef NUNO_HAVE_NEXTAGE_ROS1
+      {"nextage-ros1", &nuno::nextage_ros1::register_nextage_ros1_driver,
+       {{{"master_uri", {ros_master_uri(), "hal_contract_test"}}}}, &start_emulator},
+#endif
   };
   return drivers;
 }
@@ -68,6 +120,7 @@ class HalContract : public ::testing::TestWithParam<std::string> {
   void SetUp() override {
     model_ = RobotModel::from_urdf_file(NUNO_URDF_PATH);
     const DriverUnderTest& d = driver_under_test(GetParam());
+    if (d.start_robot) robot_ = d.start_robot();
     driver_ = make_registry().create(d.name, model_, d.config);
     ASSERT_NE(driver_, nullptr);
   }
@@ -133,6 +186,7 @@ class HalContract : public ::testing::TestWithParam<std::string> {
     }
   }
 
+  std::shared_ptr<void> robot_;  // before driver_: the robot outlives the driver
   std::shared_ptr<const RobotModel> model_;
   std::unique_ptr<Driver> driver_;
 };

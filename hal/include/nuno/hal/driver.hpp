@@ -113,6 +113,10 @@ class Driver {
   Status cleanup();     // Inactive -> Unconfigured
   void shutdown();      // any -> Finalized (also done by the destructor of a subclass)
   LifecycleState state() const;
+  /// Why the robot cannot be commanded now, said by the driver itself (a lost link, servos
+  /// off), or empty. While there is a fault the driver is not active: it deactivated itself
+  /// when the fault came, and activate() is refused, naming the fault, until it clears.
+  std::string fault() const;
 
   // --- state: readable when Inactive or Active ------------------------------------------
   /// Robot time in seconds: simulation time for the simulation, the robot's clock otherwise.
@@ -148,6 +152,15 @@ class Driver {
   /// Subclasses call this first in their destructor, so that hooks never run on a
   /// half-destroyed object.
   void shutdown_from_destructor();
+  /// The robot can no longer be commanded (`reason` says why and what to do): commands are
+  /// refused at once, and an active driver deactivates (do_deactivate: trajectories abort,
+  /// groups hold) and stays inactive. Call it from the driver's own thread, again while the
+  /// fault lasts: when a transition holds the lifecycle lock, it does not wait for it and
+  /// returns false if the driver is still active.
+  bool report_fault(const std::string& reason);
+  /// The cause is gone (the link is back, the servos are on): activate() works again. The
+  /// driver stays inactive until someone activates it, as ros2_control leaves a component.
+  void clear_fault();
 
  private:
   virtual Status do_configure() = 0;
@@ -176,6 +189,8 @@ class Driver {
   mutable std::mutex lifecycle_mutex_;  // held by transitions and commands, not by reads
   // Atomic so that reads never wait for a transition and a hook may call public readers.
   std::atomic<LifecycleState> state_{LifecycleState::Unconfigured};
+  mutable std::mutex fault_mutex_;
+  std::string fault_;  // under fault_mutex_; empty when none
   JointStateSample validation_state_;  // scratch for execute_trajectory (under command_mutex_)
   std::mutex command_mutex_;
 };
