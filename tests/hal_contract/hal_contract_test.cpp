@@ -13,10 +13,6 @@
 #include <map>
 #include <thread>
 
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include "nuno/hal/kinematics.hpp"
 #include "nuno/hal/registry.hpp"
 #include "nuno/sim/sim_driver.hpp"
@@ -42,26 +38,10 @@ struct DriverUnderTest {
 };
 
 #ifdef NUNO_HAVE_NEXTAGE_ROS1
-// A TCP port free now on loopback (ctest runs the cases as parallel processes: each
-// needs a rosmaster of its own).
-std::uint16_t free_port() {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t length = sizeof address;
-  if (fd < 0 || bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0 ||
-      getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
-    throw std::runtime_error("no free TCP port on loopback for a rosmaster");
-  }
-  close(fd);
-  return ntohs(address.sin_port);
-}
-
 // nextage-ros1 talks to a robot: the emulator, fresh for every test (each starts at the
 // initial pose), on a rosmaster that this test process starts once, on a port of its own.
 const std::string& ros_master_uri() {
-  static const std::uint16_t port = free_port();
+  static const std::uint16_t port = nuno::testing::free_loopback_port();
   static const std::string uri = "http://127.0.0.1:" + std::to_string(port);
   static const std::map<std::string, std::string> env = {
       {"ROS_LOG_DIR", (std::filesystem::temp_directory_path() / "nuno-hal-contract-ros").string()}};

@@ -53,6 +53,10 @@ RunResult run(const std::string& program, const std::vector<std::string>& args,
 /// test binaries running in parallel, and a stack running on the machine, never meet.
 std::uint32_t test_domain(std::uint32_t offset);
 
+/// A TCP port free now on loopback, for a server a test starts (a rosmaster, say): ctest
+/// runs test cases as parallel processes, and each needs a port of its own.
+std::uint16_t free_loopback_port();
+
 /// Writes `text` to a fresh file under the system temp folder and returns its path.
 std::filesystem::path write_temp_file(const std::string& name, const std::string& text);
 

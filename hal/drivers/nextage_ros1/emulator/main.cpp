@@ -3,7 +3,8 @@
 // 200 Hz, /motor_states, the four FollowJointTrajectory actions, a camera — plus the hand
 // services of nuno's hand adapter and a servo switch, over a nuno robot: `fake` (ideal
 // interpolation within the real velocity limits, a grey image) or `sim` (the Simbody robot
-// with the cloth, rendered). docs/nextage-ros1.md.
+// with the cloth, rendered). The servo switch: the /nextage/servo service (std_srvs/SetBool)
+// or the signals SIGUSR1 (off) and SIGUSR2 (on). docs/nextage-ros1.md.
 
 #include <CLI/CLI.hpp>
 
@@ -27,6 +28,9 @@ using nextage_ros1::GoalOutcome;
 
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop = true; }
+// Test hooks, as an operator's servo switch: SIGUSR1 turns the servos off, SIGUSR2 on.
+std::atomic<int> g_servo_request{0};  // 0: none, 1: on, -1: off
+void on_servo_signal(int signal) { g_servo_request = signal == SIGUSR2 ? 1 : -1; }
 
 // hands_05's words: gripper_l_open, gripper_l_close, gripper_r_open, gripper_r_close.
 std::string hand_service(const std::string& hand, const char* action) {
@@ -144,6 +148,8 @@ int main(int argc, char** argv) {
 
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
+    std::signal(SIGUSR1, on_servo_signal);
+    std::signal(SIGUSR2, on_servo_signal);
     std::printf("nuno-nextage-emulator: serving a %s NEXTAGE on %s (%zu joints, %zu groups, %zu hand services)\n",
                 robot.c_str(), master_uri.c_str(), model->joints().size(), groups.size(), settings.hand_services.size());
     std::fflush(stdout);
@@ -184,6 +190,7 @@ int main(int argc, char** argv) {
       next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
       std::this_thread::sleep_until(next);
       if (std::chrono::steady_clock::now() - next > 10 * period) next = std::chrono::steady_clock::now();
+      if (const int servo = g_servo_request.exchange(0); servo != 0) (void)handlers.on_servo(servo > 0);
       if (!driver->read_joint_states(sample).ok) continue;
       states.position = sample.position_rad;
       states.velocity = sample.velocity_rad_s;
