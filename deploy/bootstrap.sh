@@ -23,6 +23,11 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   cyclonedds-dev cyclonedds-tools fastdds-tools iproute2
   clang libclang-rt-14-dev
+  # ROS 1, for the real robot's driver (nextage-ros1) and its emulator; control_msgs is
+  # generated from its definition by genaction and gencpp (hal/drivers/nextage_ros1).
+  libroscpp-dev libactionlib-dev libactionlib-msgs-dev libsensor-msgs-dev libtrajectory-msgs-dev
+  libstd-msgs-dev libstd-srvs-dev python3-genmsg python3-gencpp python3-rosmaster
+  ros-actionlib-msgs ros-std-msgs ros-trajectory-msgs ros-geometry-msgs ros-sensor-msgs
 )
 
 missing=()

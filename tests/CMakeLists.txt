@@ -44,6 +44,14 @@ target_link_libraries(up_test PRIVATE nuno_supervisor)
 add_dependencies(up_test nuno-hal nuno-perception nuno-skills nuno-learner nuno)
 target_compile_definitions(up_test PRIVATE NUNO_DEPLOY_DIR="${CMAKE_SOURCE_DIR}/deploy")
 
+if(NUNO_NEXTAGE_ROS1)
+  # The driver swap with the robot emulator standing in for the robot (docs/nextage-ros1.md).
+  nuno_service_test(robot_driver_test service/robot_driver_test.cpp)
+  target_link_libraries(robot_driver_test PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_definitions(robot_driver_test PRIVATE NUNO_DEPLOY_DIR="${CMAKE_SOURCE_DIR}/deploy")
+  add_dependencies(robot_driver_test nuno-hal nuno-perception nuno-skills nuno nuno-learner nuno-nextage-emulator)
+endif()
+
 # Benchmarks measure, tests assert: nuno_dds_bench is built, never run by ctest.
 # Its figures go to docs/benchmarks.md with the command that reproduces them.
 add_executable(nuno_dds_bench bench/dds_bench.cpp)

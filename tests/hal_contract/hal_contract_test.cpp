@@ -39,18 +39,16 @@ struct DriverUnderTest {
 
 #ifdef NUNO_HAVE_NEXTAGE_ROS1
 // nextage-ros1 talks to a robot: the emulator, fresh for every test (each starts at the
-// initial pose), on a rosmaster that this test process starts once, on a port of its own.
-const std::string& ros_master_uri() {
-  static const std::uint16_t port = nuno::testing::free_loopback_port();
-  static const std::string uri = "http://127.0.0.1:" + std::to_string(port);
-  static const std::map<std::string, std::string> env = {
-      {"ROS_LOG_DIR", (std::filesystem::temp_directory_path() / "nuno-hal-contract-ros").string()}};
-  static nuno::testing::ChildProcess master("/usr/bin/rosmaster", {"--core", "-p", std::to_string(port)}, env);
-  return uri;
-}
+// initial pose), on a rosmaster that this test process starts once (when a nextage-ros1 case
+// first needs it), on a port of its own.
+const std::uint16_t ros_master_port = nuno::testing::free_loopback_port();
+const std::string ros_master_uri = "http://127.0.0.1:" + std::to_string(ros_master_port);
 
 std::shared_ptr<void> start_emulator() {
-  const std::string& uri = ros_master_uri();
+  static const std::map<std::string, std::string> env = {
+      {"ROS_LOG_DIR", (std::filesystem::temp_directory_path() / "nuno-hal-contract-ros").string()}};
+  static nuno::testing::ChildProcess master("/usr/bin/rosmaster", {"--core", "-p", std::to_string(ros_master_port)}, env);
+  const std::string& uri = ros_master_uri;
   return std::make_shared<nuno::testing::ChildProcess>(std::string(NUNO_BIN_DIR) + "/nuno-nextage-emulator",
                                                        std::vector<std::string>{"--robot", "fake", "--master-uri", uri,
                                                                                 "--urdf", NUNO_URDF_PATH});
@@ -63,7 +61,7 @@ const std::vector<DriverUnderTest>& drivers_under_test() {
       {"sim", &nuno::sim::register_sim_driver, {{{"clock", {"fast", "hal_contract_test"}}}}, {}},
 #ifdef NUNO_HAVE_NEXTAGE_ROS1
       {"nextage-ros1", &nuno::nextage_ros1::register_nextage_ros1_driver,
-       {{{"master_uri", {ros_master_uri(), "hal_contract_test"}}}}, &start_emulator},
+       {{{"master_uri", {ros_master_uri, "hal_contract_test"}}}}, &start_emulator},
 #endif
   };
   return drivers;

@@ -66,3 +66,10 @@ target_link_libraries(nuno-nextage-emulator PRIVATE nuno_hal nuno_sim nuno_ros1_
 target_compile_definitions(nuno-nextage-emulator PRIVATE NUNO_DEFAULT_URDF="${NUNO_SOURCE_DEPLOY_DIR}/urdf/nextage.urdf")
 
 add_subdirectory(tests)
+
+# Benchmarks measure, tests assert: built, never run by ctest (docs/benchmarks.md).
+add_executable(nuno_ros1_bench bench/ros1_bench.cpp)
+target_link_libraries(nuno_ros1_bench PRIVATE nuno_nextage_ros1 nuno_test_support)
+target_compile_definitions(nuno_ros1_bench PRIVATE NUNO_BIN_DIR="${NUNO_BINARY_BIN_DIR}"
+                                                   NUNO_URDF_PATH="${NUNO_SOURCE_DEPLOY_DIR}/urdf/nextage.urdf")
+add_dependencies(nuno_ros1_bench nuno-nextage-emulator)

@@ -97,7 +97,7 @@ BridgeServer::BridgeServer(const ServerSettings& settings, Handlers handlers) : 
   s.settings = settings;
   s.handlers = std::move(handlers);
   s.active.resize(settings.trajectory_actions.size());
-  start_ros_once(settings.master_uri, "", settings.node_name);
+  start_ros_once(settings.master_uri, "", settings.node_name, 0);  // a test's robot waits for its master
   s.node.emplace();
   s.node->setCallbackQueue(&s.queue);
   s.joint_states_pub = s.node->advertise<sensor_msgs::JointState>(settings.joint_states_topic, 10);

@@ -83,32 +83,35 @@ class NextageRos1Driver final : public hal::Driver {
   // --- lifecycle -------------------------------------------------------------------------
   Status do_configure() override {
     try {
-      link_ = std::make_unique<RobotLink>(link_settings_, [this](std::size_t a, std::uint64_t token, const GoalOutcome& o) {
+      auto link = std::make_shared<RobotLink>(link_settings_, [this](std::size_t a, std::uint64_t token, const GoalOutcome& o) {
         on_goal_done(a, token, o);
       });
+      std::lock_guard lock(link_mutex_);
+      link_ = std::move(link);
     } catch (const std::exception& e) {
       return Status::failure(e.what());
     }
     const double deadline = wall_now_s() + settings_.connect_timeout_s;
     std::string missing;
     while (true) {
-      missing = link_problem();
+      missing = link_problem(false);
       if (missing.empty() || wall_now_s() > deadline) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     if (!missing.empty()) {
+      std::lock_guard lock(link_mutex_);
       link_.reset();
       return Status::failure("the robot is not reachable within " + seconds_text(settings_.connect_timeout_s) +
                              " s (connect_timeout_s): " + missing);
     }
-    reset_locked();
+    reset_state();
     watchdog_stop_ = false;
     watchdog_ = std::thread([this] { watchdog_loop(); });
     return Status::success();
   }
 
   Status do_activate() override {
-    if (std::string problem = link_problem(); !problem.empty()) return Status::failure(problem);
+    if (std::string problem = link_problem(true); !problem.empty()) return Status::failure(problem);
     return Status::success();
   }
 
@@ -157,8 +160,9 @@ class NextageRos1Driver final : public hal::Driver {
     const std::string& topic = link_settings_.image_topics[c];
     if (topic.empty()) return Status::failure(camera.name + ": no image topic is configured (" + camera.name + "_image_topic)");
     // The first image may be on its way: wait a little for it, not for later ones.
+    const auto robot = link();
     const double deadline = wall_now_s() + 1.0;
-    while (!link_->image(c, image_)) {
+    while (!robot || !robot->image(c, image_)) {
       if (wall_now_s() > deadline) return Status::failure(camera.name + ": no image on " + topic + " from the robot yet");
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
@@ -218,20 +222,22 @@ class NextageRos1Driver final : public hal::Driver {
   }
 
   bool do_wait_for_state_after(double stamp_s, double timeout_s) override {
+    const auto robot = link();
+    if (!robot) return false;
     const double deadline = wall_now_s() + timeout_s;
     while (true) {
       double received = 0, stamp = 0;
       {
         std::lock_guard lock(read_mutex_);
-        if (link_ && link_->joint_states(scratch_)) {
+        if (robot->joint_states(scratch_)) {
           received = scratch_.received_wall_s;
-          stamp = robot_stamp_of(scratch_);
+          stamp = scratch_.stamp_s;
         }
       }
       if (stamp > stamp_s) return true;
       const double left = deadline - wall_now_s();
-      if (left <= 0 || !link_) return false;
-      link_->wait_for_joint_states_after(received, left);
+      if (left <= 0) return false;
+      robot->wait_for_joint_states_after(received, left);
     }
   }
 
@@ -263,8 +269,7 @@ class NextageRos1Driver final : public hal::Driver {
     }
     if (std::string error = link_->send_goal(a, goal, token); !error.empty()) {
       std::lock_guard lock(mutex_);
-      groups_[a].progress.phase = hal::TrajectoryPhase::Aborted;
-      groups_[a].progress.reason = error;
+      end_locked(groups_[a], hal::TrajectoryPhase::Aborted, error);
       return Status::failure(group.name + ": " + error);
     }
     return Status::success();
@@ -272,17 +277,16 @@ class NextageRos1Driver final : public hal::Driver {
 
   Status do_stop_trajectory(const hal::JointGroup& group, const std::string& reason) override {
     const std::size_t a = group_index(group);
-    bool running = false;
+    std::uint64_t running = 0;
     {
       std::lock_guard lock(mutex_);
       GroupState& g = groups_[a];
-      running = g.progress.phase == hal::TrajectoryPhase::Executing;
-      if (running) {
-        g.progress.phase = hal::TrajectoryPhase::Aborted;
-        g.progress.reason = reason;
+      if (g.progress.phase == hal::TrajectoryPhase::Executing) {
+        end_locked(g, hal::TrajectoryPhase::Aborted, reason);
+        running = g.token;
       }
     }
-    if (running) link_->cancel_goal(a);
+    if (running != 0) link_->cancel_goal(a, running);
     return Status::success();
   }
 
@@ -304,43 +308,38 @@ class NextageRos1Driver final : public hal::Driver {
     std::lock_guard lock(mutex_);
     GroupState& g = groups_[a];
     if (g.token != token || g.progress.phase != hal::TrajectoryPhase::Executing) return;
+    const std::string code = " (error_code " + std::to_string(outcome.error_code) + "): " + outcome.text;
     switch (outcome.kind) {
-      case GoalOutcome::Kind::Succeeded:
-        g.progress.phase = hal::TrajectoryPhase::Succeeded;
-        g.progress.progress = 1.0;
-        break;
+      case GoalOutcome::Kind::Succeeded: end_locked(g, hal::TrajectoryPhase::Succeeded, ""); break;
       case GoalOutcome::Kind::Preempted:
-        g.progress.phase = hal::TrajectoryPhase::Preempted;
-        g.progress.reason = "the robot preempted the trajectory: " + outcome.text;
+        end_locked(g, hal::TrajectoryPhase::Preempted, "the robot preempted the trajectory: " + outcome.text);
         break;
-      case GoalOutcome::Kind::Aborted:
-      case GoalOutcome::Kind::Rejected:
+      case GoalOutcome::Kind::Aborted: end_locked(g, hal::TrajectoryPhase::Aborted, "the robot aborted the trajectory" + code); break;
+      case GoalOutcome::Kind::Rejected: end_locked(g, hal::TrajectoryPhase::Aborted, "the robot rejected the trajectory" + code); break;
       case GoalOutcome::Kind::Lost:
-        g.progress.phase = hal::TrajectoryPhase::Aborted;
-        g.progress.reason = std::string("the robot ") +
-                            (outcome.kind == GoalOutcome::Kind::Rejected ? "rejected" : "aborted") +
-                            " the trajectory (error_code " + std::to_string(outcome.error_code) + "): " + outcome.text;
+        end_locked(g, hal::TrajectoryPhase::Aborted,
+                   "the robot's action server lost track of the goal (actionlib LOST): is its bridge still running?");
         break;
     }
   }
 
-  // What keeps the robot from being commanded now, or empty.
-  std::string link_problem() {
+  // What keeps the robot from being commanded now, or empty. The local checks first: a
+  // master that does not answer may take a while to say so. Servos off are a fault, not a
+  // reason to fail configure (a robot just switched on has its servos off).
+  std::string link_problem(bool with_servos) {
     if (!link_) return "no link to the robot";
-    if (!master_up_cached()) return "the ROS master at " + settings_.master_uri + " does not answer";
     JointStates states;
     if (!link_->joint_states(states)) return "no joint_states from the robot on " + settings_.joint_states_topic + " yet";
-    const double silent_s = wall_now_s() - states.received_wall_s;
-    if (silent_s > settings_.state_timeout_s) {
-      return "no joint_states from the robot on " + settings_.joint_states_topic + " for " +
-             seconds_text(silent_s) + " s (state_timeout_s " + seconds_text(settings_.state_timeout_s) +
-             ")";
+    // The text stays the same while the silence lasts: it is the fault, reported once.
+    if (wall_now_s() - states.received_wall_s > settings_.state_timeout_s) {
+      return "no joint_states from the robot on " + settings_.joint_states_topic + " for more than " +
+             seconds_text(settings_.state_timeout_s) + " s (state_timeout_s): the link to the robot is lost";
     }
     for (std::size_t a = 0; a < link_settings_.trajectory_actions.size(); ++a) {
       if (!link_->action_server_connected(a)) return "the robot does not serve " + link_settings_.trajectory_actions[a];
     }
     MotorStates motors;
-    if (link_->motor_states(motors) && wall_now_s() - motors.received_wall_s < 2.0) {
+    if (with_servos && link_->motor_states(motors) && wall_now_s() - motors.received_wall_s < 2.0) {
       std::size_t off = 0;
       for (bool on : motors.servo_on) off += on ? 0 : 1;
       if (off > 0) {
@@ -348,37 +347,51 @@ class NextageRos1Driver final : public hal::Driver {
                " motors on " + settings_.motor_states_topic + "); turn them on at the robot (servoOn)";
       }
     }
+    if (master_identity_cached().empty()) return "the ROS master at " + settings_.master_uri + " does not answer";
     return {};
   }
 
-  bool master_up_cached() {
+  // Who the master is, asked at most once a second (an XML-RPC call).
+  std::string master_identity_cached() {
     std::lock_guard lock(master_mutex_);
     const double now = wall_now_s();
     if (now - master_checked_wall_s_ > 1.0) {
       master_checked_wall_s_ = now;
-      master_up_ = link_->master_reachable();
+      master_identity_ = link_->master_identity();
     }
-    return master_up_;
+    return master_identity_;
   }
 
   void watchdog_loop() {
-    bool master_was_up = true;
+    std::string known_master = master_identity_cached();
+    double last_reconnect_s = wall_now_s();
+    double problem_since_s = 0;
     while (!watchdog_stop_) {
       {
         std::unique_lock lock(watchdog_mutex_);
         watchdog_wake_.wait_for(lock, std::chrono::milliseconds(50), [this] { return watchdog_stop_.load(); });
       }
       if (watchdog_stop_) break;
-      const std::string problem = link_problem();
-      if (!master_up_ && master_was_up) master_was_up = false;
-      if (master_up_ && !master_was_up) {
-        // A new master knows nothing of us: register everything again.
-        master_was_up = true;
-        abort_all("the ROS master restarted");
+      const std::string problem = link_problem(true);
+      const double now = wall_now_s();
+      problem_since_s = problem.empty() ? 0 : (problem_since_s == 0 ? now : problem_since_s);
+      // A restarted master (another process) knows nothing of us; a link that stays down may
+      // have lost a registration to a master that did not answer in time. Either way:
+      // register everything again, and look again next time.
+      const std::string master = master_identity_cached();
+      const bool new_master = !master.empty() && !known_master.empty() && master != known_master;
+      const bool stuck = problem_since_s != 0 && now - problem_since_s > 5 && now - last_reconnect_s > 5 &&
+                         problem.find("servos are off") == std::string::npos;
+      if (!master.empty()) known_master = master;
+      if (new_master || stuck) {
+        abort_all(new_master ? "the ROS master restarted" : "the link to the robot was lost");
+        report_fault(problem.empty() ? "the ROS master restarted: registering with it again" : with_advice(problem));
         link_->reconnect();
+        last_reconnect_s = now;
+        continue;
       }
       if (!problem.empty()) {
-        report_fault(problem + " — nuno-hal reconnects by itself; then activate again (nuno robot activate)");
+        report_fault(with_advice(problem));
       } else if (!fault().empty()) {
         clear_fault();
       }
@@ -386,38 +399,49 @@ class NextageRos1Driver final : public hal::Driver {
     }
   }
 
+  static std::string with_advice(const std::string& problem) {
+    return problem + " — nuno-hal reconnects by itself; then activate again (nuno robot activate)";
+  }
+
+  // Leaves Executing with `phase`, the progress frozen where the robot was. Under mutex_.
+  static void end_locked(GroupState& g, hal::TrajectoryPhase phase, std::string reason) {
+    if (g.duration_s > 0) g.progress.progress = std::clamp((wall_now_s() - g.sent_wall_s) / g.duration_s, 0.0, 1.0);
+    if (phase == hal::TrajectoryPhase::Succeeded) g.progress.progress = 1.0;
+    g.progress.phase = phase;
+    g.progress.reason = std::move(reason);
+  }
+
   void abort_overdue_goals() {
     const double now = wall_now_s();
     for (std::size_t a = 0; a < groups_.size(); ++a) {
-      bool overdue = false;
+      std::uint64_t overdue = 0;
       {
         std::lock_guard lock(mutex_);
         GroupState& g = groups_[a];
         if (g.progress.phase == hal::TrajectoryPhase::Executing &&
             now > g.sent_wall_s + g.duration_s + settings_.result_timeout_s) {
-          g.progress.phase = hal::TrajectoryPhase::Aborted;
-          g.progress.reason = "the robot did not report the end of the trajectory within " +
-                              seconds_text(settings_.result_timeout_s) + " s of its end (result_timeout_s)";
-          overdue = true;
+          end_locked(g, hal::TrajectoryPhase::Aborted,
+                     "the robot did not report the end of the trajectory within " +
+                         seconds_text(settings_.result_timeout_s) + " s of its end (result_timeout_s)");
+          overdue = g.token;
         }
       }
-      if (overdue) link_->cancel_goal(a);
+      if (overdue != 0) link_->cancel_goal(a, overdue);
     }
   }
 
   void abort_all(const std::string& reason) {
-    std::vector<std::size_t> running;
+    std::vector<std::pair<std::size_t, std::uint64_t>> running;
     {
       std::lock_guard lock(mutex_);
       for (std::size_t a = 0; a < groups_.size(); ++a) {
         if (groups_[a].progress.phase != hal::TrajectoryPhase::Executing) continue;
-        groups_[a].progress.phase = hal::TrajectoryPhase::Aborted;
-        groups_[a].progress.reason = reason;
-        running.push_back(a);
+        end_locked(groups_[a], hal::TrajectoryPhase::Aborted, reason);
+        running.emplace_back(a, groups_[a].token);
       }
     }
     if (link_) {
-      for (std::size_t a : running) link_->cancel_goal(a);
+      for (const auto& [a, token] : running) link_->cancel_goal(a, token);
     }
   }
 
@@ -428,11 +452,12 @@ class NextageRos1Driver final : public hal::Driver {
       watchdog_.join();
     }
     abort_all("the driver was shut down during the trajectory");
+    std::lock_guard lock(link_mutex_);
     link_.reset();
     clear_fault();
   }
 
-  void reset_locked() {
+  void reset_state() {
     std::lock_guard lock(mutex_);
     for (auto& g : groups_) g = GroupState{};
     grippers_.clear();
@@ -443,7 +468,8 @@ class NextageRos1Driver final : public hal::Driver {
   // Copies the latest joint_states into scratch_ and checks it names every model joint
   // and is fresh. Under read_mutex_.
   Status fresh_joint_states_locked() {
-    if (!link_ || !link_->joint_states(scratch_)) {
+    const auto robot = link();
+    if (!robot || !robot->joint_states(scratch_)) {
       return Status::failure("no joint_states from the robot on " + settings_.joint_states_topic + " yet");
     }
     const double silent_s = wall_now_s() - scratch_.received_wall_s;
@@ -476,8 +502,12 @@ class NextageRos1Driver final : public hal::Driver {
     return Status::success();
   }
 
-  double robot_stamp_locked() const { return robot_stamp_of(scratch_); }
-  static double robot_stamp_of(const JointStates& s) { return s.stamp_s; }
+  double robot_stamp_locked() const { return scratch_.stamp_s; }
+
+  std::shared_ptr<RobotLink> link() const {
+    std::lock_guard lock(link_mutex_);
+    return link_;
+  }
 
   std::size_t group_index(const hal::JointGroup& group) const {
     return static_cast<std::size_t>(&group - model().groups().data());
@@ -488,7 +518,10 @@ class NextageRos1Driver final : public hal::Driver {
 
   const Ros1Settings settings_;
   LinkSettings link_settings_;
-  std::unique_ptr<RobotLink> link_;  // made by configure, dropped by cleanup
+  // Made by configure, dropped by cleanup and shutdown (under the lifecycle lock, like every
+  // command); readers on other threads take their own reference (link()).
+  std::shared_ptr<RobotLink> link_;
+  mutable std::mutex link_mutex_;
 
   mutable std::mutex mutex_;  // groups_, grippers_
   std::vector<GroupState> groups_;
@@ -508,7 +541,7 @@ class NextageRos1Driver final : public hal::Driver {
 
   std::mutex master_mutex_;  // the watchdog and the HAL's thread both ask
   double master_checked_wall_s_ = -1e9;
-  std::atomic<bool> master_up_{false};
+  std::string master_identity_;  // empty: the master did not answer
 
   std::thread watchdog_;
   std::atomic<bool> watchdog_stop_{false};

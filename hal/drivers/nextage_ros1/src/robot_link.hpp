@@ -39,8 +39,9 @@ class RobotLink {
   RobotLink(const RobotLink&) = delete;
   RobotLink& operator=(const RobotLink&) = delete;
 
-  /// Whether the master answers now (one XML-RPC call, no retry).
-  bool master_reachable() const;
+  /// Who the master is (its process id: another one after a restart), or empty when it
+  /// does not answer.
+  std::string master_identity() const;
   /// Drops and re-creates every subscription, publisher and client: after a master restart
   /// (a new master knows none of them). Goals in flight are forgotten.
   void reconnect();
@@ -56,9 +57,11 @@ class RobotLink {
   /// Sends `goal`; a goal of the same action still running is cancelled afterwards, so the
   /// robot never runs two. Returns an error text, empty when sent.
   std::string send_goal(std::size_t action, const TrajectoryGoal& goal, std::uint64_t token);
-  /// Cancels the action's latest goal if it still runs (the robot stops and holds).
-  void cancel_goal(std::size_t action);
-  /// Sends one hand command; waits up to `timeout_s` for a service to exist. Error text or empty.
+  /// Cancels the action's goal sent with `token` if it is still the latest and runs (the
+  /// robot stops and holds); a newer goal is left alone.
+  void cancel_goal(std::size_t action, std::uint64_t token);
+  /// Sends one hand command and waits at most `timeout_s` for it to be done (a service call
+  /// that hangs is left to itself). Error text or empty.
   std::string send_hand_command(std::size_t route, double timeout_s);
 
  private:

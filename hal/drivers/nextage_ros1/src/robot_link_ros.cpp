@@ -8,8 +8,10 @@
 #include "robot_link.hpp"
 
 #include <condition_variable>
+#include <future>
 #include <mutex>
 #include <optional>
+#include <thread>
 
 #include <actionlib/client/action_client.h>
 #include <control_msgs/FollowJointTrajectoryAction.h>
@@ -73,6 +75,7 @@ struct RobotLink::Impl {
   std::vector<GoalHandle> goals;                // the latest goal of each action
   std::vector<std::uint64_t> goal_tokens;
   std::mutex send_mutex;                        // orders send_goal/cancel_goal/connect
+  std::mutex hand_mutex;                        // the hand routes (taken after send_mutex by connect)
 
   void connect() {
     node.emplace();
@@ -174,8 +177,9 @@ RobotLink::RobotLink(const LinkSettings& settings, GoalDone on_goal_done) : impl
   impl_->images.resize(settings.image_topics.size());
   impl_->goals.resize(settings.trajectory_actions.size());
   impl_->goal_tokens.assign(settings.trajectory_actions.size(), 0);
-  start_ros_once(settings.master_uri, settings.ros_ip, settings.node_name);
+  start_ros_once(settings.master_uri, settings.ros_ip, settings.node_name, 0.5);
   std::lock_guard lock(impl_->send_mutex);
+  std::lock_guard hands(impl_->hand_mutex);
   impl_->connect();
   impl_->spinner.emplace(1, &impl_->queue);
   impl_->spinner->start();
@@ -183,15 +187,25 @@ RobotLink::RobotLink(const LinkSettings& settings, GoalDone on_goal_done) : impl
 
 RobotLink::~RobotLink() {
   std::lock_guard lock(impl_->send_mutex);
+  std::lock_guard hands(impl_->hand_mutex);
   impl_->spinner->stop();
   impl_->disconnect();
   impl_->queue.clear();
 }
 
-bool RobotLink::master_reachable() const { return ros::master::check(); }
+std::string RobotLink::master_identity() const {
+  // getPid straight to the master, no retry: a restarted master is another process. (Not
+  // /run_id: roslaunch sets it, a bare `rosmaster --core` does not.)
+  XmlRpc::XmlRpcValue args, result, payload;
+  args[0] = ros::this_node::getName();
+  if (!ros::master::execute("getPid", args, result, payload, false)) return {};
+  return payload.getType() == XmlRpc::XmlRpcValue::TypeInt ? "pid " + std::to_string(static_cast<int>(payload))
+                                                           : std::string("a master");
+}
 
 void RobotLink::reconnect() {
   std::lock_guard lock(impl_->send_mutex);
+  std::lock_guard hands(impl_->hand_mutex);
   impl_->spinner->stop();
   impl_->disconnect();
   impl_->queue.clear();
@@ -270,19 +284,19 @@ std::string RobotLink::send_goal(std::size_t action, const TrajectoryGoal& goal,
   return {};
 }
 
-void RobotLink::cancel_goal(std::size_t action) {
+void RobotLink::cancel_goal(std::size_t action, std::uint64_t token) {
   std::lock_guard lock(impl_->send_mutex);
   GoalHandle handle;
   {
     std::lock_guard state_lock(impl_->mutex);
-    if (action >= impl_->goals.size()) return;
+    if (action >= impl_->goals.size() || impl_->goal_tokens[action] != token) return;
     handle = impl_->goals[action];
   }
   if (!handle.isExpired() && handle.getCommState() != actionlib::CommState::DONE) handle.cancel();
 }
 
 std::string RobotLink::send_hand_command(std::size_t route_index, double timeout_s) {
-  std::lock_guard lock(impl_->send_mutex);
+  std::unique_lock lock(impl_->hand_mutex);
   if (route_index >= impl_->settings.hand_routes.size()) return "no such hand command";
   const HandCommandRoute& route = impl_->settings.hand_routes[route_index];
   if (route.kind == HandCommandRoute::Kind::Topic) {
@@ -293,14 +307,29 @@ std::string RobotLink::send_hand_command(std::size_t route_index, double timeout
     pub.publish(word);
     return {};
   }
-  ros::ServiceClient& client = impl_->hand_services[route_index];
-  if (!client.waitForExistence(ros::Duration(timeout_s))) {
-    return "the robot does not serve " + route.name + " (is the hand adapter running?)";
+  // roscpp's service calls have no timeout: the call runs on a thread of its own, holding its
+  // own copy of the client, and a call that hangs (a robot frozen mid-call) is left to it.
+  ros::ServiceClient client = impl_->hand_services[route_index];
+  const std::string name = route.name;
+  lock.unlock();
+  auto done = std::make_shared<std::promise<std::string>>();
+  auto outcome = done->get_future();
+  std::thread([client, name, done, timeout_s]() mutable {
+    if (!client.waitForExistence(ros::Duration(timeout_s))) {
+      done->set_value("the robot does not serve " + name + " (is the hand adapter running?)");
+      return;
+    }
+    std_srvs::Trigger call;
+    if (!client.call(call)) {
+      done->set_value("the call of " + name + " failed");
+    } else {
+      done->set_value(call.response.success ? std::string() : name + " said: " + call.response.message);
+    }
+  }).detach();
+  if (outcome.wait_for(std::chrono::duration<double>(2 * timeout_s)) != std::future_status::ready) {
+    return name + " did not answer within " + std::to_string(static_cast<int>(2 * timeout_s)) + " s";
   }
-  std_srvs::Trigger call;
-  if (!client.call(call)) return "the call of " + route.name + " failed";
-  if (!call.response.success) return route.name + " said: " + call.response.message;
-  return {};
+  return outcome.get();
 }
 
 }  // namespace nuno::nextage_ros1

@@ -12,7 +12,8 @@ namespace nuno::nextage_ros1 {
 
 double wall_now_s() { return ros::WallTime::now().toSec(); }
 
-void start_ros_once(const std::string& master_uri, const std::string& ros_ip, const std::string& node_name) {
+void start_ros_once(const std::string& master_uri, const std::string& ros_ip, const std::string& node_name,
+                    double master_retry_s) {
   static std::mutex mutex;
   static std::string started_master;
   std::lock_guard lock(mutex);
@@ -27,9 +28,9 @@ void start_ros_once(const std::string& master_uri, const std::string& ros_ip, co
   if (!ros_ip.empty()) remappings["__ip"] = ros_ip;
   ros::init(remappings, node_name,
             ros::init_options::NoSigintHandler | ros::init_options::AnonymousName | ros::init_options::NoRosout);
-  // Without this a call to a master that is down retries for ever; with it, it fails and the
-  // driver's watchdog says so and tries again.
-  ros::master::setRetryTimeout(ros::WallDuration(0.5));
+  // The driver's calls to a master that is down fail instead of retrying for ever: its
+  // watchdog says so and registers again when the master is back.
+  if (master_retry_s > 0) ros::master::setRetryTimeout(ros::WallDuration(master_retry_s));
   ros::start();
   started_master = master_uri;
 }

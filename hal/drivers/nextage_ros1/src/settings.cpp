@@ -1,6 +1,7 @@
 // Parsing of the [nextage-ros1] section of the HAL config, and the check made once more
 // before a trajectory goes to the robot.
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
@@ -31,12 +32,48 @@ double seconds(const hal::DriverConfig::Entry& entry, const std::string& key, do
   return s;
 }
 
+// ROS 1's graph names: /segment/segment, each a letter then letters, digits and _ ({group}
+// stands for a group's name, which is one).
+bool is_absolute_ros_name(std::string name) {
+  for (auto at = name.find("{group}"); at != std::string::npos; at = name.find("{group}")) name.replace(at, 7, "g");
+  if (name.size() < 2 || name.front() != '/' || name.back() == '/') return false;
+  bool segment_start = true;
+  for (std::size_t i = 1; i < name.size(); ++i) {
+    const char c = name[i];
+    if (c == '/') {
+      if (segment_start) return false;  // "//"
+      segment_start = true;
+    } else if (segment_start) {
+      if (!std::isalpha(static_cast<unsigned char>(c))) return false;
+      segment_start = false;
+    } else if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_') {
+      return false;
+    }
+  }
+  return true;
+}
+
 std::string ros_name(const hal::DriverConfig::Entry& entry, const std::string& key, bool may_be_empty) {
   const std::string& v = entry.value;
   if (v.empty() && may_be_empty) return v;
-  if (v.empty() || v.front() != '/' || v.find_first_of(" \t") != std::string::npos) {
+  if (!is_absolute_ros_name(v)) {
     fail(entry, key, "'" + v + "' is not an absolute ROS name",
-         std::string("write a name that starts with /, e.g. /joint_states") + (may_be_empty ? ", or leave it empty" : ""));
+         std::string("write /segment/segment, each a letter then letters, digits or _, e.g. /joint_states") +
+             (may_be_empty ? ", or leave it empty" : ""));
+  }
+  return v;
+}
+
+// http://HOST:PORT, as ROS_MASTER_URI; `where` names the setting in the error.
+std::string master_uri(const hal::DriverConfig::Entry& entry, const std::string& key) {
+  const std::string& v = entry.value;
+  const auto colon = v.rfind(':');
+  int port = 0;
+  const bool port_ok = colon != std::string::npos && colon > 7 &&
+                       std::from_chars(v.data() + colon + 1, v.data() + v.size(), port).ptr == v.data() + v.size() &&
+                       port >= 1 && port <= 65535;
+  if (v.rfind("http://", 0) != 0 || !port_ok || v.find_first_of(" /", 7) < colon) {
+    fail(entry, key, "'" + v + "' is not a ROS master URI (http://HOST:PORT)", "write e.g. master_uri = http://nextage:11311");
   }
   return v;
 }
@@ -74,7 +111,8 @@ HandCommandRoute parse_route(const hal::DriverConfig::Entry& entry, const std::s
 Ros1Settings parse_ros1_settings(const hal::DriverConfig& config, const hal::RobotModel& model) {
   Ros1Settings s;
   const char* env_master = std::getenv("ROS_MASTER_URI");
-  s.master_uri = env_master && *env_master ? env_master : "http://localhost:11311";
+  s.master_uri = env_master && *env_master ? master_uri({env_master, "the environment's ROS_MASTER_URI"}, "ROS_MASTER_URI")
+                                           : "http://localhost:11311";
   for (const auto& camera : model.cameras()) s.image_topics.emplace_back(camera.name, "/" + camera.name + "/image_raw");
   for (const auto& gripper : model.grippers()) {
     s.hands.push_back({gripper.hand, default_route(gripper.hand, "open"), default_route(gripper.hand, "close")});
@@ -91,10 +129,7 @@ Ros1Settings parse_ros1_settings(const hal::DriverConfig& config, const hal::Rob
   for (const auto& [key, entry] : config.entries) {
     const std::string& value = entry.value;
     if (key == "master_uri") {
-      if (value.rfind("http://", 0) != 0 || value.size() <= 7) {
-        fail(entry, key, "'" + value + "' is not a ROS master URI", "write e.g. master_uri = http://nextage:11311");
-      }
-      s.master_uri = value;
+      s.master_uri = master_uri(entry, key);
     } else if (key == "ros_ip") {
       if (value.find_first_of(" \t/:") != std::string::npos) {
         fail(entry, key, "'" + value + "' is not an address", "write this machine's address, e.g. ros_ip = 192.168.128.20");
@@ -165,6 +200,12 @@ std::string check_before_forwarding(const hal::RobotModel& model, const hal::Tra
       if (!(q >= joint.limits.lower_rad && q <= joint.limits.upper_rad)) {
         return joint.name + " at point " + std::to_string(p) + ": " + std::to_string(q) + " rad is outside [" +
                std::to_string(joint.limits.lower_rad) + ", " + std::to_string(joint.limits.upper_rad) + "]";
+      }
+      // The robot interpolates with the velocities sent, too.
+      const double v = k < point.velocity_rad_s.size() ? point.velocity_rad_s[k] : 0.0;
+      if (!std::isfinite(v) || std::abs(v) > joint.limits.velocity_rad_s * kSpeedSlack) {
+        return joint.name + " at point " + std::to_string(p) + ": velocity " + std::to_string(v) +
+               " rad/s is above its limit " + std::to_string(joint.limits.velocity_rad_s) + " rad/s";
       }
       const double from = p == 0 ? measured_position_rad[trajectory.joint_indices[k]] : trajectory.points[p - 1].position_rad[k];
       const double speed = std::abs(q - from) / dt;

@@ -43,11 +43,12 @@ class RobotFaults : public ::testing::Test {
     hal::DriverRegistry registry;
     register_nextage_ros1_driver(registry);
     hal::DriverConfig config;
-    config.entries = {{"master_uri", {master_uri_, "test"}}, {"state_timeout_s", {"0.3", "test"}}};
+    config.entries = {{"master_uri", {master_uri_, "test"}}};
     driver_ = registry.create("nextage-ros1", model_, config);
     const auto configured = driver_->configure();
     ASSERT_TRUE(configured.ok) << configured.reason;
-    ASSERT_TRUE(driver_->activate().ok);
+    const auto activated = driver_->activate();
+    ASSERT_TRUE(activated.ok) << activated.reason;
   }
   void TearDown() override {
     if (driver_) driver_->shutdown();
@@ -111,7 +112,12 @@ TEST_F(RobotFaults, ServosOffPutTheDriverInactiveUntilTheyAreOnAgain) {
   EXPECT_THAT(driver_->fault(), AllOf(HasSubstr("servos are off"), HasSubstr("15 of 15")));
   hal::JointStateSample s;
   EXPECT_TRUE(driver_->read_joint_states(s).ok) << "the state stays readable with the servos off";
-  EXPECT_FALSE(driver_->execute_trajectory("head", long_larm(), 3).ok);
+  hal::TrajectoryRequest head;
+  head.joint_names = {"HEAD_JOINT0"};
+  head.points.push_back({{0.2}, {}, {}, {}, 1.0});
+  const auto refused = driver_->execute_trajectory("head", head, 3);
+  EXPECT_FALSE(refused.ok);
+  EXPECT_THAT(refused.reason, HasSubstr("inactive"));
 
   ASSERT_EQ(kill(robot_->pid(), SIGUSR2), 0);
   ASSERT_TRUE(wait_for([&] { return driver_->fault().empty(); })) << driver_->fault();
@@ -132,8 +138,7 @@ TEST_F(RobotFaults, ARestartedRobotIsFoundAgain) {
 TEST_F(RobotFaults, ARestartedMasterIsRegisteredWithAgain) {
   robot_.reset();
   master_.reset();
-  ASSERT_TRUE(wait_for([&] { return driver_->fault().find("does not answer") != std::string::npos; }))
-      << driver_->fault();
+  ASSERT_TRUE(wait_for([&] { return driver_->state() == hal::LifecycleState::Inactive && !driver_->fault().empty(); }));
   start_master();
   start_robot();
   ASSERT_TRUE(wait_for([&] { return driver_->fault().empty(); }, milliseconds(30000))) << driver_->fault();

@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <map>
 
 #include "nuno/hal/trajectory.hpp"
@@ -73,7 +74,12 @@ TEST_F(Ros1Settings_, ReadsEveryKey) {
 TEST_F(Ros1Settings_, BadLinesNameFileLineKeyAndFix) {
   EXPECT_THAT(error_of({{"master_uri", "nextage:11311"}}),
               AllOf(HasSubstr("hal-robot.conf:20"), HasSubstr("master_uri"), HasSubstr("http://nextage:11311")));
+  EXPECT_THAT(error_of({{"master_uri", "http://nextage"}}), HasSubstr("http://HOST:PORT"));
+  EXPECT_THAT(error_of({{"master_uri", "http://nextage:0"}}), HasSubstr("http://HOST:PORT"));
   EXPECT_THAT(error_of({{"trajectory_action", "/larm_controller/follow"}}), HasSubstr("{group}"));
+  EXPECT_THAT(error_of({{"joint_states_topic", "/joint-states"}}), HasSubstr("absolute ROS name"));
+  EXPECT_THAT(error_of({{"joint_states_topic", "//joint_states"}}), HasSubstr("absolute ROS name"));
+  EXPECT_THAT(error_of({{"joint_states_topic", "/joint_states/"}}), HasSubstr("absolute ROS name"));
   EXPECT_THAT(error_of({{"joint_states_topic", "joint_states"}}), HasSubstr("absolute ROS name"));
   EXPECT_THAT(error_of({{"state_timeout_s", "0"}}), HasSubstr("0.05..10"));
   EXPECT_THAT(error_of({{"lhand_open", "dio 23"}}), HasSubstr("service /nextage/gripper_l_close"));
@@ -116,6 +122,14 @@ TEST_F(CheckBeforeForwarding, RefusesASegmentTooFastFromWhereTheRobotReallyIs) {
   EXPECT_EQ(check_before_forwarding(*model_, larm(0.3, 0.4), initial_), "");
   EXPECT_THAT(check_before_forwarding(*model_, larm(0.3, 0.4), elsewhere),
               AllOf(HasSubstr("LARM_JOINT0"), HasSubstr("above its limit"), HasSubstr("from where the robot is now")));
+}
+
+TEST_F(CheckBeforeForwarding, RefusesVelocitiesAboveTheLimitsOrNotFinite) {
+  auto t = larm(0.3, 2.0);
+  t.points[0].velocity_rad_s[0] = 4.0;  // LARM_JOINT0's limit: 3.0 rad/s
+  EXPECT_THAT(check_before_forwarding(*model_, t, initial_), AllOf(HasSubstr("LARM_JOINT0"), HasSubstr("velocity")));
+  t.points[0].velocity_rad_s[0] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THAT(check_before_forwarding(*model_, t, initial_), HasSubstr("velocity"));
 }
 
 // --- the generated messages --------------------------------------------------------------

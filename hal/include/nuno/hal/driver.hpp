@@ -114,8 +114,8 @@ class Driver {
   void shutdown();      // any -> Finalized (also done by the destructor of a subclass)
   LifecycleState state() const;
   /// Why the robot cannot be commanded now, said by the driver itself (a lost link, servos
-  /// off), or empty. While there is a fault the driver is not active: it deactivated itself
-  /// when the fault came, and activate() is refused, naming the fault, until it clears.
+  /// off), or empty. While there is a fault, commands and activate() are refused, naming it,
+  /// and the driver deactivates itself as soon as no transition holds the lifecycle lock.
   std::string fault() const;
 
   // --- state: readable when Inactive or Active ------------------------------------------

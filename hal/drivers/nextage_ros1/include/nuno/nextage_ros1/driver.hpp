@@ -45,8 +45,9 @@ struct Ros1Settings {
 Ros1Settings parse_ros1_settings(const hal::DriverConfig& config, const hal::RobotModel& model);
 
 /// Checks what is about to go to the robot, independently of validate_trajectory: every
-/// point inside the joint limits, every segment's speed (from `measured_position_rad`, every
-/// model joint, for the first) within the velocity limits. Empty when fine, else why not.
+/// point inside the joint limits, its velocities finite and within the velocity limits, every
+/// segment's speed (from `measured_position_rad`, every model joint, for the first) within
+/// them too. Empty when fine, else why not.
 std::string check_before_forwarding(const hal::RobotModel& model, const hal::Trajectory& trajectory,
                                     const std::vector<double>& measured_position_rad);
 
