@@ -1,7 +1,7 @@
 // `driver = nextage-ros1` is the only change: the robot emulator (over the simulated robot,
-// cloth and camera) stands in for the NEXTAGE on a rosmaster started here; nuno-hal runs
-// the sim profile's config with its driver line changed (and the master's address, which is
-// the robot's), nuno-perception and nuno-skills as for the simulation. Then what a user
+// cloth and camera) stands in for the NEXTAGE on a rosmaster started here (ROS_MASTER_URI);
+// nuno-hal runs the sim profile's config with its driver line changed, nuno-perception and
+// nuno-skills as for the simulation. Then what a user
 // does: nuno robot move, nuno skill pick-place, nuno teach, nuno train — and a robot that
 // freezes and comes back, seen on hal/state.
 
@@ -33,17 +33,20 @@ class RobotDriverTest : public ::testing::Test {
     master_uri_ = "http://127.0.0.1:" + port;
     env_ = {{"ROS_DOMAIN_ID", std::to_string(testing::test_domain(20))},
             {"ROS_LOG_DIR", (std::filesystem::temp_directory_path() / "nuno-robot-driver-ros").string()}};
+    // As for any ROS 1 node, the robot's master is in the environment.
+    env_["ROS_MASTER_URI"] = master_uri_;
     master_ = new testing::ChildProcess("/usr/bin/rosmaster", {"--core", "-p", port}, env_);
-    robot_ = new testing::ChildProcess(bin + "/nuno-nextage-emulator",
-                                       {"--robot", "sim", "--master-uri", master_uri_, "--camera-rate-hz", "10"}, env_);
-    // The sim profile's HAL config, its driver line changed; the robot's address is the test's.
+    robot_ = new testing::ChildProcess(bin + "/nuno-nextage-emulator", {"--robot", "sim", "--camera-rate-hz", "10"}, env_);
+    // The robot is up before nuno-hal starts, as on a real robot (nuno-hal waits 10 s for it).
+    for (int i = 0; i < 600 && robot_->stdout_text().find("serving") == std::string::npos; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    // The sim profile's HAL config with its driver line changed: the swap. The other changes
+    // are this test machine's (no real-time priority, a slower camera, the URDF's path).
     std::ifstream in(std::string(NUNO_DEPLOY_DIR) + "/config/hal-sim.conf");
     std::stringstream text;
     text << in.rdbuf();
     std::string config = text.str();
     config = std::regex_replace(config, std::regex("\ndriver = sim\n"), "\ndriver = nextage-ros1\n");
-    config = std::regex_replace(config, std::regex("\nmaster_uri = [^\n]*\n"),
-                                "\nmaster_uri = " + master_uri_ + "\nconnect_timeout_s = 60\n");  // a slow CI machine
     config = std::regex_replace(config, std::regex("\nrealtime_priority = [0-9]+\n"), "\nrealtime_priority = 0\n");
     config = std::regex_replace(config, std::regex("\ncamera_rate_hz = [0-9]+\n"), "\ncamera_rate_hz = 10\n");
     config = std::regex_replace(config, std::regex("\nurdf = urdf/"), "\nurdf = " + std::string(NUNO_DEPLOY_DIR) + "/urdf/");
