@@ -52,6 +52,11 @@ if(NUNO_NEXTAGE_ROS1)
   add_dependencies(robot_driver_test nuno-hal nuno-perception nuno-skills nuno nuno-learner nuno-nextage-emulator)
 endif()
 
+# Peers that die without a goodbye (kill -9) must not make nuno-hal undiscoverable.
+add_test(NAME dead_peers_test COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/service/dead_peers.sh" "${NUNO_BINARY_BIN_DIR}"
+                                      "${CMAKE_SOURCE_DIR}/deploy")
+set_tests_properties(dead_peers_test PROPERTIES LABELS "service" TIMEOUT 300)
+
 # Benchmarks measure, tests assert: nuno_dds_bench is built, never run by ctest.
 # Its figures go to docs/benchmarks.md with the command that reproduces them.
 add_executable(nuno_dds_bench bench/dds_bench.cpp)

@@ -8,15 +8,14 @@
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
-      <!-- Fast DDS's default shared-memory segment (512 KiB) is smaller than one 640x480 rgb8
-           frame (921,600 B): round trips took 13-23 ms; with room for several frames 0.9 ms. -->
-      <transport_descriptor>
-        <transport_id>nuno_shm</transport_id>
-        <type>SHM</type>
-        <segment_size>8388608</segment_size>
-      </transport_descriptor>
-      <!-- Over UDP the default socket buffers dropped image fragments (35-44 ms round trips);
-           4 MiB buffers gave 0.8 ms. The kernel caps them at net.core.[rw]mem_max. -->
+      <!-- UDP only, on this machine too: no shared-memory transport. Fast DDS 2.9.1 (Debian 12's)
+           has a shared-memory listener that loops for ever, deaf and at 100 % of a core, when a
+           process is killed just after it pushed a message to it (fixed in Fast DDS 2.10.2 and
+           2.11 by eProsima/Fast-DDS#3759): measured here, 150 `nuno topic echo` killed by
+           kill -9 left nuno-hal undiscoverable in 3 runs of 3; over UDP only, found in 3 of 3
+           (tests/service/dead_peers.sh). Over UDP the default socket buffers dropped image
+           fragments (35-44 ms round trips); 4 MiB buffers gave 0.8 ms. The kernel caps them at
+           net.core.[rw]mem_max. docs/operations.md, "Processes that die". -->
       <transport_descriptor>
         <transport_id>nuno_udp</transport_id>
         <type>UDPv4</type>
@@ -31,7 +30,6 @@
     <participant profile_name="nuno_participant">
       <rtps>
         <userTransports>
-          <transport_id>nuno_shm</transport_id>
           <transport_id>nuno_udp</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>

@@ -52,10 +52,9 @@ link "$a" da$$ 10.77.0.1/24 "$b" db$$ 10.77.0.2/24 || { echo "FAIL: the direct l
 ip -n "$a" route add 224.0.0.0/4 dev da$$
 ip -n "$b" route add 224.0.0.0/4 dev db$$
 
-# nuno's QoS profiles with UDP only: both namespaces share this machine's /dev/shm, and
-# Fast DDS would carry the data over shared memory instead of the network.
-sed '/<userTransports>/,/<\/userTransports>/{/nuno_shm/d}' "$deploy/dds/nuno_qos.xml" > "$work/udp_only.xml"
-export NUNO_DDS_PROFILES=$work/udp_only.xml ROS_DOMAIN_ID=7
+# nuno's QoS profile is UDP only (deploy/dds/nuno_qos.xml), so the two namespaces talk over
+# their network, not over the /dev/shm they share.
+export ROS_DOMAIN_ID=7
 export OPENBLAS_NUM_THREADS=1 QT_QPA_PLATFORM=offscreen
 
 on() {  # on NS COMMAND...: run in a namespace with the phase's environment
