@@ -62,7 +62,7 @@ target_link_libraries(nuno_nextage_ros1 PUBLIC nuno_hal PRIVATE nuno_ros1_link)
 
 # The robot emulator: a NEXTAGE bridge in a box, over the fake or the simulated robot.
 add_executable(nuno-nextage-emulator emulator/main.cpp)
-target_link_libraries(nuno-nextage-emulator PRIVATE nuno_hal nuno_sim nuno_ros1_link CLI11::CLI11)
+target_link_libraries(nuno-nextage-emulator PRIVATE nuno_nextage_ros1 nuno_sim nuno_ros1_link CLI11::CLI11)
 target_compile_definitions(nuno-nextage-emulator PRIVATE NUNO_DEFAULT_URDF="${NUNO_SOURCE_DEPLOY_DIR}/urdf/nextage.urdf")
 
 add_subdirectory(tests)

@@ -19,6 +19,7 @@
 
 #include "bridge_server.hpp"
 #include "nuno/hal/registry.hpp"
+#include "nuno/nextage_ros1/driver.hpp"
 #include "nuno/sim/sim_driver.hpp"
 
 namespace {
@@ -31,12 +32,6 @@ void on_signal(int) { g_stop = true; }
 // Test hooks, as an operator's servo switch: SIGUSR1 turns the servos off, SIGUSR2 on.
 std::atomic<int> g_servo_request{0};  // 0: none, 1: on, -1: off
 void on_servo_signal(int signal) { g_servo_request = signal == SIGUSR2 ? 1 : -1; }
-
-// hands_05's words: gripper_l_open, gripper_l_close, gripper_r_open, gripper_r_close.
-std::string hand_service(const std::string& hand, const char* action) {
-  const std::string side = hand == "lhand" ? "l" : hand == "rhand" ? "r" : hand;
-  return "/nextage/gripper_" + side + "_" + action;
-}
 
 }  // namespace
 
@@ -78,25 +73,28 @@ int main(int argc, char** argv) {
     if (auto s = driver->configure(); !s.ok) throw std::runtime_error(s.reason);
     if (auto s = driver->activate(); !s.ok) throw std::runtime_error(s.reason);
 
+    // It serves what the nextage-ros1 driver's defaults expect: one source for the names.
     const auto& groups = model->groups();
-    const auto& grippers = model->grippers();
+    const nextage_ros1::Ros1Settings expected = nextage_ros1::parse_ros1_settings({}, *model);
     nextage_ros1::ServerSettings settings;
     settings.master_uri = master_uri;
-    for (const auto& g : groups) settings.trajectory_actions.push_back("/" + g.name + "_controller/follow_joint_trajectory_action");
-    for (const auto& c : model->cameras()) {
-      settings.image_topics.push_back("/" + c.name + "/image_raw");
-      settings.camera_info_topics.push_back("/" + c.name + "/camera_info");
+    settings.joint_states_topic = expected.joint_states_topic;
+    settings.motor_states_topic = expected.motor_states_topic;
+    for (const auto& g : groups) settings.trajectory_actions.push_back(nextage_ros1::trajectory_action_of(expected, g.name));
+    for (const auto& [camera, topic] : expected.image_topics) {
+      settings.image_topics.push_back(topic);  // <ns>/image_raw, and its <ns>/camera_info
+      settings.camera_info_topics.push_back(topic.substr(0, topic.rfind('/')) + "/camera_info");
     }
     struct HandCommand {
       std::string hand;
       hal::GripperAction action;
     };
     std::vector<HandCommand> hand_commands;
-    for (const auto& g : grippers) {
-      settings.hand_services.push_back(hand_service(g.hand, "open"));
-      hand_commands.push_back({g.hand, hal::GripperAction::Open});
-      settings.hand_services.push_back(hand_service(g.hand, "close"));
-      hand_commands.push_back({g.hand, hal::GripperAction::Close});
+    for (const auto& h : expected.hands) {
+      settings.hand_services.push_back(h.open.name);
+      hand_commands.push_back({h.hand, hal::GripperAction::Open});
+      settings.hand_services.push_back(h.close.name);
+      hand_commands.push_back({h.hand, hal::GripperAction::Close});
     }
 
     std::mutex mutex;  // active_ and servo_on

@@ -46,11 +46,7 @@ class NextageRos1Driver final : public hal::Driver {
     link_settings_.node_name = settings_.node_name;
     link_settings_.joint_states_topic = settings_.joint_states_topic;
     link_settings_.motor_states_topic = settings_.motor_states_topic;
-    for (const auto& g : m.groups()) {
-      std::string action = settings_.trajectory_action;
-      action.replace(action.find("{group}"), 7, g.name);
-      link_settings_.trajectory_actions.push_back(action);
-    }
+    for (const auto& g : m.groups()) link_settings_.trajectory_actions.push_back(trajectory_action_of(settings_, g.name));
     for (const auto& camera : m.cameras()) {
       std::string topic;
       for (const auto& [name, t] : settings_.image_topics) {

@@ -182,6 +182,12 @@ Ros1Settings parse_ros1_settings(const hal::DriverConfig& config, const hal::Rob
   return s;
 }
 
+std::string trajectory_action_of(const Ros1Settings& settings, const std::string& group) {
+  std::string action = settings.trajectory_action;
+  for (auto at = action.find("{group}"); at != std::string::npos; at = action.find("{group}")) action.replace(at, 7, group);
+  return action;
+}
+
 std::string check_before_forwarding(const hal::RobotModel& model, const hal::Trajectory& trajectory,
                                     const std::vector<double>& measured_position_rad) {
   const auto& joints = model.joints();

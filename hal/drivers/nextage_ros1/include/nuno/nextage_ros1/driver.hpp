@@ -44,6 +44,10 @@ struct Ros1Settings {
 /// Throws hal::DriverConfigError naming file, line, key and fix.
 Ros1Settings parse_ros1_settings(const hal::DriverConfig& config, const hal::RobotModel& model);
 
+/// The FollowJointTrajectory action of `group`: the `trajectory_action` setting with its
+/// {group} replaced.
+std::string trajectory_action_of(const Ros1Settings& settings, const std::string& group);
+
 /// Checks what is about to go to the robot, independently of validate_trajectory: every
 /// point inside the joint limits, its velocities finite and within the velocity limits, every
 /// segment's speed (from `measured_position_rad`, every model joint, for the first) within
