@@ -223,13 +223,7 @@ class NextageRos1Driver final : public hal::Driver {
     const double deadline = wall_now_s() + timeout_s;
     while (true) {
       double received = 0, stamp = 0;
-      {
-        std::lock_guard lock(read_mutex_);
-        if (robot->joint_states(scratch_)) {
-          received = scratch_.received_wall_s;
-          stamp = scratch_.stamp_s;
-        }
-      }
+      robot->joint_states_times(stamp, received);
       if (stamp > stamp_s) return true;
       const double left = deadline - wall_now_s();
       if (left <= 0) return false;
@@ -324,10 +318,12 @@ class NextageRos1Driver final : public hal::Driver {
   // reason to fail configure (a robot just switched on has its servos off).
   std::string link_problem(bool with_servos) {
     if (!link_) return "no link to the robot";
-    JointStates states;
-    if (!link_->joint_states(states)) return "no joint_states from the robot on " + settings_.joint_states_topic + " yet";
+    double stamp_s = 0, received_wall_s = 0;
+    if (!link_->joint_states_times(stamp_s, received_wall_s)) {
+      return "no joint_states from the robot on " + settings_.joint_states_topic + " yet";
+    }
     // The text stays the same while the silence lasts: it is the fault, reported once.
-    if (wall_now_s() - states.received_wall_s > settings_.state_timeout_s) {
+    if (wall_now_s() - received_wall_s > settings_.state_timeout_s) {
       return "no joint_states from the robot on " + settings_.joint_states_topic + " for more than " +
              seconds_text(settings_.state_timeout_s) + " s (state_timeout_s): the link to the robot is lost";
     }

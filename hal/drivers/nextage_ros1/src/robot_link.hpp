@@ -48,6 +48,9 @@ class RobotLink {
 
   /// The latest message of each kind; false while none has arrived.
   bool joint_states(JointStates& out) const;
+  /// Only the latest joint_states' stamp and arrival (no copy of the arrays: the waits and
+  /// the watchdog ask this at the robot's rate). False while none has arrived.
+  bool joint_states_times(double& stamp_s, double& received_wall_s) const;
   bool motor_states(MotorStates& out) const;
   bool image(std::size_t camera, Image& out) const;
   /// Blocks until joint_states newer than `received_wall_s` arrive or `timeout_s` passes.

@@ -226,6 +226,14 @@ bool RobotLink::joint_states(JointStates& out) const {
   return true;
 }
 
+bool RobotLink::joint_states_times(double& stamp_s, double& received_wall_s) const {
+  std::lock_guard lock(impl_->mutex);
+  if (!impl_->joint_states) return false;
+  stamp_s = impl_->joint_states->stamp_s;
+  received_wall_s = impl_->joint_states->received_wall_s;
+  return true;
+}
+
 bool RobotLink::motor_states(MotorStates& out) const {
   std::lock_guard lock(impl_->mutex);
   if (!impl_->motor_states) return false;
