@@ -1,6 +1,7 @@
 // nuno perception show: the current head-camera image with what nuno-perception made of it
 // (the enclosing square, the 10 pick candidates and the 6 drop points, numbered as the
-// learner's actions), saved as an image, and the candidates printed as a table or JSON.
+// learner's actions; on a garment its 6 fold lines with their grasps), saved as an image,
+// and the candidates (or fold lines) printed as a table or JSON.
 
 #include <chrono>
 #include <cmath>
@@ -81,6 +82,46 @@ std::string draw(const sensor_msgs::msg::Image& image, const Candidates& c, cv::
   return "";
 }
 
+/// A garment's fold lines drawn over `bgr`: each line numbered as the folding task's action,
+/// its grasps (circles) joined to their put-downs (arrows) for the valid ones.
+void draw_fold_lines(const nuno_msgs::msg::FoldLines& f, cv::Mat& bgr) {
+  const cv::Scalar colours[] = {{60, 220, 255}, {255, 255, 255}, {255, 200, 60}, {120, 255, 120}, {0, 160, 255}, {255, 120, 255}};
+  const auto pixel = [](const nuno_msgs::msg::GraspPoint& p) {
+    return cv::Point(static_cast<int>(std::lround(p.u_px())), static_cast<int>(std::lround(p.v_px())));
+  };
+  for (std::size_t k = 0; k < f.lines().size(); ++k) {
+    const auto& line = f.lines()[k];
+    const cv::Scalar& colour = colours[k % 6];
+    if (!line.valid()) continue;
+    cv::line(bgr, pixel(line.start()), pixel(line.end()), colour, 1, cv::LINE_AA);
+    label(bgr, std::to_string(k), pixel(line.end()) + cv::Point(4, -4), colour);
+    for (std::size_t g = 0; g < line.picks().size() && g < line.drops().size(); ++g) {
+      cv::circle(bgr, pixel(line.picks()[g]), 3, colour, 2, cv::LINE_AA);
+      cv::arrowedLine(bgr, pixel(line.picks()[g]), pixel(line.drops()[g]), colour, 1, cv::LINE_AA, 0, 0.15);
+    }
+  }
+  char legend[160];
+  std::snprintf(legend, sizeof legend, "t=%d.%03u  fold lines 0-5: ", f.header().stamp().sec(),
+                f.header().stamp().nanosec() / 1000000);
+  std::string names = legend;
+  for (std::size_t k = 0; k < f.lines().size(); ++k) names += (k ? ", " : "") + std::to_string(k) + " " + f.lines()[k].name();
+  label(bgr, names, {6, 34}, {255, 255, 255}, 0.38);
+}
+
+void print_fold_table(const nuno_msgs::msg::FoldLines& f) {
+  std::printf("garment_found %s  garment_pixels %u  length %.3f m  width %.3f m  yaw %.3f rad\n",
+              f.garment_found() ? "true" : "false", f.garment_pixels(), f.length_m(), f.width_m(), f.yaw_rad());
+  std::printf("%-3s %-15s %-5s %23s %23s\n", "#", "fold line", "valid", "grasp 0 -> drop (x, y m)", "grasp 1 -> drop (x, y m)");
+  for (std::size_t k = 0; k < f.lines().size(); ++k) {
+    const auto& line = f.lines()[k];
+    std::printf("%-3zu %-15s %-5s", k, line.name().c_str(), line.valid() ? "yes" : "no");
+    for (std::size_t g = 0; g < line.picks().size() && g < line.drops().size(); ++g)
+      std::printf("  (%.3f, %.3f)->(%.3f, %.3f)", line.picks()[g].position().x(), line.picks()[g].position().y(),
+                  line.drops()[g].position().x(), line.drops()[g].position().y());
+    std::printf("\n");
+  }
+}
+
 void print_table(const Candidates& c) {
   std::printf("stamp %d.%09u  frame %s  cloth_found %s  cloth_pixels %u  red_share_of_cloth %.4f  red_share_of_image %.4f\n",
               c.header().stamp().sec(), c.header().stamp().nanosec(), c.header().frame_id().c_str(),
@@ -126,7 +167,7 @@ void print_json(const Candidates& c) {
 
 void run_show(Context& context, const ShowOptions& options) {
   common::DdsNode node("nuno-cli", context.domain_id);
-  perception::SceneWatch watch(node, context.robot, options.camera, context.shutdown);
+  perception::SceneWatch watch(node, context.robot, options.camera, context.shutdown, /*fold_lines=*/true);
   const auto pair = watch.wait_for_scene(std::numeric_limits<std::int64_t>::min(),
                                          std::chrono::milliseconds(static_cast<long>(options.wait_s * 1000)));
   if (!pair) {
@@ -137,6 +178,11 @@ void run_show(Context& context, const ShowOptions& options) {
     if (watch.candidates_seen() == 0)
       std::fprintf(stderr, "nuno perception show: no GraspCandidates on %s within %.1f s (fix: start nuno-perception)\n",
                    watch.candidates_topic().c_str(), options.wait_s);
+    else if (watch.fold_lines_seen() == 0)
+      std::fprintf(stderr,
+                   "nuno perception show: no FoldLines on %s within %.1f s (fix: nuno-perception is older than this "
+                   "nuno: update and restart it)\n",
+                   watch.fold_lines_topic().c_str(), options.wait_s);
     else
       std::fprintf(stderr,
                    "nuno perception show: %llu GraspCandidates but no image of the same stamp on %s within %.1f s "
@@ -148,7 +194,9 @@ void run_show(Context& context, const ShowOptions& options) {
   }
   const auto& image = pair->image;
   const auto& found = pair->candidates;
+  const bool garment = pair->fold_lines && pair->fold_lines->garment_found() && !found.cloth_found();
   if (options.json) print_json(found);
+  else if (garment) print_fold_table(*pair->fold_lines);
   else print_table(found);
   if (options.out.empty()) return;
   cv::Mat bgr;
@@ -157,6 +205,7 @@ void run_show(Context& context, const ShowOptions& options) {
     context.exit_code = 1;
     return;
   }
+  if (garment) draw_fold_lines(*pair->fold_lines, bgr);
   try {
     if (!cv::imwrite(options.out, bgr)) {
       std::fprintf(stderr, "nuno perception show: cannot write %s\n", options.out.c_str());
@@ -174,12 +223,13 @@ void run_show(Context& context, const ShowOptions& options) {
 }  // namespace
 
 void add_perception_commands(CLI::App& app, Context& context) {
-  auto* perception = app.add_subcommand("perception", "what nuno-perception sees: grasp candidates and drop points");
+  auto* perception =
+      app.add_subcommand("perception", "what nuno-perception sees: grasp candidates and drop points, a garment's fold lines");
   perception->require_subcommand(1);
   auto options = std::make_shared<ShowOptions>();
   auto* show = perception->add_subcommand(
       "show", "print the current GraspCandidates and save the matching camera image with the square, the picks (0-9) "
-              "and the drop points (0-5) drawn");
+              "and the drop points (0-5) drawn; on a garment (shirt, shorts) its fold lines (0-5) and their grasps instead");
   show->add_option("-o,--out", options->out, "image file to write (PNG, JPEG, ...); none: only print");
   show->add_option("--wait", options->wait_s, "seconds to wait for candidates and their image")
       ->capture_default_str()

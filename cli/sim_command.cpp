@@ -74,6 +74,13 @@ void print_state(const nuno_msgs::msg::ClothState& s) {
               s.settled() ? "settled" : "moving", s.grasped() ? ", grasped" : "");
   if (s.fallen_cloth_put_back() > 0)
     std::printf("fell off the table and was put back: %u times\n", s.fallen_cloth_put_back());
+  if (!s.fold_names().empty()) {
+    // A garment: how far each goal fold is made (docs/folding-task.md).
+    std::printf("goal folds (mirror distance, m):");
+    for (std::size_t k = 0; k < s.fold_names().size() && k < s.fold_distances_m().size(); ++k)
+      std::printf(" %s %.3f", s.fold_names()[k].c_str(), s.fold_distances_m()[k]);
+    std::printf("\ngoal silhouette IoU: %.3f   %s\n", s.goal_silhouette_iou(), s.folded() ? "FOLDED" : "not folded");
+  }
 }
 
 std::string no_sim_message(const Context& context, double timeout_s) {
@@ -164,10 +171,13 @@ void add_sim_commands(CLI::App& app, Context& context) {
 
   auto* reset = sim->add_subcommand(
       "reset", "reset the robot and lay the cloth out: nuno sim reset --scene crumpled --seed 7 --count 3");
-  reset->add_option("--scene", options->scene, "flat-green (back up), flat-red (front up) or crumpled")
+  reset->add_option("--scene", options->scene,
+                    "flat-green (back up), flat-red (front up), crumpled, or a garment spread out: shirt, shorts")
       ->check(CLI::IsMember(std::vector<std::string>(hal::kSceneNames.begin(), hal::kSceneNames.end())))
       ->capture_default_str();
-  reset->add_option("--seed", options->seed, "seed of the crumpling pick-and-drops")->capture_default_str();
+  reset->add_option("--seed", options->seed,
+                    "crumpled: seed of the pick-and-drops; shirt, shorts: 0 straight, others turned and shifted a little")
+      ->capture_default_str();
   reset->add_option("--count", options->count, "crumpled: random pick-and-drops from flat green-up")
       ->check(CLI::Range(0, hal::SceneReset::kMaxCrumpleActions))
       ->capture_default_str();

@@ -1,11 +1,22 @@
-// nuno skill pick-place|reset: ask nuno-skills for a pick-and-place or a random episode reset.
+// nuno skill pick-place|reset|fold: ask nuno-skills for a pick-and-place, a random episode
+// reset or a fold along one of nuno-perception's fold lines.
 
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
 #include <vector>
 
+#include "nuno_msgs/msg/FoldLinesPubSubTypes.h"
+
 #include "cli.hpp"
+#include "nuno/common/topics.hpp"
+#include "nuno/perception/fold_lines.hpp"
 #include "nuno/skills/arm_choice.hpp"
 #include "nuno/skills/skill_client.hpp"
 
@@ -22,8 +33,39 @@ struct SkillOptions {
   std::string arm = "auto";
   std::uint32_t count = 3;
   std::uint32_t seed = 0;
+  std::string line;  // fold: a fold line's name or index
   double timeout_s = 120;
 };
+
+std::string fold_line_names() {
+  std::string names;
+  for (const std::string_view name : perception::kFoldLineNames) names += (names.empty() ? "" : ", ") + std::string(name);
+  return names;
+}
+
+// The newest FoldLines nuno-perception publishes that shows a garment, within `wait_s`.
+std::optional<nuno_msgs::msg::FoldLines> latest_fold_lines(common::DdsNode& node, const std::string& robot, double wait_s,
+                                                           std::string& error) {
+  std::mutex mutex;
+  std::condition_variable arrived;
+  std::optional<nuno_msgs::msg::FoldLines> latest;
+  std::uint64_t seen = 0;
+  common::Reader<nuno_msgs::msg::FoldLines, nuno_msgs::msg::FoldLinesPubSubType> reader(
+      node, common::topics::fold_lines(robot), common::topics::kLatest, [&](const nuno_msgs::msg::FoldLines& msg) {
+        std::lock_guard lock(mutex);
+        latest = msg;
+        ++seen;
+        arrived.notify_all();
+      });
+  std::unique_lock lock(mutex);
+  const bool found = arrived.wait_for(lock, std::chrono::milliseconds(static_cast<long>(wait_s * 1000)),
+                                      [&] { return latest && latest->garment_found(); });
+  if (found) return latest;
+  error = seen == 0 ? "nothing on " + common::topics::fold_lines(robot) + " within " + std::to_string(static_cast<int>(wait_s)) +
+                          " s (fix: is nuno-perception running? nuno topic hz " + common::topics::fold_lines(robot) + ")"
+                    : "nuno-perception sees no garment (fix: lay one out, e.g. nuno sim reset --scene shirt)";
+  return std::nullopt;
+}
 
 // A result's arm: the one used, or ARM_AUTO when none was.
 const char* arm_name(std::uint8_t arm) {
@@ -82,6 +124,48 @@ void add_skill_commands(CLI::App& app, Context& context) {
     request.drop().y(options->drop[1]);
     request.drop().z(options->drop_z_m);
     run_request(context, *options, request, "pick-place");
+  });
+
+  auto* fold = skill->add_subcommand(
+      "fold", "fold the garment along one of nuno-perception's fold lines: nuno skill fold --line left-side");
+  fold->add_option("--line", options->line, "the fold line: " + fold_line_names() + ", or its index 0-5")
+      ->required();
+  fold->add_option("--timeout", options->timeout_s, "seconds to wait for the result")->capture_default_str();
+  fold->callback([&context, options] {
+    int index = -1;
+    for (int k = 0; k < perception::kFoldLineCount; ++k)
+      if (options->line == perception::kFoldLineNames[static_cast<std::size_t>(k)] || options->line == std::to_string(k))
+        index = k;
+    if (index < 0) {
+      std::fprintf(stderr, "nuno skill fold: --line '%s' is no fold line (fix: one of %s, or 0-5)\n", options->line.c_str(),
+                   fold_line_names().c_str());
+      context.exit_code = 2;
+      return;
+    }
+    common::DdsNode node("nuno-cli", context.domain_id);
+    std::string error;
+    const auto lines = latest_fold_lines(node, context.robot, 5.0, error);
+    if (!lines) {
+      std::fprintf(stderr, "nuno skill fold: %s\n", error.c_str());
+      context.exit_code = 2;
+      return;
+    }
+    if (static_cast<std::size_t>(index) >= lines->lines().size() || !lines->lines()[index].valid()) {
+      std::fprintf(stderr, "nuno skill fold: the %s line misses the garment in the latest image (nothing to fold there)\n",
+                   std::string(perception::kFoldLineNames[static_cast<std::size_t>(index)]).c_str());
+      context.exit_code = 1;
+      return;
+    }
+    const auto& line = lines->lines()[index];
+    nuno_msgs::msg::SkillRequest request;
+    request.skill(SR::FOLD);
+    for (std::size_t k = 0; k < line.picks().size(); ++k) {
+      request.fold_picks().push_back(line.picks()[k].position());
+      request.fold_drops().push_back(line.drops()[k].position());
+      std::printf("grasp %zu: (%.3f, %.3f) -> (%.3f, %.3f)\n", k, line.picks()[k].position().x(),
+                  line.picks()[k].position().y(), line.drops()[k].position().x(), line.drops()[k].position().y());
+    }
+    run_request(context, *options, request, "fold");
   });
 
   auto* reset = skill->add_subcommand(

@@ -40,6 +40,10 @@
 #include "nuno_msgs/msg/SimControlPubSubTypes.h"
 #include "nuno_msgs/msg/ClothState.h"
 #include "nuno_msgs/msg/ClothStatePubSubTypes.h"
+#include "nuno_msgs/msg/FoldLine.h"
+#include "nuno_msgs/msg/FoldLinePubSubTypes.h"
+#include "nuno_msgs/msg/FoldLines.h"
+#include "nuno_msgs/msg/FoldLinesPubSubTypes.h"
 #include "nuno_msgs/msg/GraspCandidates.h"
 #include "nuno_msgs/msg/GraspCandidatesPubSubTypes.h"
 #include "nuno_msgs/msg/GraspPoint.h"
@@ -439,16 +443,41 @@ void print(Yaml& y, const nuno_msgs::msg::GraspCandidates& m) {
   y.field("square_v_px", m.square_v_px());
   y.field("square_side_px", m.square_side_px());
 }
+void print(Yaml& y, const nuno_msgs::msg::FoldLine& m) {
+  y.field("name", m.name());
+  y.field("valid", m.valid());
+  y.map("start", [&] { print(y, m.start()); });
+  y.map("end", [&] { print(y, m.end()); });
+  y.map("direction", [&] {
+    y.field("x", m.direction().x());
+    y.field("y", m.direction().y());
+    y.field("z", m.direction().z());
+  });
+  y.list_of_maps("picks", m.picks(), "nuno_msgs/msg/GraspPoint", [&](const auto& point) { print(y, point); });
+  y.list_of_maps("drops", m.drops(), "nuno_msgs/msg/GraspPoint", [&](const auto& point) { print(y, point); });
+}
+void print(Yaml& y, const nuno_msgs::msg::FoldLines& m) {
+  y.map("header", [&] { print(y, m.header()); });
+  y.field("garment_found", m.garment_found());
+  y.field("garment_pixels", m.garment_pixels());
+  y.field("length_m", m.length_m());
+  y.field("width_m", m.width_m());
+  y.field("yaw_rad", m.yaw_rad());
+  y.list_of_maps("lines", m.lines(), "nuno_msgs/msg/FoldLine", [&](const auto& line) { print(y, line); });
+}
 void print(Yaml& y, const nuno_msgs::msg::SkillRequest& m) {
   namespace c = nuno_msgs::msg::SkillRequest_Constants;
   y.map("header", [&] { print(y, m.header()); });
   y.field("request_id", m.request_id());
-  y.field("skill", m.skill(), name_of(m.skill(), {{c::PICK_PLACE, "PICK_PLACE"}, {c::RANDOM_PICK_PLACE, "RANDOM_PICK_PLACE"}}));
+  y.field("skill", m.skill(),
+          name_of(m.skill(), {{c::PICK_PLACE, "PICK_PLACE"}, {c::RANDOM_PICK_PLACE, "RANDOM_PICK_PLACE"}, {c::FOLD, "FOLD"}}));
   y.field("arm", m.arm(), name_of(m.arm(), {{c::ARM_AUTO, "ARM_AUTO"}, {c::ARM_LEFT, "ARM_LEFT"}, {c::ARM_RIGHT, "ARM_RIGHT"}}));
   y.map("pick", [&] { print(y, m.pick()); });
   y.map("drop", [&] { print(y, m.drop()); });
   y.field("count", m.count());
   y.field("seed", m.seed());
+  y.list_of_maps("fold_picks", m.fold_picks(), "geometry_msgs/msg/Point", [&](const auto& point) { print(y, point); });
+  y.list_of_maps("fold_drops", m.fold_drops(), "geometry_msgs/msg/Point", [&](const auto& point) { print(y, point); });
 }
 void print(Yaml& y, const nuno_msgs::msg::SkillResult& m) {
   namespace c = nuno_msgs::msg::SkillRequest_Constants;
@@ -506,7 +535,12 @@ void print(Yaml& y, const nuno_msgs::msg::ClothState& m) {
   y.list("grasped_by", m.grasped_by(), "string");
   y.field("fallen_cloth_put_back", m.fallen_cloth_put_back());
   y.field("particles_per_side", m.particles_per_side());
+  y.field("particle_count", m.particle_count());
   y.list("positions_m", m.positions_m(), "float");
+  y.list("fold_names", m.fold_names(), "string");
+  y.list("fold_distances_m", m.fold_distances_m(), "float");
+  y.field("goal_silhouette_iou", m.goal_silhouette_iou());
+  y.field("folded", m.folded());
 }
 
 // ---- the table -------------------------------------------------------------------------
@@ -563,6 +597,8 @@ const std::map<std::string, Decoder>& decoders() {
       entry<nuno_msgs::msg::SimControl, nuno_msgs::msg::SimControlPubSubType>(),
       entry<nuno_msgs::msg::GraspPoint, nuno_msgs::msg::GraspPointPubSubType>(),
       entry<nuno_msgs::msg::GraspCandidates, nuno_msgs::msg::GraspCandidatesPubSubType>(),
+      entry<nuno_msgs::msg::FoldLine, nuno_msgs::msg::FoldLinePubSubType>(),
+      entry<nuno_msgs::msg::FoldLines, nuno_msgs::msg::FoldLinesPubSubType>(),
       entry<nuno_msgs::msg::SkillRequest, nuno_msgs::msg::SkillRequestPubSubType>(),
       entry<nuno_msgs::msg::SkillResult, nuno_msgs::msg::SkillResultPubSubType>(),
       entry<nuno_msgs::msg::ClothState, nuno_msgs::msg::ClothStatePubSubType>(),

@@ -6,7 +6,8 @@ add_library(nuno_sim STATIC
   src/inverse_dynamics.cpp
   src/renderer.cpp
   src/cloth.cpp
-  src/cloth_view.cpp)
+  src/cloth_view.cpp
+  src/garment.cpp)
 target_include_directories(nuno_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(nuno_sim
   PUBLIC nuno_hal Eigen3::Eigen

@@ -522,9 +522,16 @@ void HalService::sim_state_loop() {
     msg.grasped_by(sample.grasped_by);
     msg.fallen_cloth_put_back(sample.fallen_cloth_put_back);
     msg.particles_per_side(static_cast<std::uint32_t>(sample.particles_per_side));
+    msg.particle_count(static_cast<std::uint32_t>(sample.positions_m.size() / 3));
     auto& positions = msg.positions_m();
-    positions.resize(sample.positions_m.size());  // same size every cycle: no allocation after the first
+    positions.resize(sample.positions_m.size());  // same size every cycle of a scene: no allocation after the first
     for (std::size_t k = 0; k < positions.size(); ++k) positions[k] = static_cast<float>(sample.positions_m[k]);
+    msg.fold_names(sample.fold_names);
+    auto& distances = msg.fold_distances_m();
+    distances.resize(sample.fold_distances_m.size());
+    for (std::size_t k = 0; k < distances.size(); ++k) distances[k] = static_cast<float>(sample.fold_distances_m[k]);
+    msg.goal_silhouette_iou(static_cast<float>(sample.goal_silhouette_iou));
+    msg.folded(sample.folded);
     writers_->cloth_state->write(msg);
   }
 }

@@ -20,8 +20,9 @@ std::string join(const auto& values) {
 int main(int argc, char** argv) {
   const nuno::common::ServiceMain service{
       "svc.perception",
-      "nuno-perception: the paper's 10 pick candidates on the cloth's edge and the 2x3 drop points,\n"
-      "from the head camera's image_raw, camera_info and pose, published as GraspCandidates.\n"
+      "nuno-perception: the paper's 10 pick candidates on the cloth's edge and the 2x3 drop points\n"
+      "(GraspCandidates), and a garment's 6 fold lines with their grasps (FoldLines), from the head\n"
+      "camera's image_raw, camera_info and pose.\n"
       "Algorithm and config keys: docs/perception.md.",
       "config/perception.conf"};
   return nuno::common::run_service_main(
@@ -43,7 +44,8 @@ int main(int argc, char** argv) {
 
         auto perception = std::make_shared<nuno::services::PerceptionService>(settings);
         perception->run();
-        log->info("ready: publishing {}", nuno::common::topics::grasp_candidates(settings.robot));
+        log->info("ready: publishing {} and {}", nuno::common::topics::grasp_candidates(settings.robot),
+                  nuno::common::topics::fold_lines(settings.robot));
         return [perception, log] {
           perception->stop();
           const auto stats = perception->stats();

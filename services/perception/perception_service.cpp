@@ -8,6 +8,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
+#include "nuno_msgs/msg/FoldLinesPubSubTypes.h"
 #include "nuno_msgs/msg/GraspCandidatesPubSubTypes.h"
 #include "sensor_msgs/msg/CameraInfoPubSubTypes.h"
 #include "sensor_msgs/msg/ImagePubSubTypes.h"
@@ -89,6 +90,16 @@ PerceptionSettings parse_perception_settings(common::ConfigFile& file) {
   d.drop_column_y_m = take_list(section, "drop_column_y_m", d.drop_column_y_m, -10, 10, "0.20, 0.0, -0.20");
   if (const std::string problem = perception::check_settings(d); !problem.empty())
     throw common::ConfigError(section.source() + ": [perception] " + problem + " (fix: see docs/perception.md)");
+  auto& f = s.fold;
+  f.colors = d.colors;
+  f.table_z_m = d.table_z_m;
+  f.min_garment_pixels = static_cast<int>(section.take_int("min_garment_pixels", f.min_garment_pixels, 1, 100000000));
+  f.side_fold_of_length = section.take_double("fold_side_of_length", f.side_fold_of_length, 0.01, 0.99);
+  f.quarter_of_length = section.take_double("fold_quarter_of_length", f.quarter_of_length, 0.01, 0.49);
+  f.grasp_along = take_list(section, "fold_grasp_along", f.grasp_along, 0.01, 0.99, "0.25, 0.75");
+  f.grasp_inset_m = section.take_double("fold_grasp_inset_m", f.grasp_inset_m, 0, 0.099);
+  if (const std::string problem = perception::check_settings(f); !problem.empty())
+    throw common::ConfigError(section.source() + ": [perception] " + problem + " (fix: see docs/perception.md, \"Fold lines\")");
   section.finish();
   file.check_sections({"perception"});
   return s;
@@ -101,7 +112,9 @@ struct PerceptionService::Endpoints {
   std::unique_ptr<Reader<sensor_msgs::msg::CameraInfo, sensor_msgs::msg::CameraInfoPubSubType>> info;
   std::unique_ptr<Reader<geometry_msgs::msg::PoseStamped, geometry_msgs::msg::PoseStampedPubSubType>> pose;
   std::unique_ptr<Reader<sensor_msgs::msg::Image, sensor_msgs::msg::ImagePubSubType>> image;
+  std::unique_ptr<Writer<nuno_msgs::msg::FoldLines, nuno_msgs::msg::FoldLinesPubSubType>> fold_lines;
   nuno_msgs::msg::GraspCandidates msg;  // worker thread only; reused
+  nuno_msgs::msg::FoldLines fold_msg;   // ... likewise
 };
 
 PerceptionService::PerceptionService(const PerceptionSettings& settings)
@@ -113,6 +126,7 @@ PerceptionService::PerceptionService(const PerceptionSettings& settings)
   auto& e = *endpoints_;
   e.candidates = std::make_unique<decltype(e.candidates)::element_type>(*node_, topics::grasp_candidates(robot),
                                                                        topics::kLatest);
+  e.fold_lines = std::make_unique<decltype(e.fold_lines)::element_type>(*node_, topics::fold_lines(robot), topics::kLatest);
   e.msg.picks().reserve(perception::kPickCount);
   e.msg.drops().reserve(perception::kDropCount);
   // Readers last: their callbacks may fire at once.
@@ -368,6 +382,44 @@ void PerceptionService::process(const Frame& frame, const perception::CameraMode
   msg.square_v_px(static_cast<float>(d.square.v_px));
   msg.square_side_px(static_cast<float>(d.square.side_px));
   endpoints_->candidates->write(msg);
+
+  // The folding task's actions, from the same image.
+  const perception::FoldDetection folds = perception::detect_fold_lines(image, frame.order, camera, settings_.fold);
+  auto& fm = endpoints_->fold_msg;
+  fm.header(msg.header());
+  fm.garment_found(folds.garment_found);
+  fm.garment_pixels(static_cast<std::uint32_t>(folds.garment_px));
+  fm.length_m(static_cast<float>(folds.length_m));
+  fm.width_m(static_cast<float>(folds.width_m));
+  fm.yaw_rad(static_cast<float>(folds.yaw_rad));
+  fm.lines().resize(folds.garment_found ? perception::kFoldLineCount : 0);
+  // An invalid line's points may be unset (NaN): sent as zeros, so the message stays finite.
+  auto fill_point = [&fill](nuno_msgs::msg::GraspPoint& out, const perception::TablePoint& p, bool valid) {
+    if (valid && p.on_table) {
+      fill(out, p);
+    } else {
+      out = nuno_msgs::msg::GraspPoint{};
+    }
+  };
+  for (std::size_t k = 0; k < fm.lines().size(); ++k) {
+    const perception::FoldLineProposal& line = folds.lines[k];
+    auto& out = fm.lines()[k];
+    out.name(std::string(line.name));
+    out.valid(line.valid);
+    const bool crosses = line.start.on_table && line.end.on_table;
+    fill_point(out.start(), line.start, crosses);
+    fill_point(out.end(), line.end, crosses);
+    out.direction().x(line.direction.x());
+    out.direction().y(line.direction.y());
+    out.direction().z(0.0);
+    out.picks().resize(line.valid ? 2 : 0);
+    out.drops().resize(line.valid ? 2 : 0);
+    for (std::size_t g = 0; g < out.picks().size(); ++g) {
+      fill_point(out.picks()[g], line.picks[g], true);
+      fill_point(out.drops()[g], line.drops[g], true);
+    }
+  }
+  endpoints_->fold_lines->write(fm);
 }
 
 }  // namespace nuno::services

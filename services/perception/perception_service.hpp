@@ -1,7 +1,7 @@
 #pragma once
 // nuno-perception: reads the head camera's image_raw, camera_info and pose, runs the
-// GraspDetector on the newest image in a worker thread, and publishes GraspCandidates
-// stamped with the image's stamp (docs/perception.md). It sees only topics: the same
+// GraspDetector and the fold lines on the newest image in a worker thread, and publishes
+// GraspCandidates and FoldLines stamped with the image's stamp (docs/perception.md). It sees only topics: the same
 // binary serves the simulation and the real robot.
 
 #include <atomic>
@@ -20,6 +20,7 @@
 
 #include "nuno/common/config.hpp"
 #include "nuno/common/dds.hpp"
+#include "nuno/perception/fold_lines.hpp"
 #include "nuno/perception/grasp_detector.hpp"
 
 namespace nuno::services {
@@ -31,6 +32,7 @@ struct PerceptionSettings {
   std::uint32_t domain_id = 0;         // overridden by ROS_DOMAIN_ID
   double max_rate_hz = 0;              // at most this many images a second (wall clock); 0 = every image it can
   perception::DetectorSettings detector;
+  perception::FoldSettings fold;  // its colours and table plane are the detector's
 };
 
 /// Reads [perception] from `file`. Throws common::ConfigError naming file, line and key.
@@ -39,7 +41,7 @@ PerceptionSettings parse_perception_settings(common::ConfigFile& file);
 /// Counters of what the service did, for logs and tests.
 struct PerceptionStats {
   std::uint64_t received = 0;    // images that arrived
-  std::uint64_t processed = 0;   // images turned into GraspCandidates
+  std::uint64_t processed = 0;   // images turned into GraspCandidates and FoldLines
   std::uint64_t dropped = 0;     // images replaced by a newer one before the worker got to them, or over max_rate_hz
   std::uint64_t malformed = 0;   // images refused here (encoding, size against camera_info; the rest: Rejections)
   std::uint64_t no_camera = 0;   // images skipped while camera_info or the pose was missing

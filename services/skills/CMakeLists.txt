@@ -9,7 +9,9 @@ find_path(KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp REQUIRED)
 
 add_library(nuno_skills STATIC
   src/arm_kinematics.cpp
-  src/pick_place_planner.cpp)
+  src/pick_place_planner.cpp
+  src/tool_paths.cpp
+  src/fold_planner.cpp)
 target_include_directories(nuno_skills PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_include_directories(nuno_skills SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS} ${KDL_PARSER_INCLUDE_DIR})
 target_link_libraries(nuno_skills PUBLIC nuno_hal Eigen3::Eigen PRIVATE ${orocos_kdl_LIBRARIES} ${KDL_PARSER_LIBRARY})

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <random>
 
 #include "nuno/common/logging.hpp"
@@ -120,6 +121,7 @@ SkillsService::Connection SkillsService::connect(milliseconds timeout) {
     model_ = hal::RobotModel::from_urdf_string(client_->model().urdf_xml(),
                                                topics::robot_description(settings_.robot));
     planner_ = std::make_unique<skills::PickPlacePlanner>(model_, settings_.planner);
+    fold_planner_ = std::make_unique<skills::FoldPlanner>(*planner_);
   } catch (const std::exception& e) {
     // The description is there and will not change by waiting: the config (or the URDF) must.
     return {Connection::Kind::Unusable,
@@ -279,9 +281,12 @@ nuno_msgs::msg::SkillResult SkillsService::serve(const nuno_msgs::msg::SkillRequ
     }
   } else if (msg.skill() == SR::RANDOM_PICK_PLACE) {
     outcome = random_pick_place(msg, result);
+  } else if (msg.skill() == SR::FOLD) {
+    outcome = fold(msg, result);
+    if (outcome.ok) result.actions_done(1);
   } else {
     outcome.reason = "skill " + std::to_string(msg.skill()) +
-                     " is unknown; send PICK_PLACE (0) or RANDOM_PICK_PLACE (1)";
+                     " is unknown; send PICK_PLACE (0), RANDOM_PICK_PLACE (1) or FOLD (2)";
   }
   if (!outcome.ok && !outcome.moved) outcome.reason += "; the robot did not move";
   result.success(outcome.ok);
@@ -306,25 +311,55 @@ SkillsService::Outcome SkillsService::pick_place(const skills::PickPlaceRequest&
   }
   result.arm(static_cast<std::uint8_t>(plan.arm));
   const double start_s = robot_now_s().value_or(0.0);
-  outcome = execute(plan);
+  outcome = execute(skills::phases_of(plan));
   result.execution_s(result.execution_s() + std::max(0.0, robot_now_s().value_or(start_s) - start_s));
   return outcome;
 }
 
-SkillsService::Outcome SkillsService::execute(const skills::PickPlacePlan& plan) {
+SkillsService::Outcome SkillsService::fold(const nuno_msgs::msg::SkillRequest& msg, nuno_msgs::msg::SkillResult& result) {
+  Outcome outcome;
+  const auto q = joint_positions();
+  if (!q) {
+    outcome.reason = "no complete joint state from nuno-hal on " + topics::joint_states(settings_.robot);
+    return outcome;
+  }
+  skills::FoldRequest request;
+  for (const auto& p : msg.fold_picks()) request.picks.emplace_back(p.x(), p.y(), p.z());
+  for (const auto& p : msg.fold_drops()) request.drops.emplace_back(p.x(), p.y(), p.z());
+  const auto t0 = Clock::now();
+  const skills::FoldPlan plan = fold_planner_->plan(request, *q);
+  result.planning_s(result.planning_s() + seconds_since(t0));
+  if (!plan.ok) {
+    outcome.reason = plan.reason;
+    return outcome;
+  }
+  // One hand: that arm; two: ARM_AUTO stands for both.
+  result.arm(plan.arms.size() == 1 ? static_cast<std::uint8_t>(plan.arms[0]) : SR::ARM_AUTO);
+  const double start_s = robot_now_s().value_or(0.0);
+  outcome = execute(plan.phases);
+  result.execution_s(result.execution_s() + std::max(0.0, robot_now_s().value_or(start_s) - start_s));
+  return outcome;
+}
+
+SkillsService::Outcome SkillsService::execute(const std::vector<skills::PlanPhase>& phases) {
   Outcome outcome;
   auto log = common::logger("svc.skills");
   const auto shutting_down = [&] { return !running_ || (shutdown_ && shutdown_->received()); };
-  // The plan starts with the hand open: an earlier request that failed between close and
-  // open (or a client) may have left it closed, and closing on the cloth again needs it open.
-  if (const auto hand = client_->gripper_state(plan.hand); !hand || hand->state() != GS::OPEN) {
-    const double motion_s = model_->gripper(plan.hand) ? model_->gripper(plan.hand)->motion_time_s : 0.0;
+  // The plan starts with its hands open: an earlier request that failed between close and
+  // open (or a client) may have left one closed, and closing on the cloth again needs it open.
+  std::vector<std::string> hands;
+  for (const auto& phase : phases)
+    for (const auto& s : phase.steps)
+      if (std::find(hands.begin(), hands.end(), s.hand) == hands.end()) hands.push_back(s.hand);
+  for (const std::string& hand : hands) {
+    if (const auto state = client_->gripper_state(hand); state && state->state() == GS::OPEN) continue;
+    const double motion_s = model_->gripper(hand) ? model_->gripper(hand)->motion_time_s : 0.0;
     const milliseconds timeout = to_ms(2 * motion_s + settings_.step_timeout_margin_s);
-    const cli::CommandResult done = client_->gripper(plan.hand, false, timeout);
+    const cli::CommandResult done = client_->gripper(hand, false, timeout);
     outcome.moved = true;
-    log->info("{} was not open before the plan: opened it first ({})", plan.hand, done.outcome);
+    log->info("{} was not open before the plan: opened it first ({})", hand, done.outcome);
     if (!done.ok) {
-      outcome.reason = "opening " + plan.hand + " before the plan: " + done.outcome +
+      outcome.reason = "opening " + hand + " before the plan: " + done.outcome +
                        (done.reason.empty() ? "" : ": " + done.reason) +
                        (done.outcome == "TIMEOUT" ? " after " + fmt(timeout.count() / 1000.0, "%.1f") +
                                                         " s (check nuno-hal and the gripper)"
@@ -332,17 +367,12 @@ SkillsService::Outcome SkillsService::execute(const skills::PickPlacePlan& plan)
       return outcome;
     }
   }
-  for (const skills::PlanStep& step : plan.steps) {
-    if (shutting_down()) {
-      outcome.reason = "nuno-skills is shutting down; stopped before '" + step.name + "'";
-      return outcome;
-    }
+  // One step on its arm or hand; the same for every step of a phase, each on its own thread
+  // but the first.
+  const auto run_step = [&](const skills::PlanPhase::ArmStep& s) {
+    const skills::PlanStep& step = s.step;
     const milliseconds timeout = to_ms(2 * step.duration_s + settings_.step_timeout_margin_s);
-    const auto step_wall = Clock::now();
-    const double step_robot_s = robot_now_s().value_or(0.0);
-    const bool arm_step = step.kind == skills::PlanStep::Kind::Trajectory;
-    cli::CommandResult done;
-    if (arm_step) {
+    if (step.kind == skills::PlanStep::Kind::Trajectory) {
       trajectory_msgs::msg::JointTrajectory msg;
       msg.joint_names(step.trajectory.joint_names);
       for (const auto& p : step.trajectory.points) {
@@ -352,19 +382,37 @@ SkillsService::Outcome SkillsService::execute(const skills::PickPlacePlan& plan)
         point.time_from_start(common::to_duration_msg(p.time_from_start_s));
         msg.points().push_back(std::move(point));
       }
-      done = client_->execute(plan.group, msg, timeout);
-    } else {
-      done = client_->gripper(plan.hand, step.kind == skills::PlanStep::Kind::CloseGripper, timeout);
+      return std::pair{client_->execute(s.group, msg, timeout), timeout};
     }
+    return std::pair{client_->gripper(s.hand, step.kind == skills::PlanStep::Kind::CloseGripper, timeout), timeout};
+  };
+  for (const skills::PlanPhase& phase : phases) {
+    if (shutting_down()) {
+      outcome.reason = "nuno-skills is shutting down; stopped before '" + phase.name + "'";
+      return outcome;
+    }
+    const auto step_wall = Clock::now();
+    const double step_robot_s = robot_now_s().value_or(0.0);
+    std::vector<std::future<std::pair<cli::CommandResult, milliseconds>>> others;
+    for (std::size_t k = 1; k < phase.steps.size(); ++k)
+      others.push_back(std::async(std::launch::async, run_step, std::cref(phase.steps[k])));
+    std::vector<std::pair<cli::CommandResult, milliseconds>> done;
+    if (!phase.steps.empty()) done.push_back(run_step(phase.steps[0]));
+    for (auto& f : others) done.push_back(f.get());
     outcome.moved = true;
-    log->debug("step '{}': {} in {:.1f} ms wall, {:.3f} s robot time (planned {:.3f} s)", step.name, done.outcome,
-               1e3 * seconds_since(step_wall), robot_now_s().value_or(0.0) - step_robot_s, step.duration_s);
-    if (!done.ok) {
-      outcome.reason = "step '" + step.name + "' (" + (arm_step ? plan.group : plan.hand) + "): " + done.outcome +
-                       (done.reason.empty() ? "" : ": " + done.reason);
-      if (done.outcome == "TIMEOUT") {
+    log->debug("phase '{}' in {:.1f} ms wall, {:.3f} s robot time (planned {:.3f} s)", phase.name,
+               1e3 * seconds_since(step_wall), robot_now_s().value_or(0.0) - step_robot_s, phase.duration_s());
+    for (std::size_t k = 0; k < done.size(); ++k) {
+      const auto& [result, timeout] = done[k];
+      if (result.ok) continue;
+      const auto& s = phase.steps[k];
+      const bool arm_step = s.step.kind == skills::PlanStep::Kind::Trajectory;
+      outcome.reason = "step '" + phase.name + "' (" + (arm_step ? s.group : s.hand) + "): " + result.outcome +
+                       (result.reason.empty() ? "" : ": " + result.reason);
+      if (result.outcome == "TIMEOUT") {
         outcome.reason += " after " + fmt(timeout.count() / 1000.0, "%.1f") + " s";
-        if (arm_step && !shutting_down()) outcome.reason += "; " + stop_arm(plan.group, step.trajectory.points.back().positions);
+        if (arm_step && !shutting_down())
+          outcome.reason += "; " + stop_arm(s.group, s.step.trajectory.points.back().positions);
         if (!arm_step) outcome.reason += "; the gripper may still be moving (check nuno-hal)";
       }
       return outcome;

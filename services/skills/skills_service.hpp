@@ -22,6 +22,7 @@
 #include "nuno/common/config.hpp"
 #include "nuno/common/dds.hpp"
 #include "nuno/common/signals.hpp"
+#include "nuno/skills/fold_planner.hpp"
 #include "nuno/skills/pick_place_planner.hpp"
 
 namespace nuno::cli {
@@ -76,7 +77,10 @@ class SkillsService {
   nuno_msgs::msg::SkillResult serve(const nuno_msgs::msg::SkillRequest& msg);
   Outcome pick_place(const skills::PickPlaceRequest& request, nuno_msgs::msg::SkillResult& result);
   Outcome random_pick_place(const nuno_msgs::msg::SkillRequest& msg, nuno_msgs::msg::SkillResult& result);
-  Outcome execute(const skills::PickPlacePlan& plan);
+  Outcome fold(const nuno_msgs::msg::SkillRequest& msg, nuno_msgs::msg::SkillResult& result);
+  /// Runs `phases` in order, the steps of a phase at once (one per arm), then waits for the
+  /// cloth to settle. The hands start open.
+  Outcome execute(const std::vector<skills::PlanPhase>& phases);
   /// Preempts whatever `group` is executing with a hold where it is, and waits for it;
   /// returns what became of the arm, for the failure reason. `step_end_rad` is where the
   /// interrupted step was going (group order): the arm cannot have gone past it.
@@ -91,6 +95,7 @@ class SkillsService {
   std::unique_ptr<cli::RobotClient> client_;
   std::shared_ptr<const hal::RobotModel> model_;
   std::unique_ptr<skills::PickPlacePlanner> planner_;
+  std::unique_ptr<skills::FoldPlanner> fold_planner_;
   std::unique_ptr<common::Writer<nuno_msgs::msg::SkillResult, nuno_msgs::msg::SkillResultPubSubType>> results_;
   std::mutex results_mutex_;  // guards results_ and answered_
   // The latest results by request id: a repeated request (requesters re-send until they

@@ -46,6 +46,7 @@ void validate(const ClothSettings& s) {
                              std::pair{"bend_compliance", s.bend_compliance},
                              std::pair{"damping_per_s", s.damping_per_s}, std::pair{"friction", s.friction},
                              std::pair{"max_separation_mps", s.max_separation_mps},
+                             std::pair{"layer_rub_m", s.layer_rub_m},
                              std::pair{"sleep_speed_mps", s.sleep_speed_mps}, std::pair{"sleep_after_s", s.sleep_after_s}})
     if (!(value >= 0) || !std::isfinite(value)) bad_setting(name, value, "must be zero or positive");
   if (s.substeps < 1 || s.substeps > 1000) bad_setting("substeps", s.substeps, "must be between 1 and 1000");
@@ -56,8 +57,17 @@ void validate(const ClothSettings& s) {
   if (!(s.table_min_xy_m.array() < s.table_max_xy_m.array()).all() || !s.table_min_xy_m.allFinite() ||
       !s.table_max_xy_m.allFinite())
     bad_setting("table_min_xy_m.x", s.table_min_xy_m.x(), "table_min_xy_m must be below table_max_xy_m in x and y");
-  if (s.max_grasped < 1 || s.max_grasped > s.particles_per_side * s.particles_per_side)
+  if (s.max_grasped < 1 || (s.outline.empty() && s.max_grasped > s.particles_per_side * s.particles_per_side))
     bad_setting("max_grasped", s.max_grasped, "must be between 1 and the number of particles");
+  const ClothOutline& o = s.outline;
+  if (!o.empty()) {
+    if (o.columns < 1 || o.columns > 200 || o.rows < 1 || o.rows > 200)
+      bad_setting("outline.columns", o.columns, "an outline must be 1 to 200 cells in each direction (outline.rows too)");
+    if (o.cells.size() != static_cast<std::size_t>(o.columns) * static_cast<std::size_t>(o.rows))
+      bad_setting("outline.cells", static_cast<double>(o.cells.size()), "must hold rows x columns entries");
+    if (std::none_of(o.cells.begin(), o.cells.end(), [](std::uint8_t c) { return c != 0; }))
+      bad_setting("outline.cells", 0, "must have at least one cloth cell");
+  }
 }
 
 }  // namespace
@@ -65,41 +75,58 @@ void validate(const ClothSettings& s) {
 Cloth::Cloth(ClothSettings settings) : settings_(std::move(settings)) {
   validate(settings_);
   const int n = settings_.particles_per_side;
-  count_ = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
+  const ClothOutline& outline = settings_.outline;
+  const bool square = outline.empty();
   spacing_m_ = settings_.side_m / (n - 1);
+  grid_columns_ = square ? n : outline.columns + 1;
+  grid_rows_ = square ? n : outline.rows + 1;
+  auto cell = [&](int i, int j) {
+    return square ? i >= 0 && j >= 0 && i < n - 1 && j < n - 1 : outline.has(i, j);
+  };
+
+  // The particles: every grid place that is a corner of a cell, row by row.
+  place_particle_.assign(static_cast<std::size_t>(grid_columns_) * static_cast<std::size_t>(grid_rows_), -1);
+  for (int j = 0; j < grid_rows_; ++j)
+    for (int i = 0; i < grid_columns_; ++i)
+      if (cell(i, j) || cell(i - 1, j) || cell(i, j - 1) || cell(i - 1, j - 1)) {
+        place_particle_[static_cast<std::size_t>(j * grid_columns_ + i)] = static_cast<int>(count_++);
+        column_.push_back(i);
+        row_.push_back(j);
+      }
+  if (settings_.max_grasped > static_cast<int>(count_))
+    bad_setting("max_grasped", settings_.max_grasped, "must be between 1 and the number of particles");
   particle_w_ = static_cast<double>(count_) / settings_.mass_kg;
 
   x_.assign(count_, Eigen::Vector3d::Zero());
   x_prev_.assign(count_, Eigen::Vector3d::Zero());
   v_.assign(count_, Eigen::Vector3d::Zero());
   pushed_m_.assign(count_, Eigen::Vector3d::Zero());
-  column_.resize(count_);
-  row_.resize(count_);
-  for (std::size_t p = 0; p < count_; ++p) {
-    column_[p] = static_cast<int>(p % static_cast<std::size_t>(n));
-    row_[p] = static_cast<int>(p / static_cast<std::size_t>(n));
-  }
   w_.assign(count_, particle_w_);
 
-  auto id = [n](int i, int j) { return static_cast<std::uint32_t>(j * n + i); };
+  auto id = [this](int i, int j) { return static_cast<std::uint32_t>(particle_at(i, j)); };
   auto add = [&](std::uint32_t a, std::uint32_t b, double rest, double compliance) {
     constraints_.push_back({a, b, rest, compliance, 0.0, 0.0});
   };
+  // An edge along x from (i, j), or along y: it exists when a cell on either side of it does.
+  auto edge_x = [&](int i, int j) { return cell(i, j) || cell(i, j - 1); };
+  auto edge_y = [&](int i, int j) { return cell(i, j) || cell(i - 1, j); };
   const double diagonal = spacing_m_ * std::sqrt(2.0);
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      if (i + 1 < n) add(id(i, j), id(i + 1, j), spacing_m_, settings_.stretch_compliance);
-      if (j + 1 < n) add(id(i, j), id(i, j + 1), spacing_m_, settings_.stretch_compliance);
+  for (int j = 0; j < grid_rows_; ++j)
+    for (int i = 0; i < grid_columns_; ++i) {
+      if (edge_x(i, j)) add(id(i, j), id(i + 1, j), spacing_m_, settings_.stretch_compliance);
+      if (edge_y(i, j)) add(id(i, j), id(i, j + 1), spacing_m_, settings_.stretch_compliance);
     }
-  for (int j = 0; j + 1 < n; ++j)
-    for (int i = 0; i + 1 < n; ++i) {
-      add(id(i, j), id(i + 1, j + 1), diagonal, settings_.shear_compliance);
-      add(id(i + 1, j), id(i, j + 1), diagonal, settings_.shear_compliance);
-    }
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      if (i + 2 < n) add(id(i, j), id(i + 2, j), 2 * spacing_m_, settings_.bend_compliance);
-      if (j + 2 < n) add(id(i, j), id(i, j + 2), 2 * spacing_m_, settings_.bend_compliance);
+  for (int j = 0; j + 1 < grid_rows_; ++j)
+    for (int i = 0; i + 1 < grid_columns_; ++i)
+      if (cell(i, j)) {
+        add(id(i, j), id(i + 1, j + 1), diagonal, settings_.shear_compliance);
+        add(id(i + 1, j), id(i, j + 1), diagonal, settings_.shear_compliance);
+      }
+  // Bending across two cells, along straight runs of edges only.
+  for (int j = 0; j < grid_rows_; ++j)
+    for (int i = 0; i < grid_columns_; ++i) {
+      if (edge_x(i, j) && edge_x(i + 1, j)) add(id(i, j), id(i + 2, j), 2 * spacing_m_, settings_.bend_compliance);
+      if (edge_y(i, j) && edge_y(i, j + 1)) add(id(i, j), id(i, j + 2), 2 * spacing_m_, settings_.bend_compliance);
     }
 
   // Sweep order: constraints grouped by a greedy colouring, so that consecutive constraints
@@ -133,11 +160,12 @@ Cloth::Cloth(ClothSettings settings) : settings_(std::move(settings)) {
 
   vertex_triangles_.assign(count_, {});
   vertex_triangle_count_.assign(count_, 0);
-  for (int j = 0; j + 1 < n; ++j)
-    for (int i = 0; i + 1 < n; ++i) {
-      triangles_.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
-      triangles_.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
-    }
+  for (int j = 0; j + 1 < grid_rows_; ++j)
+    for (int i = 0; i + 1 < grid_columns_; ++i)
+      if (cell(i, j)) {
+        triangles_.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+        triangles_.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+      }
   for (std::size_t t = 0; t < triangles_.size(); ++t)
     for (std::uint32_t p : triangles_[t]) {
       auto& k = vertex_triangle_count_[p];
@@ -152,7 +180,7 @@ Cloth::Cloth(ClothSettings settings) : settings_(std::move(settings)) {
 
   // A particle within thickness of a triangle is within this distance of one of its
   // corners, with 15% stretch allowed: half the diagonal reaches the farthest point.
-  cell_m_ = settings_.thickness_m + 0.5 * diagonal * 1.15;
+  cell_m_ = settings_.thickness_m + settings_.layer_rub_m + 0.5 * diagonal * 1.15;
   std::size_t buckets = 1;
   while (buckets < 4 * count_) buckets *= 2;
   bucket_mask_ = static_cast<std::uint32_t>(buckets - 1);
@@ -199,6 +227,7 @@ bool Cloth::step(double dt_s) {
 }
 
 void Cloth::do_substep(double h, double grasp_blend) {
+  substep_h_s_ = h;
   const Eigen::Vector3d dv = settings_.gravity_mps2 * h;
   for (std::size_t p = 0; p < count_; ++p) {
     x_prev_[p] = x_[p];
@@ -475,7 +504,11 @@ void Cloth::solve_self_collisions() {
 
 void Cloth::collide_with_triangles_of(std::uint32_t p, std::uint32_t q) {
   const double thickness = settings_.thickness_m;
+  const double contact = thickness + settings_.layer_rub_m;  // within this, layers rub
   const double mu = settings_.friction;
+  // The weight's share of a normal correction in one substep: the friction of layers at rest
+  // on each other (used only when layer_rub_m > 0).
+  const double resting_normal_m = settings_.layer_rub_m > 0 ? settings_.gravity_mps2.norm() * substep_h_s_ * substep_h_s_ : 0.0;
   // Particle-triangle: p is kept `thickness` away on the side it came from, so
   // it cannot slip between the particles of another layer. (A particle-particle
   // minimum distance was tried as well: pushing along the line between two
@@ -492,11 +525,11 @@ void Cloth::collide_with_triangles_of(std::uint32_t p, std::uint32_t q) {
     const Eigen::Vector3d r = x_[p] - a;
     // Most triangles are rejected here, before any square root.
     const double raw_distance = r.dot(normal), normal2 = normal.squaredNorm();
-    if (normal2 < 1e-28 || raw_distance * raw_distance >= thickness * thickness * normal2) continue;
+    if (normal2 < 1e-28 || raw_distance * raw_distance >= contact * contact * normal2) continue;
     const double area2 = std::sqrt(normal2);
     normal /= area2;
     const double distance = raw_distance / area2;
-    if (std::abs(distance) >= thickness) continue;
+    if (std::abs(distance) >= contact) continue;
     // Barycentric coordinates of p's projection.
     const double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2);
     const double r1 = r.dot(e1), r2 = r.dot(e2);
@@ -508,7 +541,8 @@ void Cloth::collide_with_triangles_of(std::uint32_t p, std::uint32_t q) {
     const Eigen::Vector3d prev_normal =
         (x_prev_[ib] - x_prev_[ia]).cross(x_prev_[ic] - x_prev_[ia]);
     const double side = (x_prev_[p] - x_prev_[ia]).dot(prev_normal) >= 0 ? 1.0 : -1.0;
-    const double violation = side * distance - thickness;  // < 0
+    const double violation = std::min(0.0, side * distance - thickness);  // < 0 inside the layer; 0 rubbing only
+    if (violation == 0 && resting_normal_m == 0) continue;
     const double wsum = w_[p] + w_[ia] * bu * bu + w_[ib] * bv * bv + w_[ic] * bw * bw;
     if (wsum == 0) continue;
     const Eigen::Vector3d n = side * normal;
@@ -518,7 +552,7 @@ void Cloth::collide_with_triangles_of(std::uint32_t p, std::uint32_t q) {
                                 bv * (x_[ib] - x_prev_[ib]) - bw * (x_[ic] - x_prev_[ic]);
     Eigen::Vector3d slide = rel - rel.dot(n) * n;
     const double slide_norm = slide.norm();
-    const double limit = mu * -violation;  // the normal correction of p relative to the face
+    const double limit = mu * std::max(-violation, resting_normal_m);  // the normal correction of p relative to the face
     if (slide_norm > limit && slide_norm > 0) slide *= limit / slide_norm;
     const Eigen::Vector3d move = dlambda * n - slide / wsum;
     x_[p] += w_[p] * move;
@@ -656,23 +690,20 @@ void Cloth::reset_flat(const Eigen::Vector2d& center_xy_m, double yaw_rad, bool 
   search_valid_ = false;
   asleep_ = false;
   slow_s_ = 0;
-  const int n = settings_.particles_per_side;
-  const double half = 0.5 * (n - 1);
+  const double half_i = 0.5 * (grid_columns_ - 1), half_j = 0.5 * (grid_rows_ - 1);
   const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
   const Eigen::Vector2d lo = settings_.table_min_xy_m, hi = settings_.table_max_xy_m;
   const double lift = 0.5 * settings_.thickness_m + 0.001 + drop_height_m;
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      const double u = (i - half) * spacing_m_;
-      // Turned over by mirroring local y: the winding, hence the front, then faces -z.
-      const double v = (front_up ? 1.0 : -1.0) * (j - half) * spacing_m_;
-      const Eigen::Vector2d xy = center_xy_m + Eigen::Vector2d(c * u - s * v, s * u + c * v);
-      const bool on_table = xy.x() >= lo.x() && xy.x() <= hi.x() && xy.y() >= lo.y() && xy.y() <= hi.y();
-      const auto p = static_cast<std::size_t>(j * n + i);
-      x_[p] = Eigen::Vector3d(xy.x(), xy.y(), (on_table ? settings_.table_height_m : 0.0) + lift);
-      x_prev_[p] = x_[p];
-      v_[p].setZero();
-    }
+  for (std::size_t p = 0; p < count_; ++p) {
+    const double u = (column_[p] - half_i) * spacing_m_;
+    // Turned over by mirroring local y: the winding, hence the front, then faces -z.
+    const double v = (front_up ? 1.0 : -1.0) * (row_[p] - half_j) * spacing_m_;
+    const Eigen::Vector2d xy = center_xy_m + Eigen::Vector2d(c * u - s * v, s * u + c * v);
+    const bool on_table = xy.x() >= lo.x() && xy.x() <= hi.x() && xy.y() >= lo.y() && xy.y() <= hi.y();
+    x_[p] = Eigen::Vector3d(xy.x(), xy.y(), (on_table ? settings_.table_height_m : 0.0) + lift);
+    x_prev_[p] = x_[p];
+    v_[p].setZero();
+  }
 }
 
 void Cloth::crumple(std::uint64_t seed, int n_actions) {

@@ -1,18 +1,23 @@
 #include "nuno/sim/cloth_view.hpp"
 
+#include <algorithm>
+
 #include <Eigen/Geometry>
 
 namespace nuno::sim {
 
-void update_cloth_mesh(const Cloth& cloth, TriangleMesh& mesh) {
+void update_cloth_mesh(const Cloth& cloth, TriangleMesh& mesh, Rgb front, Rgb back) {
   const auto x = cloth.positions();
   const auto triangles = cloth.triangles();
+  auto same = [](const Rgb& a, const Rgb& b) { return a.r == b.r && a.g == b.g && a.b == b.b; };
   if (mesh.vertices.size() != x.size() || mesh.triangles.size() != triangles.size() ||
-      mesh.colors.size() != triangles.size() || mesh.back_colors.size() != triangles.size()) {
+      mesh.colors.size() != triangles.size() || mesh.back_colors.size() != triangles.size() ||
+      (!mesh.colors.empty() && (!same(mesh.colors[0], front) || !same(mesh.back_colors[0], back))) ||
+      !std::equal(triangles.begin(), triangles.end(), mesh.triangles.begin())) {
     mesh.vertices.resize(x.size());
     mesh.triangles.assign(triangles.begin(), triangles.end());
-    mesh.colors.assign(triangles.size(), kClothFrontColor);
-    mesh.back_colors.assign(triangles.size(), kClothBackColor);
+    mesh.colors.assign(triangles.size(), front);
+    mesh.back_colors.assign(triangles.size(), back);
   }
   mesh.two_sided = true;
   for (std::size_t p = 0; p < x.size(); ++p) mesh.vertices[p] = x[p].cast<float>();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 
@@ -194,8 +195,9 @@ SimDriver::SimDriver(std::shared_ptr<const hal::RobotModel> model, SimSettings s
   cloth_rest_x_ = cloth_snapshot_.positions;
   cloth_snapshot_.held.resize(grippers_.size());
   for (auto& held : cloth_snapshot_.held) held.reserve(capacity);
+  write_cloth_shape_locked();
   update_cloth_mesh(cloth_, cloth_mesh_);
-  cloth_triangles_.assign(cloth_.triangles().begin(), cloth_.triangles().end());
+  cloth_mesh_generation_ = cloth_snapshot_.generation;
   if (!this->model().cameras().empty()) truth_camera_ = &this->model().cameras().front();
 
   std::lock_guard lock(mutex_);
@@ -428,8 +430,12 @@ bool SimDriver::step_cloth(bool robot_moving) {
     cloth_awake_ = false;
     steps_to_cloth_ = 0;  // step at once when woken
     if (settings_.put_back_fallen_cloth && !grasped && fallen_off_table()) {
-      // What an assistant would do: lay it out again where the flat scenes put it.
-      cloth_.reset_flat(tuning_.flat_scene_center_m, 0.0, false);
+      // What an assistant would do: lay it out again where the flat scenes put it (a
+      // garment where its scene did, front up).
+      if (cloth_layout_.garment)
+        cloth_.reset_flat(cloth_layout_.placed.center_xy_m, cloth_layout_.placed.yaw_rad, true);
+      else
+        cloth_.reset_flat(tuning_.flat_scene_center_m, 0.0, false);
       cloth_awake_ = true;
       cloth_rest_s_ = -1;
       cloth_free_s_ = 0;
@@ -458,7 +464,8 @@ void SimDriver::grasp_with(std::size_t hand, const Eigen::Isometry3d& world_from
   // The particles within the grasp radius of the point between the fingertips (the tool
   // frame), nearest first (ties by index), that no other hand holds, up to the capacity left.
   const Eigen::Vector3d point = world_from_tool.translation();
-  const double r2 = tuning_.grasp_radius_m * tuning_.grasp_radius_m;
+  const double radius = cloth_layout_.garment ? tuning_.garment_grasp_radius_m : tuning_.grasp_radius_m;
+  const double r2 = radius * radius;
   const auto x = cloth_.positions();
   nearest_.clear();
   for (std::size_t p = 0; p < x.size(); ++p) {
@@ -515,11 +522,32 @@ void SimDriver::install_pending_cloth_locked() {
   if (!pending_cloth_) return;
   cloth_ = std::move(*pending_cloth_);
   pending_cloth_.reset();
+  cloth_layout_ = pending_layout_;
+  // A garment has other particles than the handkerchief: size what follows them (a scene
+  // reset is the one time the physics thread allocates).
+  cloth_snapshot_.positions.resize(cloth_.particle_count());
+  cloth_rest_x_.resize(cloth_.particle_count());
+  write_cloth_shape_locked();
   release_cloth_locked();  // a placed cloth is held by nobody, and wakes to settle ...
   if (pending_cloth_asleep_) {  // ... unless it already has
     cloth_awake_ = false;
     write_cloth_snapshot_locked();
   }
+}
+
+void SimDriver::write_cloth_shape_locked() {
+  ClothSnapshot& c = cloth_snapshot_;
+  ++c.generation;
+  c.layout = cloth_layout_;
+  c.triangles.assign(cloth_.triangles().begin(), cloth_.triangles().end());
+  c.grid_columns.resize(cloth_.particle_count());
+  c.grid_rows.resize(cloth_.particle_count());
+  for (std::uint32_t p = 0; p < cloth_.particle_count(); ++p) {
+    c.grid_columns[p] = cloth_.grid_column(p);
+    c.grid_rows[p] = cloth_.grid_row(p);
+  }
+  c.columns = cloth_.grid_columns();
+  c.rows = cloth_.grid_rows();
 }
 
 void SimDriver::write_cloth_snapshot_locked() {
@@ -790,9 +818,10 @@ hal::Status SimDriver::reset_robot() {
   return hal::Status::success();
 }
 
-hal::Status SimDriver::install_cloth(Cloth cloth, bool reset_robot, bool asleep) {
+hal::Status SimDriver::install_cloth(Cloth cloth, ClothLayout layout, bool reset_robot, bool asleep) {
   std::unique_lock lock(mutex_);
   pending_cloth_ = std::move(cloth);
+  pending_layout_ = layout;
   pending_cloth_asleep_ = asleep;
   if (!running_) {
     if (reset_robot) apply_reset_locked();
@@ -818,9 +847,25 @@ hal::Status SimDriver::reset_scene(const hal::SceneReset& reset) {
   }
   // Computed here, on the caller's thread, so that the physics thread and the readers never
   // wait for a crumple (about a second of wall time per action).
-  Cloth cloth(cloth_settings_);
-  cloth.reset_flat(tuning_.flat_scene_center_m, 0.0, reset.kind == hal::SceneKind::FlatRed);
-  if (reset.kind == hal::SceneKind::Crumpled) cloth.crumple(reset.seed, reset.count);
+  ClothLayout layout;
+  if (reset.kind == hal::SceneKind::Shirt) layout.garment = Garment::Shirt;
+  if (reset.kind == hal::SceneKind::Shorts) layout.garment = Garment::Shorts;
+  Cloth cloth(layout.garment ? garment_cloth_settings(*layout.garment, cloth_settings_) : cloth_settings_);
+  if (layout.garment) {
+    // Spread by hand: straight for seed 0, else turned and shifted a little (deterministic).
+    layout.placed.center_xy_m = tuning_.garment_center_m;
+    if (reset.seed != 0) {
+      std::mt19937_64 rng(reset.seed);
+      auto uniform = [&rng] { return 2.0 * (static_cast<double>(rng() >> 11) * 0x1.0p-53) - 1.0; };  // [-1, 1)
+      layout.placed.yaw_rad = tuning_.garment_max_yaw_rad * uniform();
+      layout.placed.center_xy_m +=
+          Eigen::Vector2d(tuning_.garment_max_shift_x_m * 0.5 * (uniform() + 1), tuning_.garment_max_shift_y_m * uniform());
+    }
+    cloth.reset_flat(layout.placed.center_xy_m, layout.placed.yaw_rad, true);
+  } else {
+    cloth.reset_flat(tuning_.flat_scene_center_m, 0.0, reset.kind == hal::SceneKind::FlatRed);
+    if (reset.kind == hal::SceneKind::Crumpled) cloth.crumple(reset.seed, reset.count);
+  }
   // Settled here by the driver's own rest rule, so that it arrives asleep: the fast clock
   // rests at once and the first image shows the final scene.
   std::vector<Eigen::Vector3d> window(cloth.positions().begin(), cloth.positions().end());
@@ -838,7 +883,7 @@ hal::Status SimDriver::reset_scene(const hal::SceneReset& reset) {
       rest_s += cloth_dt_s_;
     }
   }
-  return install_cloth(std::move(cloth), true, true);
+  return install_cloth(std::move(cloth), layout, true, true);
 }
 
 hal::Status SimDriver::place_cloth_flat(const Eigen::Vector2d& center_xy_m, double yaw_rad, bool front_up,
@@ -846,7 +891,7 @@ hal::Status SimDriver::place_cloth_flat(const Eigen::Vector2d& center_xy_m, doub
   if (state() == hal::LifecycleState::Finalized) return hal::Status::failure("the sim driver is shut down");
   Cloth cloth(cloth_settings_);
   cloth.reset_flat(center_xy_m, yaw_rad, front_up, drop_height_m);
-  return install_cloth(std::move(cloth), false, false);
+  return install_cloth(std::move(cloth), ClothLayout{}, false, false);
 }
 
 std::vector<std::uint32_t> SimDriver::grasped_particles(const std::string& hand) const {
@@ -886,7 +931,19 @@ bool SimDriver::read_cloth_state(hal::ClothStateSample& out) {
     out.grasped_by.clear();
     for (std::size_t k = 0; k < grippers_.size(); ++k)
       if (!c.held[k].empty()) out.grasped_by.push_back(grippers_[k].gripper->hand);
-    out.particles_per_side = cloth_settings_.particles_per_side;
+    if (c.generation != cloth_shape_generation_) {
+      cloth_triangles_.assign(c.triangles.begin(), c.triangles.end());
+      cloth_grid_columns_.assign(c.grid_columns.begin(), c.grid_columns.end());
+      cloth_grid_rows_.assign(c.grid_rows.begin(), c.grid_rows.end());
+      cloth_columns_ = c.columns;
+      cloth_rows_ = c.rows;
+      cloth_shape_layout_ = c.layout;
+      fold_goal_xy_.clear();
+      cloth_shape_generation_ = c.generation;
+      covered_area_version_ = ~0ull;
+    }
+    out.particles_per_side = c.layout.garment ? 0 : cloth_settings_.particles_per_side;
+    truth_positions_.assign(c.positions.begin(), c.positions.end());
     out.positions_m.resize(3 * c.positions.size());
     for (std::size_t p = 0; p < c.positions.size(); ++p) {
       out.positions_m[3 * p] = c.positions[p].x();
@@ -898,9 +955,24 @@ bool SimDriver::read_cloth_state(hal::ClothStateSample& out) {
   // counted again only when the scene changed.
   if (version != covered_area_version_) {
     covered_area_m2_ = covered_area_m2(out.positions_m, cloth_triangles_, cloth_settings_, 0.0025, area_grid_);
+    fold_truth_ = {};
+    if (const std::optional<Garment> garment = cloth_shape_layout_.garment) {
+      const auto folds = garment_folds(*garment);
+      if (fold_goal_xy_.empty()) fold_goal_xy_ = folded_goal_xy(cloth_grid_columns_, cloth_grid_rows_, cloth_columns_, cloth_rows_,
+                                                                 cloth_settings_.side_m / (cloth_settings_.particles_per_side - 1),
+                                                                 *garment, cloth_shape_layout_.placed);
+      fold_truth_ = fold_truth(truth_positions_, cloth_grid_columns_, cloth_grid_rows_, cloth_columns_, cloth_rows_, folds,
+                               cloth_triangles_, fold_goal_xy_, area_grid_);
+    }
     covered_area_version_ = version;
   }
   out.covered_area_m2 = covered_area_m2_;
+  out.fold_names.clear();
+  if (cloth_shape_layout_.garment)
+    for (const GridFold& f : garment_folds(*cloth_shape_layout_.garment)) out.fold_names.emplace_back(f.name);
+  out.fold_distances_m = fold_truth_.fold_distances_m;
+  out.goal_silhouette_iou = fold_truth_.goal_silhouette_iou;
+  out.folded = fold_truth_.folded;
   return true;
 }
 
@@ -984,6 +1056,16 @@ hal::Status SimDriver::do_capture_image(const hal::CameraSpec& camera, hal::Came
     version = scene_version_;
     if (version != last->version) {
       std::copy(snapshot_.link_pose.begin(), snapshot_.link_pose.end(), render_poses_.begin());
+      const ClothSnapshot& c = cloth_snapshot_;
+      if (cloth_mesh_generation_ != c.generation) {
+        // Another cloth since the last frame: its triangles and colours.
+        const std::optional<Garment> garment = c.layout.garment;
+        cloth_mesh_.triangles.assign(c.triangles.begin(), c.triangles.end());
+        cloth_mesh_.colors.assign(c.triangles.size(), garment ? garment_front_color(*garment) : kClothFrontColor);
+        cloth_mesh_.back_colors.assign(c.triangles.size(), garment ? garment_back_color(*garment) : kClothBackColor);
+        cloth_mesh_.vertices.resize(c.positions.size());
+        cloth_mesh_generation_ = c.generation;
+      }
       const auto& x = cloth_snapshot_.positions;
       for (std::size_t p = 0; p < x.size(); ++p) cloth_mesh_.vertices[p] = x[p].cast<float>();
     }

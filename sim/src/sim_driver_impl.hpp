@@ -19,6 +19,7 @@
 #include "nuno/hal/simulation_control.hpp"
 #include "nuno/sim/cloth.hpp"
 #include "nuno/sim/cloth_view.hpp"
+#include "nuno/sim/garment.hpp"
 #include "nuno/sim/renderer.hpp"
 #include "nuno/sim/sim_driver.hpp"
 #include "inverse_dynamics.hpp"
@@ -39,6 +40,10 @@ struct SimTuning {
   // The cloth (docs/simulation.md).
   double cloth_rate_hz = 60;             // cloth steps per simulated second (every round(physics_rate / this) physics steps)
   double grasp_radius_m = 0.02;          // closing grasps the particles this close to the point between the fingertips
+  // ... on a garment: a pinch of its folded layers. The held particles keep their places in
+  // the hand while the fold turns the layers over, so a smaller pinch lets the cloth beside
+  // it turn (measured: a shirt's third fold 0.050 m from its goal with 2 cm, 0.036 m with 1.2 cm).
+  double garment_grasp_radius_m = 0.012;
   // The cloth falls asleep (stops being stepped) once no particle has moved more than
   // cloth_rest_motion_m over the last cloth_rest_time_s (net: a few particles jittering in
   // place at cm/s, as the solver's contacts do, do not keep it awake), or at the latest
@@ -49,6 +54,15 @@ struct SimTuning {
   /// Flat scenes: the cloth's centre on the table top (world x, y). x = 0.43 puts its near edge
   /// 5 mm inside the table's near edge (x = 0.25) and most of it within the arms' reach.
   Eigen::Vector2d flat_scene_center_m{0.43, 0.0};
+  /// The garment scenes (shirt, shorts): where the garment's centre lies, straight (seed 0),
+  /// and how far other seeds turn it and shift it across (y: either way; x: only away from
+  /// the robot, so the hem stays on the table). x = 0.385 puts the hem 18 mm inside the
+  /// table's near edge (x = 0.268) and the collar at x = 0.50, within the arms' reach
+  /// (docs/skills.md, "Reach on the table").
+  Eigen::Vector2d garment_center_m{0.385, 0.0};
+  double garment_max_yaw_rad = 0.10;      // about 6 degrees
+  double garment_max_shift_y_m = 0.02;
+  double garment_max_shift_x_m = 0.015;
   /// Fallen off the table (SimSettings::put_back_fallen_cloth): at rest with fewer than half
   /// its particles over the table top and less than this far below it.
   double fallen_cloth_drop_m = 0.05;
@@ -137,13 +151,24 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
     std::vector<Eigen::Vector3d> offsets_tool_m;  // each particle in the tool frame when grasped
   };
   // The cloth as others see it, under mutex_.
+  /// What lies on the table and how it was laid out (the put-back and the fold truth need it).
+  struct ClothLayout {
+    std::optional<Garment> garment;  // none: the handkerchief
+    GarmentLayout placed;            // the garment's flat layout
+  };
   struct ClothSnapshot {
-    std::vector<Eigen::Vector3d> positions;    // world, metres (n*n)
+    std::vector<Eigen::Vector3d> positions;    // world, metres (one per particle)
     std::vector<std::vector<std::uint32_t>> held;  // per grippers_ slot (capacity reserved)
     double max_speed_mps = 0;
     double front_up_share = 0;
     bool asleep = false;
     bool grasped = false;
+    // Of the installed cloth: they change only with a scene reset's new cloth (generation).
+    std::uint64_t generation = 0;
+    ClothLayout layout;
+    std::vector<std::array<std::uint32_t, 3>> triangles;
+    std::vector<int> grid_columns, grid_rows;  // each particle's grid place
+    int columns = 0, rows = 0;                 // grid places
   };
   struct Snapshot {
     double time_s = 0;
@@ -195,7 +220,8 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
   void install_pending_cloth_locked();  // a placed cloth (pending_cloth_) replaces cloth_
   /// Any thread: hands `cloth` to the physics thread (after a robot reset when asked), asleep
   /// when it has settled already.
-  hal::Status install_cloth(Cloth cloth, bool reset_robot, bool asleep);
+  hal::Status install_cloth(Cloth cloth, ClothLayout layout, bool reset_robot, bool asleep);
+  void write_cloth_shape_locked();  // the snapshot's generation, layout, triangles and grid places
 
   SimSettings settings_;
   SimTuning tuning_;
@@ -244,6 +270,8 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
   bool wake_requested_ = false;
   bool reset_requested_ = false;
   std::optional<Cloth> pending_cloth_;  // a scene reset's cloth, moved in by the physics thread
+  ClothLayout pending_layout_;          // ... and how it was laid out
+  ClothLayout cloth_layout_;            // the installed cloth's, owned by the physics thread
   bool pending_cloth_asleep_ = false;   // ... settled already
   ClothSnapshot cloth_snapshot_;
   std::uint64_t scene_version_ = 0;     // bumps whenever the robot or the cloth moved
@@ -262,7 +290,7 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
   Renderer renderer_;
   std::vector<Eigen::Isometry3d> render_poses_;
   TriangleMesh cloth_mesh_;                  // vertices from cloth_snapshot_
-  std::vector<std::array<std::uint32_t, 3>> cloth_triangles_;
+  std::uint64_t cloth_mesh_generation_ = 0;  // the snapshot generation cloth_mesh_'s triangles and colours are of
   const hal::CameraSpec* truth_camera_ = nullptr;  // the model's first camera: the red shares are of its image
   std::vector<std::uint8_t> labels_;         // of the truth camera's latest render
   RedShare red_share_;                       // ... counted
@@ -279,7 +307,15 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
   // read_cloth_state's scratch, under cloth_state_mutex_ (taken before the others).
   std::mutex cloth_state_mutex_;
   hal::CameraImage truth_image_;             // its own renders, when the camera's are stale
-  std::vector<std::uint8_t> area_grid_;      // covered_area_m2 scratch
+  std::vector<std::uint8_t> area_grid_;      // covered_area_m2 and fold_truth scratch
+  std::vector<std::array<std::uint32_t, 3>> cloth_triangles_;  // of cloth_shape_generation_
+  std::vector<int> cloth_grid_columns_, cloth_grid_rows_;
+  int cloth_columns_ = 0, cloth_rows_ = 0;
+  ClothLayout cloth_shape_layout_;
+  std::vector<Eigen::Vector2d> fold_goal_xy_;     // the garment's perfectly folded layout
+  std::vector<Eigen::Vector3d> truth_positions_;  // fold_truth's input
+  FoldTruth fold_truth_;                          // ... its last result
+  std::uint64_t cloth_shape_generation_ = ~0ull;
   double covered_area_m2_ = 0;               // ... its last result
   std::uint64_t covered_area_version_ = ~0ull;  // ... and the scene_version_ it was of
 };

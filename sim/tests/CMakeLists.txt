@@ -4,7 +4,8 @@ add_executable(nuno_sim_tests
   urdf_multibody_test.cpp
   renderer_test.cpp
   sim_driver_test.cpp
-  cloth_test.cpp)
+  cloth_test.cpp
+  garment_test.cpp)
 target_link_libraries(nuno_sim_tests PRIVATE nuno_sim nuno_hal ${Simbody_LIBRARIES} opencv_core GTest::gtest_main)
 target_include_directories(nuno_sim_tests PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/../src")
 target_include_directories(nuno_sim_tests SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})

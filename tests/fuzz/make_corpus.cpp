@@ -81,9 +81,21 @@ int main(int argc, char** argv) {
 
   nuno_msgs::msg::ClothState cloth;
   cloth.particles_per_side(3);
+  cloth.particle_count(9);
   cloth.positions_m(std::vector<float>(27, 0.5f));
   cloth.grasped_by({"lhand"});
   write<nuno_msgs::msg::ClothState, nuno_msgs::msg::ClothStatePubSubType>(dir, 12, "ClothState-3x3", cloth);
+
+  nuno_msgs::msg::FoldLines folds;
+  folds.garment_found(true);
+  folds.lines(std::vector<nuno_msgs::msg::FoldLine>(6));
+  for (auto& line : folds.lines()) {
+    line.name("left-side");
+    line.valid(true);
+    line.picks(std::vector<nuno_msgs::msg::GraspPoint>(2));
+    line.drops(std::vector<nuno_msgs::msg::GraspPoint>(2));
+  }
+  write<nuno_msgs::msg::FoldLines, nuno_msgs::msg::FoldLinesPubSubType>(dir, 19, "FoldLines-six", folds);
   std::printf("wrote the message corpus to %s\n", dir.c_str());
   return 0;
 }

@@ -4,6 +4,7 @@
 
 #include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
 #include "nuno_msgs/msg/ClothStatePubSubTypes.h"
+#include "nuno_msgs/msg/FoldLinesPubSubTypes.h"
 #include "nuno_msgs/msg/GraspCandidatesPubSubTypes.h"
 #include "nuno_msgs/msg/GripperCommandPubSubTypes.h"
 #include "nuno_msgs/msg/GripperStatePubSubTypes.h"
@@ -42,6 +43,7 @@
   X(15, nuno_msgs::msg, SkillResult)        \
   X(16, nuno_msgs::msg, TrajectoryStatus)   \
   X(17, nuno_msgs::msg, LearnerStatus)     \
-  X(18, std_msgs::msg, Bool)
+  X(18, std_msgs::msg, Bool)               \
+  X(19, nuno_msgs::msg, FoldLines)
 
-inline constexpr unsigned kFuzzMessageTypeCount = 19;
+inline constexpr unsigned kFuzzMessageTypeCount = 20;

@@ -191,7 +191,8 @@ TEST_F(CliTest, BadSceneResetsAndSkillsAreRefusedBeforeAnythingIsSent) {
     const char* expected;
   };
   const Case cases[] = {
-      {{"sim", "reset", "--scene", "folded"}, "folded not in {flat-green,flat-red,crumpled}"},
+      {{"sim", "reset", "--scene", "folded"}, "folded not in {flat-green,flat-red,crumpled,shirt,shorts}"},
+      {{"skill", "fold", "--line", "diagonal"}, "--line 'diagonal' is no fold line (fix: one of left-side, centre, right-side"},
       {{"sim", "reset", "--scene", "crumpled", "--count", "51"}, "not in range 0 to 50"},
       {{"skill", "pick-place", "--pick", "0.4", "0", "--drop", "0.4", "0", "--arm", "middle"}, "middle not in"},
       {{"skill", "pick-place", "--pick", "0.4", "--drop", "0.4", "0"}, "--pick"},

@@ -222,10 +222,20 @@ std::string check_message(const nuno_msgs::msg::ClothState& msg) {
   p.add(msg.grasped_by().size() > 2, "grasped_by names " + n(msg.grasped_by().size()) + " hands (at most 2)");
   const std::size_t side = msg.particles_per_side();
   p.add(side * side > L::kMaxParticles, "particles_per_side " + n(side) + " is above 200");
+  const std::size_t count = msg.particle_count();
+  p.add(count > L::kMaxParticles, "particle_count " + n(count) + " is above " + n(L::kMaxParticles));
+  p.add(side != 0 && count != side * side,
+        "particle_count " + n(count) + " is not particles_per_side^2 = " + n(side * side) + " (0 particles_per_side for a garment)");
   if (p.bad()) return p.first;
-  p.add(!msg.positions_m().empty() && msg.positions_m().size() != side * side * 3,
-        "positions_m holds " + n(msg.positions_m().size()) + " values, not particles_per_side^2 x 3 = " + n(side * side * 3));
+  p.add(!msg.positions_m().empty() && msg.positions_m().size() != count * 3,
+        "positions_m holds " + n(msg.positions_m().size()) + " values, not particle_count x 3 = " + n(count * 3));
   p.add(!all_finite(msg.positions_m()), "positions_m holds a NaN or inf");
+  p.add(msg.fold_names().size() > 8 || msg.fold_distances_m().size() != msg.fold_names().size(),
+        "fold_distances_m holds " + n(msg.fold_distances_m().size()) + " values for " + n(msg.fold_names().size()) +
+            " fold_names (one each, at most 8)");
+  for (const std::string& name : msg.fold_names()) text(p, "fold_names", name, 64);
+  p.add(!all_finite(msg.fold_distances_m()) || !finite(msg.goal_silhouette_iou()),
+        "a fold distance or goal_silhouette_iou is not finite");
   return p.first;
 }
 
@@ -244,6 +254,32 @@ std::string check_message(const nuno_msgs::msg::GraspCandidates& msg) {
             !finite(msg.square_v_px()) || !finite(msg.square_side_px()),
         "a red share or the enclosing square is not finite");
   p.add(!msg.cloth_found() && !msg.picks().empty(), "cloth_found is false but picks are given");
+  return p.first;
+}
+
+std::string check_message(const nuno_msgs::msg::FoldLines& msg) {
+  Problems p;
+  header(p, msg.header());
+  p.add(msg.lines().size() > L::kMaxPoints, "lines holds more than " + n(L::kMaxPoints) + " fold lines");
+  p.add(!finite(msg.length_m()) || !finite(msg.width_m()) || !finite(msg.yaw_rad()), "length_m, width_m or yaw_rad is not finite");
+  p.add(!msg.garment_found() && !msg.lines().empty(), "garment_found is false but lines are given");
+  if (p.bad()) return p.first;
+  for (const auto& line : msg.lines()) {
+    text(p, "a fold line's name", line.name(), 64);
+    p.add(line.picks().size() != line.drops().size(), "a fold line has " + n(line.picks().size()) + " picks but " +
+                                                           n(line.drops().size()) + " drops (one drop per pick)");
+    for (const auto* g : {&line.start(), &line.end()}) {
+      p.add(!finite(g->u_px()) || !finite(g->v_px()), "a fold line's end pixel is not finite");
+      point(p, "a fold line's end", g->position());
+    }
+    for (const auto* points : {&line.picks(), &line.drops()})
+      for (const auto& g : *points) {
+        p.add(!finite(g.u_px()) || !finite(g.v_px()), "a fold point's pixel is not finite");
+        point(p, "a fold point's position", g.position());
+      }
+    p.add(!finite(line.direction().x()) || !finite(line.direction().y()) || !finite(line.direction().z()),
+          "a fold line's direction is not finite");
+  }
   return p.first;
 }
 

@@ -76,8 +76,20 @@ TEST(MessageChecksTest, UnknownEnumValuesAndSequenceLengthsAreNamed) {
   EXPECT_NE(check_message(status).find("status is 0"), std::string::npos);
   nuno_msgs::msg::ClothState cloth;
   cloth.particles_per_side(25);
+  cloth.particle_count(25 * 25);
   cloth.positions_m(std::vector<float>(25 * 25 * 3 - 1, 0.f));
   EXPECT_NE(check_message(cloth).find("positions_m holds 1874 values"), std::string::npos);
+  cloth.particle_count(600);
+  EXPECT_NE(check_message(cloth).find("particle_count 600 is not particles_per_side^2 = 625"), std::string::npos);
+  // A garment: no side, its own particle count, one distance per goal fold.
+  cloth.particles_per_side(0);
+  cloth.particle_count(301);
+  cloth.positions_m(std::vector<float>(301 * 3, 0.f));
+  cloth.fold_names({"left-side", "right-side", "bottom-half"});
+  cloth.fold_distances_m({0.01f, 0.02f, 0.03f});
+  EXPECT_EQ(check_message(cloth), "");
+  cloth.fold_distances_m({0.01f});
+  EXPECT_NE(check_message(cloth).find("fold_distances_m holds 1 values for 3 fold_names"), std::string::npos);
   nuno_msgs::msg::GraspCandidates candidates;
   candidates.cloth_found(true);
   candidates.picks(std::vector<nuno_msgs::msg::GraspPoint>(2));

@@ -28,9 +28,10 @@ std::int64_t stamp_ns(const builtin_interfaces::msg::Time& stamp) {
 std::int64_t PerceivedScene::stamp_ns() const { return perception::stamp_ns(candidates.header().stamp()); }
 
 SceneWatch::SceneWatch(common::DdsNode& node, const std::string& robot, const std::string& camera,
-                       common::ShutdownSignal* shutdown)
+                       common::ShutdownSignal* shutdown, bool fold_lines)
     : image_topic_(common::topics::image_raw(robot, camera)),
       candidates_topic_(common::topics::grasp_candidates(robot)),
+      fold_lines_topic_(common::topics::fold_lines(robot)),
       shutdown_(shutdown) {
   image_reader_ = std::make_unique<common::Reader<sensor_msgs::msg::Image, sensor_msgs::msg::ImagePubSubType>>(
       node, image_topic_, common::topics::kSensorData, [this](const sensor_msgs::msg::Image& m) {
@@ -49,10 +50,20 @@ SceneWatch::SceneWatch(common::DdsNode& node, const std::string& robot, const st
         ++candidates_seen_;
         changed_.notify_all();
       });
+  if (fold_lines)
+    fold_lines_reader_ = std::make_unique<common::Reader<nuno_msgs::msg::FoldLines, nuno_msgs::msg::FoldLinesPubSubType>>(
+        node, fold_lines_topic_, common::topics::kLatest, [this](const nuno_msgs::msg::FoldLines& m) {
+          std::lock_guard lock(mutex_);
+          fold_lines_.push_back(m);
+          if (fold_lines_.size() > kKeep) fold_lines_.pop_front();
+          ++fold_lines_seen_;
+          changed_.notify_all();
+        });
 }
 
 SceneWatch::~SceneWatch() {
   // The readers first: their callbacks use the members below.
+  fold_lines_reader_.reset();
   candidates_reader_.reset();
   image_reader_.reset();
 }
@@ -61,7 +72,10 @@ std::optional<PerceivedScene> SceneWatch::newest_pair_after(std::int64_t after_n
   for (auto c = candidates_.rbegin(); c != candidates_.rend(); ++c) {
     if (stamp_ns(c->header().stamp()) <= after_ns) break;  // older ones are older still
     for (const auto& image : images_) {
-      if (image.header().stamp() == c->header().stamp()) return PerceivedScene{image, *c};
+      if (!(image.header().stamp() == c->header().stamp())) continue;
+      if (!fold_lines_reader_) return PerceivedScene{image, *c, std::nullopt};
+      for (const auto& f : fold_lines_)
+        if (f.header().stamp() == c->header().stamp()) return PerceivedScene{image, *c, f};
     }
   }
   return std::nullopt;
@@ -92,6 +106,11 @@ std::int64_t SceneWatch::newest_image_stamp_ns() const {
 std::uint64_t SceneWatch::candidates_seen() const {
   std::lock_guard lock(mutex_);
   return candidates_seen_;
+}
+
+std::uint64_t SceneWatch::fold_lines_seen() const {
+  std::lock_guard lock(mutex_);
+  return fold_lines_seen_;
 }
 
 std::uint64_t SceneWatch::images_seen() const {

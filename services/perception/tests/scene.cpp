@@ -25,10 +25,11 @@ HeadCameraScene::HeadCameraScene() : model_(hal::RobotModel::from_urdf_file(NUNO
   camera_.world_from_optical = pinhole_.world_from_optical;
 }
 
-void HeadCameraScene::render(const sim::Cloth* cloth, cv::Mat& rgb, std::vector<std::uint8_t>& labels) {
+void HeadCameraScene::render(const sim::Cloth* cloth, cv::Mat& rgb, std::vector<std::uint8_t>& labels, sim::Rgb front,
+                             sim::Rgb back) {
   std::vector<const sim::TriangleMesh*> meshes;
   if (cloth) {
-    sim::update_cloth_mesh(*cloth, cloth_mesh_);
+    sim::update_cloth_mesh(*cloth, cloth_mesh_, front, back);
     meshes.push_back(&cloth_mesh_);
   }
   renderer_.render(pinhole_, link_poses_, meshes, rgb_, &labels);

@@ -12,6 +12,7 @@
 #include "nuno/hal/robot_model.hpp"
 #include "nuno/perception/camera_model.hpp"
 #include "nuno/sim/cloth.hpp"
+#include "nuno/sim/cloth_view.hpp"
 #include "nuno/sim/renderer.hpp"
 
 namespace nuno::perception::testing {
@@ -27,7 +28,9 @@ class HeadCameraScene {
   /// Renders the robot, table and `cloth` (nullptr: no cloth): `rgb` becomes CV_8UC3 in rgb
   /// order; `labels` (width*height) is 1 where the cloth shows its front (red), 2 where it
   /// shows its back (green), 0 elsewhere: sim::Renderer's label image of world mesh 0.
-  void render(const sim::Cloth* cloth, cv::Mat& rgb, std::vector<std::uint8_t>& labels);
+  /// `front` and `back` colour the cloth (a garment's: sim::garment_front_color).
+  void render(const sim::Cloth* cloth, cv::Mat& rgb, std::vector<std::uint8_t>& labels,
+              sim::Rgb front = sim::kClothFrontColor, sim::Rgb back = sim::kClothBackColor);
 
  private:
   std::shared_ptr<const hal::RobotModel> model_;

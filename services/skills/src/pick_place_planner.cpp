@@ -3,31 +3,17 @@
 
 #include "nuno/skills/pick_place_planner.hpp"
 
+#include "tool_paths.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
 namespace nuno::skills {
-namespace {
 
-// One waypoint of a trajectory under construction.
-struct Waypoint {
-  std::vector<double> arm_rad;  // group order
-  double path_m = 0;            // tool path length from the previous waypoint (0: joint-space segment)
-  bool stop = false;            // the arm comes to rest here
-};
-
-// A straight tool path solved by IK: arm joints at each waypoint from `from` to `to` (both
-// included), the orientation interpolated from `from_rotation` to `to_rotation`.
-struct Line {
-  bool ok = false;
-  std::string reason;
-  std::vector<std::vector<double>> arm_rad;  // first = the solution at `from`
-  std::vector<double> step_m;                // tool path length of each step (size = arm_rad.size() - 1)
-};
-
-}  // namespace
+using detail::ToolPath;
+using detail::Waypoints;
 
 SettingsProblem check_settings(const PlannerSettings& s) {
   const auto problem = [](std::string key, std::string what) { return SettingsProblem{std::move(key), std::move(what)}; };
@@ -59,6 +45,18 @@ double PickPlacePlan::motion_s() const {
   double total = 0;
   for (const auto& step : steps) total += step.duration_s;
   return total;
+}
+
+double PlanPhase::duration_s() const {
+  double longest = 0;
+  for (const ArmStep& s : steps) longest = std::max(longest, s.step.duration_s);
+  return longest;
+}
+
+std::vector<PlanPhase> phases_of(const PickPlacePlan& plan) {
+  std::vector<PlanPhase> phases;
+  for (const PlanStep& step : plan.steps) phases.push_back({step.name, {{plan.arm, plan.group, plan.hand, step}}});
+  return phases;
 }
 
 PickPlacePlanner::PickPlacePlanner(std::shared_ptr<const hal::RobotModel> model, PlannerSettings settings)
@@ -123,7 +121,6 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
   const PlannerSettings& s = settings_;
   const ArmKinematics& arm = this->arm(which);
   const hal::JointGroup& group = arm.joint_group();
-  const auto& joints = model_->joints();
   PickPlacePlan plan;
   plan.arm = which;
   plan.group = arm.group();
@@ -134,33 +131,7 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
   // Solves a straight tool path from `from` (already solved: `start_arm`) to `to`.
   const auto solve_line = [&](const Eigen::Isometry3d& from, const std::vector<double>& start_arm,
                               const Eigen::Isometry3d& to) {
-    Line line;
-    const double length = (to.translation() - from.translation()).norm();
-    const int steps = std::max(1, static_cast<int>(std::ceil(length / s.waypoint_spacing_m - 1e-9)));
-    const Eigen::Quaterniond r0(from.linear()), r1(to.linear());
-    line.arm_rad.push_back(start_arm);
-    for (int k = 1; k <= steps; ++k) {
-      const double f = static_cast<double>(k) / steps;
-      Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-      pose.linear() = r0.slerp(f, r1).toRotationMatrix();
-      pose.translation() = from.translation() + f * (to.translation() - from.translation());
-      const IkSolution solution = arm.solve(pose, arm.with_arm_joints(q0, line.arm_rad.back()));
-      if (!solution.ok) {
-        line.reason = solution.reason;
-        return line;
-      }
-      // A jump to another IK branch between neighbouring waypoints would swing the arm
-      // through anything; refuse it rather than follow it.
-      if (arm.joint_distance_s(solution.joints_rad, line.arm_rad.back()) > 0.25) {
-        line.reason = "the " + arm.group() + " joints jump between waypoints near " +
-                      format_point(pose.translation()) + " (an IK branch change)";
-        return line;
-      }
-      line.arm_rad.push_back(solution.joints_rad);
-      line.step_m.push_back(length / steps);
-    }
-    line.ok = true;
-    return line;
+    return detail::solve_tool_line(arm, q0, from, start_arm, to, s.waypoint_spacing_m);
   };
 
   // A vertical column above a point: the key pose (grasp or release) and lines up to two
@@ -170,7 +141,7 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
     bool ok = false;
     std::string reason;
     Eigen::Isometry3d key;
-    Line to_first, to_second;
+    ToolPath to_first, to_second;
   };
   const auto solve_column = [&](const Eigen::Vector3d& key_position, double first_up_m, double second_up_m,
                                 const std::vector<double>& reference_model, const char* what) {
@@ -184,12 +155,12 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
       Eigen::Isometry3d top1 = candidate.tool_world, top2 = candidate.tool_world;
       top1.translation() += first_up_m * up;
       top2.translation() += second_up_m * up;
-      Line a = solve_line(candidate.tool_world, candidate.joints_rad, top1);
+      ToolPath a = solve_line(candidate.tool_world, candidate.joints_rad, top1);
       if (!a.ok) {
         column.reason = a.reason + " (above the " + std::string(what) + ")";
         continue;
       }
-      Line b = solve_line(candidate.tool_world, candidate.joints_rad, top2);
+      ToolPath b = solve_line(candidate.tool_world, candidate.joints_rad, top2);
       if (!b.ok) {
         column.reason = b.reason + " (above the " + std::string(what) + ")";
         continue;
@@ -225,7 +196,7 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
   Eigen::Isometry3d lift_pose = pick.key, above_drop_pose = drop.key;
   lift_pose.translation() += (s.lift_height_m - s.grasp_height_m) * up;
   above_drop_pose.translation() += (s.lift_height_m - s.release_height_m) * up;
-  Line carry = solve_line(lift_pose, pick.to_second.arm_rad.back(), above_drop_pose);
+  ToolPath carry = solve_line(lift_pose, pick.to_second.arm_rad.back(), above_drop_pose);
   // Its end must be the very joints the lowering starts from (another IK branch would jump).
   if (!carry.ok || arm.joint_distance_s(carry.arm_rad.back(), drop.to_first.arm_rad.back()) > 0.05) {
     carry.arm_rad = {pick.to_second.arm_rad.back(), drop.to_first.arm_rad.back()};
@@ -270,20 +241,12 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
   }
 
   // --- waypoints of the three trajectories ---------------------------------------------
-  using Waypoints = std::vector<Waypoint>;
-  const auto append_line = [](Waypoints& out, const Line& line, bool reversed, bool stop_at_end) {
-    const std::size_t n = line.arm_rad.size();
-    for (std::size_t k = 1; k < n; ++k) {
-      const std::size_t index = reversed ? n - 1 - k : k;
-      const double step = reversed ? line.step_m[n - 1 - k] : line.step_m[k - 1];
-      out.push_back({line.arm_rad[index], step, stop_at_end && k + 1 == n});
-    }
-  };
+  const auto append_line = detail::append_path;
   Waypoints descend;  // current (-> straight up) -> above the pick (joint space) -> down to the grasp
   const std::vector<double> start_arm = arm.arm_joints(q0);
   const std::vector<double>& above_pick = pick.to_first.arm_rad.back();
   if (dips(start_arm, above_pick)) {
-    const Line up = raise(start_arm);
+    const ToolPath up = raise(start_arm);
     if (!up.ok || dips(up.arm_rad.back(), above_pick)) {
       plan.reason = sweep_reason("approach") + (up.ok ? "" : " (" + up.reason + ")");
       return plan;
@@ -304,7 +267,7 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
     for (auto i : group.joint_indices) home.push_back(initial[i]);
     const std::vector<double>& above_drop = drop.to_second.arm_rad.back();
     if (dips(above_drop, home)) {  // joint space to above home, then straight down
-      const Line up = raise(home);
+      const ToolPath up = raise(home);
       if (!up.ok || dips(above_drop, up.arm_rad.back())) {
         plan.reason = sweep_reason("return home") + (up.ok ? "" : " (" + up.reason + ")");
         return plan;
@@ -319,46 +282,14 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
   // --- timing and validation -------------------------------------------------------------
   std::vector<double> at = q0;  // every model joint where the previous step ends
   const auto add_trajectory = [&](const std::string& name, const Waypoints& points) -> bool {
-    hal::TrajectoryRequest request;
-    request.joint_names = group.joint_names;
-    std::vector<double> previous = arm.arm_joints(at);
-    bool previous_stop = true;
-    double t = 0;
-    for (const Waypoint& w : points) {
-      double dt = s.min_segment_s;
-      const double factor = (previous_stop || w.stop) ? 1.5 : 1.0;  // rest-to-rest peaks at 1.5x the mean
-      for (std::size_t k = 0; k < w.arm_rad.size(); ++k) {
-        const double limit = joints[group.joint_indices[k]].limits.velocity_rad_s * s.velocity_scale;
-        dt = std::max(dt, factor * std::abs(w.arm_rad[k] - previous[k]) / limit);
-      }
-      dt = std::max(dt, factor * w.path_m / s.tool_speed_m_s);
-      t += dt;
-      hal::TrajectoryRequest::Point p;
-      p.positions = w.arm_rad;
-      if (w.stop) p.velocities.assign(w.arm_rad.size(), 0.0);
-      p.time_from_start_s = t;
-      request.points.push_back(std::move(p));
-      previous = w.arm_rad;
-      previous_stop = w.stop;
-    }
-    // Fritsch-Carlson velocities at the interior points can peak above the mean: stretch the
-    // timing until hal's own validator (the one nuno-hal runs) accepts it.
-    hal::TrajectoryValidation validation = hal::validate_trajectory(*model_, group.name, request, at);
-    for (int attempt = 0; !validation.ok() && attempt < 20; ++attempt) {
-      for (auto& p : request.points) p.time_from_start_s *= 1.15;
-      validation = hal::validate_trajectory(*model_, group.name, request, at);
-    }
-    if (!validation.ok()) {
-      plan.reason = "the " + name + " trajectory does not pass validation: " + validation.error;
+    PlanStep step;
+    detail::ArmTrajectory one{&arm, &points, &at, &step};
+    const std::string error =
+        detail::build_trajectories(*model_, name, {&one, 1}, detail::segment_durations(*model_, arm, s, points, at));
+    if (!error.empty()) {
+      plan.reason = error;
       return false;
     }
-    PlanStep step;
-    step.kind = PlanStep::Kind::Trajectory;
-    step.name = name;
-    step.duration_s = request.points.back().time_from_start_s;
-    step.trajectory = std::move(request);
-    at = arm.with_arm_joints(at, points.back().arm_rad);
-    step.end_joints_rad = at;
     plan.steps.push_back(std::move(step));
     return true;
   };

@@ -20,10 +20,12 @@ enum class SceneKind {
   FlatGreen,  // flat on the table, back (green) up
   FlatRed,    // flat on the table, front (red) up
   Crumpled,   // flat green-up, then `count` random pick-and-drops from `seed`
+  Shirt,      // the folding task's shirt spread on the table, front up (`seed` 0: straight; others: turned and shifted)
+  Shorts,     // the folding task's shorts, likewise
 };
 
 /// The scene names of SimControl's `scene` field, in SceneKind order.
-inline constexpr std::array<std::string_view, 3> kSceneNames{"flat-green", "flat-red", "crumpled"};
+inline constexpr std::array<std::string_view, 5> kSceneNames{"flat-green", "flat-red", "crumpled", "shirt", "shorts"};
 
 inline std::string_view to_string(SceneKind kind) { return kSceneNames[static_cast<std::size_t>(kind)]; }
 
@@ -37,7 +39,7 @@ inline std::optional<SceneKind> scene_kind_from_string(std::string_view name) {
 /// A scene reset: the robot back to its initial pose, then the cloth laid out.
 struct SceneReset {
   SceneKind kind = SceneKind::FlatGreen;
-  std::uint64_t seed = 0;  // Crumpled: the same seed gives the same cloth
+  std::uint64_t seed = 0;  // Crumpled: the same seed gives the same cloth; Shirt, Shorts: 0 straight, others turned and shifted
   int count = 3;           // Crumpled: random pick-and-drops (0..kMaxCrumpleActions; the paper's reset is 3)
   static constexpr int kMaxCrumpleActions = 50;
 };
@@ -54,8 +56,13 @@ struct ClothStateSample {
   bool grasped = false;            // a gripper holds the cloth
   std::vector<std::string> grasped_by;  // the hands holding it (lhand, rhand)
   std::uint32_t fallen_cloth_put_back = 0;  // times it came to rest off the table and was put back (SimSettings)
-  int particles_per_side = 0;      // n
-  std::vector<double> positions_m;  // particle positions, world frame, metres (n*n*3: x y z per particle)
+  int particles_per_side = 0;      // n of the handkerchief's grid; 0 for a garment
+  std::vector<double> positions_m;  // particle positions, world frame, metres (3 per particle: x y z)
+  // Garments only (empty, 0 and false for the handkerchief): docs/folding-task.md.
+  std::vector<std::string> fold_names;  // the garment's goal folds, in order
+  std::vector<double> fold_distances_m;  // per goal fold: moving-side particles' mean distance to their mirror particles
+  double goal_silhouette_iou = 0;       // silhouette from above against the perfectly folded garment's
+  bool folded = false;                  // the success rule on the two
 };
 
 class SimulationControl {

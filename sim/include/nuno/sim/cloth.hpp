@@ -17,11 +17,30 @@
 
 namespace nuno::sim {
 
+/// Which cells of a particle grid are cloth: a garment's outline cut from the grid (see
+/// sim/garment.hpp). A cell is the square between particles (i, j), (i+1, j), (i, j+1) and
+/// (i+1, j+1); the particles are the corners of the cloth's cells, the constraints and
+/// triangles those of its cells, so a cut (a shirt's armpit, the gap between two legs)
+/// holds nothing across it. Empty (`columns == 0`): every cell of the n x n grid, the
+/// handkerchief.
+struct ClothOutline {
+  int columns = 0;                  // cells along the cloth's local x
+  int rows = 0;                     // cells along its local y
+  std::vector<std::uint8_t> cells;  // rows * columns, row-major (cell (i, j) at j * columns + i): 1 = cloth
+  bool empty() const { return columns == 0; }
+  bool has(int i, int j) const {
+    return i >= 0 && j >= 0 && i < columns && j < rows && cells[static_cast<std::size_t>(j * columns + i)] != 0;
+  }
+};
+
 /// Everything that defines a cloth and its world. Units in the names; defaults are the
 /// paper's handkerchief (about 0.35 m, light cotton) on the table of deploy/urdf/nextage.urdf.
 struct ClothSettings {
   int particles_per_side = 25;  // n: the cloth is an n x n grid of particles (n >= 3)
-  double side_m = 0.35;         // edge length of the square at rest
+  double side_m = 0.35;         // edge length of the square at rest; the grid spacing is side_m / (n - 1)
+  // Non-empty: the cloth is this outline's cells instead of the n x n square, on a grid of
+  // the same spacing ((columns + 1) x (rows + 1) particle places, the cloth's corners used).
+  ClothOutline outline;
   double mass_kg = 0.05;        // whole cloth, shared equally by the particles
   double thickness_m = 0.004;   // layers stay this far apart; particles rest half of it above a surface
 
@@ -43,6 +62,11 @@ struct ClothSettings {
   double friction = 0.6;  // Coulomb coefficient for the table, the floor (z = 0) and the cloth on itself
 
   bool self_collision = true;  // particles kept thickness_m from other triangles, found through a spatial hash grid
+  // Layers resting on each other rub within thickness_m + this (their weight presses them
+  // together): without it, position-based friction acts only while a layer is pushed out of
+  // another, and folded layers slide over each other freely. 0 keeps the handkerchief's
+  // tuning; garments use 2 mm (sim/garment.hpp).
+  double layer_rub_m = 0.0;
   // A particle pushed out of another layer leaves it at most this fast: the push becomes
   // velocity otherwise, and layers at rest on each other jitter.
   double max_separation_mps = 0.01;
@@ -57,12 +81,14 @@ struct ClothSettings {
   std::uint64_t random_seed = 1;  // for crumple() when no seed is given
 };
 
-/// A square cloth of particles on a table. Construction allocates everything; step() and
-/// move_grasped() then run without allocating, throwing or blocking. Not thread-safe.
+/// A cloth of particles on a table: a square (the handkerchief) or a garment's outline cut
+/// from the same grid. Construction allocates everything; step() and move_grasped() then
+/// run without allocating, throwing or blocking. Not thread-safe.
 ///
-/// Particle (i, j) — column i along the cloth's local x, row j along its local y — has index
-/// j * n + i. Triangles are wound so that the front faces +z when the cloth lies flat
-/// front-up (reset_flat with front_up = true).
+/// Particles are grid places (i, j) — column i along the cloth's local x, row j along its
+/// local y — numbered row by row, skipping places that are no cell's corner: for the square,
+/// particle (i, j) has index j * n + i. Triangles are wound so that the front faces +z when
+/// the cloth lies flat front-up (reset_flat with front_up = true).
 ///
 /// Self-collision cost: the particles near another layer (a particle far along the cloth
 /// within reach) are listed with their neighbours, with a skin, and searched anew only once
@@ -122,11 +148,24 @@ class Cloth {
 
   const ClothSettings& settings() const { return settings_; }
   int particles_per_side() const { return settings_.particles_per_side; }
-  /// Particle positions, world frame, metres (n*n).
+  /// Particles: n*n for the square, the outline's cell corners otherwise.
+  std::size_t particle_count() const { return count_; }
+  /// Particle places of the grid: columns along local x, rows along local y (n and n for the square).
+  int grid_columns() const { return grid_columns_; }
+  int grid_rows() const { return grid_rows_; }
+  /// Particle p's place in the grid.
+  int grid_column(std::uint32_t p) const { return column_[p]; }
+  int grid_row(std::uint32_t p) const { return row_[p]; }
+  /// The particle at grid place (i, j), or -1 where there is none.
+  int particle_at(int i, int j) const {
+    if (i < 0 || j < 0 || i >= grid_columns_ || j >= grid_rows_) return -1;
+    return place_particle_[static_cast<std::size_t>(j * grid_columns_ + i)];
+  }
+  /// Particle positions, world frame, metres (particle_count()).
   std::span<const Eigen::Vector3d> positions() const { return x_; }
-  /// Particle velocities, world frame, m/s (n*n).
+  /// Particle velocities, world frame, m/s (particle_count()).
   std::span<const Eigen::Vector3d> velocities() const { return v_; }
-  /// Triangles as particle index triples (2 (n-1)^2), counter-clockwise seen from the front.
+  /// Triangles as particle index triples (two per cell), counter-clockwise seen from the front.
   std::span<const std::array<std::uint32_t, 3>> triangles() const { return triangles_; }
   /// The fastest particle's speed, m/s: below about 1e-3 the cloth is at rest.
   double max_speed_mps() const;
@@ -166,7 +205,9 @@ class Cloth {
   void solve_surface_contacts();
 
   ClothSettings settings_;
-  std::size_t count_ = 0;  // particles, n*n
+  std::size_t count_ = 0;  // particles
+  int grid_columns_ = 0, grid_rows_ = 0;  // particle places
+  std::vector<int> place_particle_;       // particle at each place (grid_rows_ x grid_columns_, row-major), -1 none
   double spacing_m_ = 0;
   double time_s_ = 0;
 
@@ -182,6 +223,7 @@ class Cloth {
   std::vector<DistanceConstraint> constraints_;  // grouped by colour: no two of a colour share a particle
   std::vector<std::uint32_t> colour_start_;      // colour k is constraints_[colour_start_[k] .. colour_start_[k + 1])
   double denominator_h_s_ = 0;  // substep the denominators are for; 0 = recompute (weights changed)
+  double substep_h_s_ = 0;      // the current substep
   bool asleep_ = false;
   double slow_s_ = 0;  // how long every particle has been slower than sleep_speed_mps
   std::vector<std::array<std::uint32_t, 3>> triangles_;

@@ -24,10 +24,11 @@ inline constexpr Rgb kClothFrontColor{220, 35, 35};
 inline constexpr Rgb kClothBackColor{40, 180, 50};
 
 /// Builds or updates `mesh` so that it shows `cloth` now: vertices at the particles (world
-/// frame), the cloth's triangles (front counter-clockwise), kClothFrontColor in front,
-/// kClothBackColor behind, two-sided. The first call (or one after the particle count
-/// changed) sizes the mesh; later calls only move its vertices and do not allocate.
-void update_cloth_mesh(const Cloth& cloth, TriangleMesh& mesh);
+/// frame), the cloth's triangles (front counter-clockwise), `front` in front, `back` behind
+/// (the handkerchief's red and green by default; a garment's: garment_front_color), two-sided.
+/// The first call (or one after the particles or colours changed) sizes the mesh; later
+/// calls only move its vertices and do not allocate.
+void update_cloth_mesh(const Cloth& cloth, TriangleMesh& mesh, Rgb front = kClothFrontColor, Rgb back = kClothBackColor);
 
 /// Pixel counts of one world mesh in a label image from Renderer::render().
 struct RedShare {

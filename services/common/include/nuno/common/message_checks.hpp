@@ -18,6 +18,7 @@
 #include "builtin_interfaces/msg/Time.h"
 #include "geometry_msgs/msg/PoseStamped.h"
 #include "nuno_msgs/msg/ClothState.h"
+#include "nuno_msgs/msg/FoldLines.h"
 #include "nuno_msgs/msg/GraspCandidates.h"
 #include "nuno_msgs/msg/GripperCommand.h"
 #include "nuno_msgs/msg/GripperState.h"
@@ -65,6 +66,7 @@ std::string check_message(const nuno_msgs::msg::HalState& msg);
 std::string check_message(const nuno_msgs::msg::SimControl& msg);
 std::string check_message(const nuno_msgs::msg::ClothState& msg);
 std::string check_message(const nuno_msgs::msg::GraspCandidates& msg);
+std::string check_message(const nuno_msgs::msg::FoldLines& msg);
 std::string check_message(const nuno_msgs::msg::SkillRequest& msg);
 std::string check_message(const nuno_msgs::msg::SkillResult& msg);
 std::string check_message(const nuno_msgs::msg::TrajectoryStatus& msg);

@@ -42,6 +42,7 @@ inline std::string hal_state(const std::string& robot) { return ns(robot) + "hal
 inline std::string hal_command(const std::string& robot) { return ns(robot) + "hal/command"; }
 inline std::string emergency_stop(const std::string& robot) { return ns(robot) + "emergency_stop"; }
 inline std::string grasp_candidates(const std::string& robot) { return ns(robot) + "perception/grasp_candidates"; }
+inline std::string fold_lines(const std::string& robot) { return ns(robot) + "perception/fold_lines"; }
 inline std::string skill_request(const std::string& robot) { return ns(robot) + "skills/request"; }
 inline std::string skill_result(const std::string& robot) { return ns(robot) + "skills/result"; }
 // Simulation only (ground truth and scene control): no real-robot driver serves these.

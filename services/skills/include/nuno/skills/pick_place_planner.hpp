@@ -61,6 +61,20 @@ struct PlanStep {
   double duration_s = 0;               // trajectory duration, or the gripper's motion time
 };
 
+/// Steps run at the same time, one per arm (a fold's two hands); the next phase starts when
+/// every step of this one is done.
+struct PlanPhase {
+  struct ArmStep {
+    ArmChoice arm = ArmChoice::Left;
+    std::string group;  // larm / rarm
+    std::string hand;   // lhand / rhand
+    PlanStep step;
+  };
+  std::string name;
+  std::vector<ArmStep> steps;
+  double duration_s() const;  // the longest step's
+};
+
 /// The plan of one pick-and-place, or why there is none (then the robot must not move).
 struct PickPlacePlan {
   bool ok = false;
@@ -74,6 +88,9 @@ struct PickPlacePlan {
   Eigen::Isometry3d release_tool = Eigen::Isometry3d::Identity();
   double motion_s() const;  // sum of the step durations (robot time, without waits)
 };
+
+/// A pick-and-place as phases of one step each: the executor runs every plan as phases.
+std::vector<PlanPhase> phases_of(const PickPlacePlan& plan);
 
 /// Plans pick-and-places for one robot model. Immutable after construction.
 class PickPlacePlanner {
