@@ -38,7 +38,8 @@ void add_teach_command(CLI::App& app, Context& context);
 void add_dataset_commands(CLI::App& app, Context& context);
 /// nuno experiment ... (execs nuno-experiment, which links torch; torch_commands.cpp)
 void add_experiment_command(CLI::App& app, Context& context);
-/// nuno train ..., nuno eval ... (exec nuno-learner, which links torch; torch_commands.cpp)
+/// nuno train ..., nuno eval ..., nuno explain ... (exec nuno-learner, which links torch;
+/// torch_commands.cpp)
 void add_learner_commands(CLI::App& app, Context& context);
 
 /// nuno up|down|status (the stack from its systemd units, supervised; up_command.cpp)

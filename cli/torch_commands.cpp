@@ -1,8 +1,9 @@
 // The commands whose work needs torch, done by companion programs that link it (nuno itself
 // does not): nuno experiment -> nuno-experiment (the paper's comparisons on its simulation
-// tasks, sim/tasks/apps/), nuno train and nuno eval -> nuno-learner train / eval (the
-// handkerchief task on the robot's topics, services/learner/). Each is exec'd from the folder
-// nuno itself is in, as git runs its subcommands, with every argument passed through.
+// tasks, sim/tasks/apps/), nuno train, nuno eval and nuno explain -> nuno-learner train /
+// eval / explain (the handkerchief task on the robot's topics, services/learner/). Each is
+// exec'd from the folder nuno itself is in, as git runs its subcommands, with every argument
+// passed through.
 
 #include <algorithm>
 #include <cerrno>
@@ -92,6 +93,9 @@ void add_learner_commands(CLI::App& app, Context& context) {
   add_learner_command(app, context, "eval",
                       "try a trained policy: nuno eval RUN --init random,flat-green,crumpled --trials 5 (the success "
                       "table and image strips; runs nuno-learner; see nuno eval --help)");
+  add_learner_command(app, context, "explain",
+                      "where a trained policy looks: nuno explain RUN --image FRAME.png [--action N] (its Grad-CAM "
+                      "heat map over the image as a PNG; runs nuno-learner; see nuno explain --help)");
 }
 
 }  // namespace nuno::cli

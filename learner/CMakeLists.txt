@@ -5,8 +5,8 @@
 # demonstrations and goal labels, the toy corridor); no torch, so the benchmark tasks in
 # sim/tasks and a DDS environment can build without it.
 # nuno_learner: everything, torch a private dependency: no public header includes it, and
-# only torch_nets.cpp, discriminators.cpp and generators.cpp compile against it (each
-# costs about a minute and 1 GB to compile).
+# only torch_nets.cpp, discriminators.cpp, generators.cpp and grad_cam.cpp compile against it
+# (each costs about a minute and 1 GB to compile).
 find_package(Torch REQUIRED)
 
 add_library(nuno_learner_env STATIC
@@ -34,6 +34,7 @@ add_library(nuno_learner STATIC
   src/torch_nets.cpp
   src/discriminators.cpp
   src/generators.cpp
+  src/grad_cam.cpp
   src/ga_gail.cpp)
 target_include_directories(nuno_learner PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(nuno_learner PUBLIC nuno_learner_env PRIVATE torch Eigen3::Eigen ${CMAKE_DL_LIBS})

@@ -140,6 +140,12 @@ Discriminators& Discriminators::operator=(Discriminators&&) noexcept = default;
 
 const DiscriminatorSettings& Discriminators::settings() const { return impl_->settings; }
 
+std::pair<detail::ConvTrunk, detail::Head> detail::NetworkAccess::discriminator(const Discriminators& discriminators,
+                                                                                bool goal) {
+  const auto& m = *discriminators.impl_;
+  return goal ? std::pair{m.conv_g, m.head_g} : std::pair{m.conv_d, m.head_d};
+}
+
 DiscriminatorStep Discriminators::update(ObservationRefs generated, ObservationRefs demonstration, ObservationRefs goal) {
   if (impl_->head_d && impl_->action_count() > 0) {
     throw std::invalid_argument(

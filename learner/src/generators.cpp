@@ -300,6 +300,8 @@ Generator::~Generator() = default;
 Generator::Generator(Generator&&) noexcept = default;
 Generator& Generator::operator=(Generator&&) noexcept = default;
 
+detail::ValueNet detail::NetworkAccess::online(const Generator& generator) { return generator.impl_->online; }
+
 int Generator::action_count() const { return impl_->settings.action_count; }
 const GeneratorSettings& Generator::settings() const { return impl_->settings; }
 

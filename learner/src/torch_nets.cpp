@@ -23,12 +23,13 @@ ConvTrunkImpl::ConvTrunkImpl() {
   conv3 = register_module("conv3", torch::nn::Conv2d(torch::nn::Conv2dOptions(64, 64, 3).stride(1)));
 }
 
-torch::Tensor ConvTrunkImpl::forward(torch::Tensor images) {
+torch::Tensor ConvTrunkImpl::maps(torch::Tensor images) {
   auto x = torch::relu(conv1->forward(images));
   x = torch::relu(conv2->forward(x));
-  x = torch::relu(conv3->forward(x));
-  return x.flatten(1);
+  return torch::relu(conv3->forward(x));
 }
+
+torch::Tensor ConvTrunkImpl::forward(torch::Tensor images) { return maps(images).flatten(1); }
 
 HeadImpl::HeadImpl(int64_t outputs) {
   hidden = register_module("hidden", torch::nn::Linear(kConvFeatures, kHiddenUnits));

@@ -4,6 +4,7 @@
 // torch (a narrow set of torch headers: torch/torch.h costs far more to compile).
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <torch/nn/module.h>
@@ -15,6 +16,11 @@
 #include "nuno/learner/observation.hpp"
 #include "nuno/learner/optimiser.hpp"
 
+namespace nuno::learner {
+class Generator;
+class Discriminators;
+}  // namespace nuno::learner
+
 namespace nuno::learner::detail {
 
 /// The three convolutional layers of the DQN trunk with ReLUs: [n, 3, 84, 84] in [0, 1]
@@ -22,11 +28,15 @@ namespace nuno::learner::detail {
 struct ConvTrunkImpl : torch::nn::Module {
   ConvTrunkImpl();
   torch::Tensor forward(torch::Tensor images);
+  /// The last conv layer's activations (after its ReLU), [n, 64, 7, 7]: what forward() flattens.
+  torch::Tensor maps(torch::Tensor images);
   torch::nn::Conv2d conv1{nullptr}, conv2{nullptr}, conv3{nullptr};
 };
 TORCH_MODULE(ConvTrunk);
 
-inline constexpr int64_t kConvFeatures = 64 * 7 * 7;
+inline constexpr int64_t kConvMaps = 64;
+inline constexpr int64_t kConvRows = 7, kConvCols = 7;
+inline constexpr int64_t kConvFeatures = kConvMaps * kConvRows * kConvCols;
 inline constexpr int64_t kHiddenUnits = 512;
 
 /// FC 512 with ReLU, then a linear layer with `outputs` outputs.
@@ -45,6 +55,16 @@ struct ValueNetImpl : torch::nn::Module {
   Head head{nullptr};
 };
 TORCH_MODULE(ValueNet);
+
+/// The networks inside Generator and Discriminators, for grad_cam.cpp (both classes make
+/// it a friend). Each function is defined beside the class whose insides it reads.
+struct NetworkAccess {
+  /// The online network (generators.cpp).
+  static ValueNet online(const Generator& generator);
+  /// D_D's (goal = false) or D_G's trunk and head; null modules when the discriminator does
+  /// not exist (discriminators.cpp). A shared trunk is the same module for both.
+  static std::pair<ConvTrunk, Head> discriminator(const Discriminators& discriminators, bool goal);
+};
 
 /// Graves' RMSProp with global-norm clipping (nuno/learner/optimiser.hpp). Buffers are
 /// allocated once; step() allocates only inside torch's clipping.

@@ -5,6 +5,7 @@ add_executable(nuno_learner_tests
   tabular_edpn_test.cpp
   discriminators_test.cpp
   generators_test.cpp
+  grad_cam_test.cpp
   demonstrations_test.cpp
   ga_gail_test.cpp)
 target_link_libraries(nuno_learner_tests PRIVATE nuno_learner GTest::gtest_main)

@@ -68,8 +68,7 @@ int eval_command(const fs::path& run, const EvalOptions& o, const Connection& co
   const RunSpec spec = RunSpec::read(run);
   const auto inits = split_inits(o.inits);
   const int steps = o.steps > 0 ? o.steps : spec.steps;
-  if (!fs::exists(run / "checkpoint" / "trainer.txt"))
-    throw std::runtime_error(run.string() + " has no checkpoint yet (fix: let nuno train finish at least one iteration)");
+  const fs::path checkpoint = run_checkpoint(run);
   const fs::path out = o.out.empty() ? run / "eval" : fs::path(o.out);
   fs::create_directories(out);
   learner::set_compute_threads(connection.threads, 1);
@@ -81,7 +80,7 @@ int eval_command(const fs::path& run, const EvalOptions& o, const Connection& co
   learner_service::HandkerchiefEnvironment random_env(node, random_settings, &shutdown);
   learner_service::HandkerchiefEnvironment laid_out_env(node, as_laid_out, &shutdown);
   const auto trainer = make_trainer(spec, {&random_env});
-  trainer->load_checkpoint(run / "checkpoint");
+  trainer->load_checkpoint(checkpoint);
   const learner::Generator& policy = trainer->generator();
   std::fprintf(stderr, "%s policy of %s after %d iterations: %d trial(s) of %d steps from %s\n",
                learner::method_name(learner::parse_method(spec.method)), run.c_str(), trainer->iteration(), o.trials,
@@ -134,5 +133,6 @@ int eval_command(const fs::path& run, const EvalOptions& o, const Connection& co
   std::printf("\nimage strips and trials.csv in %s\n", out.c_str());
   return 0;
 }
+
 
 }  // namespace nuno::learner_app

@@ -1,6 +1,6 @@
 #pragma once
-// nuno-learner's commands (`nuno train` and `nuno eval` run them): a run folder's settings,
-// the trainer built from them, the status it publishes while it works.
+// nuno-learner's commands (`nuno train`, `nuno eval` and `nuno explain` run them): a run
+// folder's settings, the trainer built from them, the status it publishes while it works.
 
 #include <chrono>
 #include <cstdint>
@@ -80,6 +80,11 @@ class StatusBoard {
   bool line_open_ = false;
 };
 
+/// RUN/checkpoint, where nuno train keeps a run's one checkpoint (it replaces it after every
+/// iteration, so it always holds the policy after the last finished one). Throws
+/// std::runtime_error naming the run when it has none yet.
+std::filesystem::path run_checkpoint(const std::filesystem::path& run);
+
 /// Settings that cannot work as given (a config, a run folder holding another run, a dataset
 /// it cannot use): fixed by a person, not by a restart. nuno-learner exits with 2.
 class SettingsError : public std::runtime_error {
@@ -118,6 +123,17 @@ struct EvalOptions {
 };
 int eval_command(const std::filesystem::path& run, const EvalOptions& options, const Connection& connection,
                  common::ShutdownSignal& shutdown);
+
+struct ExplainOptions {
+  std::string image;                  // any image OpenCV reads
+  std::string out;                    // default: beside the image, <stem>-gradcam.png
+  int action = -1;                    // -1: the network's best action
+  std::string network = "generator";  // generator, demonstration-discriminator, goal-discriminator
+};
+/// nuno-learner explain: the Grad-CAM map (nuno/learner/grad_cam.hpp) of a trained run's
+/// network on one image, drawn over it in the JET colours into a PNG; one line on stdout
+/// says what was written. Throws naming the run, checkpoint, image, action or network and the fix.
+int explain_command(const std::filesystem::path& run, const ExplainOptions& options, const Connection& connection);
 
 /// Lays the simulated cloth out as `scene` (flat-green, flat-red, crumpled) with `nuno sim
 /// reset`, run as a child on connection's domain; throws naming the scene when it fails (a

@@ -1,8 +1,9 @@
 // nuno-learner: the learner on the robot's topics (links torch; the nuno command runs it
-// for `nuno train` and `nuno eval`).
+// for `nuno train`, `nuno eval` and `nuno explain`).
 //   nuno-learner train --demos DIR --method ga-gail --iterations 14 --out RUN [--resume]
 //   nuno-learner train --config learner.conf        (nuno-learner@.service: resumes by itself)
 //   nuno-learner eval RUN --init random,flat-green,crumpled --trials 5
+//   nuno-learner explain RUN --image FRAME.png [--action N] [--network generator]
 //   nuno-learner plot RUN... --out PNG
 
 #include <cstdio>
@@ -88,6 +89,32 @@ int main(int argc, char** argv) {
   eval->add_option("--seed", eval_options.seed, "the policy's sampling and the initial states")->capture_default_str();
   eval->add_option("--out", eval_options.out, "where the strips and trials.csv go (default RUN/eval)");
 
+  learner_app::ExplainOptions explain_options;
+  auto* explain = app.add_subcommand(
+      "explain", "where a trained run's network looks in one image: its Grad-CAM heat map (red high, blue low "
+                 "attention) over the image, as a PNG; no robot needed (docs/learner.md, \"nuno explain\")");
+  explain->add_option("run", run, "the run folder of nuno train (its last checkpoint is used)")->required();
+  explain->add_option("--image", explain_options.image,
+                      "the image to explain: any file OpenCV reads (PNG, JPEG, ...), e.g. a frame-NNN.png of a "
+                      "dataset; made 84 x 84 the way camera images become observations (required)")
+      ->required();
+  explain->add_option("--out", explain_options.out, "the PNG to write (default: beside the image, <stem>-gradcam.png)");
+  explain->add_option("--action", explain_options.action,
+                      "the action whose output is explained: pick p, drop d is action 6p + d (default: the "
+                      "network's best action; D_D(s) and D_G(s) have a single output and take none)")
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            return !text.empty() && text.front() == '-'
+                       ? text + " is not an action (fix: 0 or more; pick p, drop d is action 6p + d)"
+                       : std::string();
+          },
+          "N", "action"));
+  explain->add_option("--network", explain_options.network,
+                      "generator (the policy's P- or Q-network), demonstration-discriminator (D_D) or "
+                      "goal-discriminator (D_G)")
+      ->check(CLI::IsMember({"generator", "demonstration-discriminator", "goal-discriminator"}))
+      ->capture_default_str();
+
   std::vector<std::string> runs;
   std::string png;
   auto* plot = app.add_subcommand("plot", "success rate against samples of one or more runs (a band per method)");
@@ -113,6 +140,7 @@ int main(int argc, char** argv) {
       return learner_app::train_command(spec, options, connection, shutdown);
     }
     if (*eval) return learner_app::eval_command(run, eval_options, connection, shutdown);
+    if (*explain) return learner_app::explain_command(run, explain_options, connection);
     std::vector<std::filesystem::path> folders(runs.begin(), runs.end());
     learner_app::plot_runs(folders, png);
     std::fprintf(stderr, "wrote %s\n", png.c_str());

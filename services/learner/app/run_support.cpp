@@ -56,6 +56,13 @@ RunSpec RunSpec::read(const fs::path& run) {
   return spec;
 }
 
+fs::path run_checkpoint(const fs::path& run) {
+  const fs::path checkpoint = run / "checkpoint";
+  if (!fs::exists(checkpoint / "trainer.txt"))
+    throw std::runtime_error(run.string() + " has no checkpoint yet (fix: let nuno train finish at least one iteration)");
+  return checkpoint;
+}
+
 namespace {
 
 // "a, b,c" -> {"a", "b", "c"}: the items of a comma-separated list, spaces around them dropped.

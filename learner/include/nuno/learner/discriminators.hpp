@@ -23,6 +23,10 @@
 
 namespace nuno::learner {
 
+namespace detail {
+struct NetworkAccess;  // grad_cam.cpp's way to the networks (src/torch_nets.hpp)
+}  // namespace detail
+
 /// Which discriminators exist and how they are trained. Defaults: GA-GAIL as in the paper.
 struct DiscriminatorSettings {
   bool demonstration = true;  // D_D(s); false: GA-GAIL w/o D_D
@@ -113,6 +117,7 @@ class Discriminators {
   void load(const std::filesystem::path& path);
 
  private:
+  friend struct detail::NetworkAccess;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

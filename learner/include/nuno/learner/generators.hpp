@@ -24,6 +24,10 @@
 
 namespace nuno::learner {
 
+namespace detail {
+struct NetworkAccess;  // grad_cam.cpp's way to the networks (src/torch_nets.hpp)
+}  // namespace detail
+
 /// A minibatch of transitions (s, a, s', r_s'), all spans of one length n > 0.
 struct TransitionBatch {
   ObservationRefs states;              // s
@@ -97,6 +101,7 @@ class Generator {
   struct Impl;  // the networks and optimiser; defined in generators.cpp
 
  protected:
+  friend struct detail::NetworkAccess;
   explicit Generator(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
