@@ -34,6 +34,10 @@ nuno_service_test(skills_test service/skills_test.cpp)
 target_link_libraries(skills_test PRIVATE nuno_skill_client)
 add_dependencies(skills_test nuno-hal nuno-skills)
 
+nuno_service_test(fold_test service/fold_test.cpp)
+target_link_libraries(fold_test PRIVATE nuno_skill_client)
+add_dependencies(fold_test nuno-hal nuno-perception nuno-skills)
+
 nuno_service_test(handkerchief_test service/handkerchief_test.cpp)
 target_link_libraries(handkerchief_test PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs)
 target_compile_definitions(handkerchief_test PRIVATE NUNO_ARTIFACT_DIR="${CMAKE_BINARY_DIR}/artifacts")

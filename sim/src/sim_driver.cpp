@@ -853,7 +853,7 @@ hal::Status SimDriver::reset_scene(const hal::SceneReset& reset) {
   Cloth cloth(layout.garment ? garment_cloth_settings(*layout.garment, cloth_settings_) : cloth_settings_);
   if (layout.garment) {
     // Spread by hand: straight for seed 0, else turned and shifted a little (deterministic).
-    layout.placed.center_xy_m = tuning_.garment_center_m;
+    layout.placed.center_xy_m = *layout.garment == Garment::Shirt ? tuning_.shirt_center_m : tuning_.shorts_center_m;
     if (reset.seed != 0) {
       std::mt19937_64 rng(reset.seed);
       auto uniform = [&rng] { return 2.0 * (static_cast<double>(rng() >> 11) * 0x1.0p-53) - 1.0; };  // [-1, 1)

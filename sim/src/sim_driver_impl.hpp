@@ -54,12 +54,16 @@ struct SimTuning {
   /// Flat scenes: the cloth's centre on the table top (world x, y). x = 0.43 puts its near edge
   /// 5 mm inside the table's near edge (x = 0.25) and most of it within the arms' reach.
   Eigen::Vector2d flat_scene_center_m{0.43, 0.0};
-  /// The garment scenes (shirt, shorts): where the garment's centre lies, straight (seed 0),
+  /// The garment scenes (shirt, shorts): where each garment's centre lies, straight (seed 0),
   /// and how far other seeds turn it and shift it across (y: either way; x: only away from
   /// the robot, so the hem stays on the table). x = 0.385 puts the hem 18 mm inside the
   /// table's near edge (x = 0.268) and the collar at x = 0.50, within the arms' reach
   /// (docs/skills.md, "Reach on the table").
-  Eigen::Vector2d garment_center_m{0.385, 0.0};
+  Eigen::Vector2d shirt_center_m{0.385, 0.0};
+  /// The shorts lie 7 cm to the robot's left: their centre fold lays the left leg on the
+  /// right one, and the folded shorts then lie in the middle, within both hands' reach for
+  /// the next fold (centred, the folded shorts lay where the left hand could not reach).
+  Eigen::Vector2d shorts_center_m{0.385, 0.07};
   double garment_max_yaw_rad = 0.10;      // about 6 degrees
   double garment_max_shift_y_m = 0.02;
   double garment_max_shift_x_m = 0.015;

@@ -70,6 +70,16 @@ FoldPlan FoldPlanner::plan(const FoldRequest& request, std::span<const double> c
     for (const ArmChoice a : arms) who += std::string(who.empty() ? "" : "+") + to_string(a);
     reasons += (reasons.empty() ? "" : "; ") + who + ": " + plan.reason;
   }
+  if (request.picks.size() == 2) {
+    // Neither hand reaches its side (a garment lying to one side of the robot): one hand
+    // folds at the middle of the two grasps, onto the middle of the two put-downs.
+    FoldRequest one;
+    one.picks = {0.5 * (request.picks[0] + request.picks[1])};
+    one.drops = {0.5 * (request.drops[0] + request.drops[1])};
+    FoldPlan plan = this->plan(one, current);
+    if (plan.ok) return plan;
+    reasons += "; one hand at the middle: " + plan.reason;
+  }
   refused.reason = "no hand assignment folds it: " + reasons;
   return refused;
 }

@@ -136,6 +136,22 @@ TEST(FoldPlanner, OnePickFoldsWithTheNearerHand) {
   EXPECT_EQ(plan.arms[0], ArmChoice::Left);
 }
 
+TEST(FoldPlanner, FoldsWithOneHandAtTheMiddleWhenEachHandCannotReachItsSide) {
+  // A garment lying on the robot's right, folded away from it: the left hand reaches
+  // neither put-down at x = 0.50, so the right hand folds at the middle of the two.
+  const FoldPlanner planner(arms());
+  FoldRequest request;
+  request.picks = {{0.28, -0.17, 0.80}, {0.28, -0.09, 0.80}};
+  request.drops = {{0.50, -0.17, 0.80}, {0.50, -0.09, 0.80}};
+  const FoldPlan plan = planner.plan(request, nextage()->initial_positions_rad());
+  FoldRequest middle;
+  middle.picks = {{0.28, -0.13, 0.80}};
+  middle.drops = {{0.50, -0.13, 0.80}};
+  expect_executable(plan, middle, "one hand at the middle");
+  ASSERT_EQ(plan.arms.size(), 1u);
+  EXPECT_EQ(plan.arms[0], ArmChoice::Right);
+}
+
 TEST(FoldPlanner, RefusesWhatCannotBeFoldedWithTheReasonAndNoPhases) {
   const FoldPlanner planner(arms());
   const auto q0 = nextage()->initial_positions_rad();

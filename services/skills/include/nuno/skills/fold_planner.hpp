@@ -47,7 +47,8 @@ class FoldPlanner {
 
   /// Checks the request (1 or 2 finite picks, as many drops, each drop at least 1 cm from its
   /// pick), gives each pick a hand (two picks: the left hand the one further left, else the
-  /// other way round if that plans; one pick: the nearer arm, else the other), plans from
+  /// other way round if that plans, else one hand at the middle of the two; one pick: the
+  /// nearer arm, else the other), plans from
   /// `current_joints_rad` (every model joint): descend, close, fold over, open, retreat home.
   /// Every trajectory passes hal::validate_trajectory. The two arms are planned each on its
   /// own: nothing checks that they keep clear of each other (docs/skills.md).
