@@ -29,6 +29,6 @@ add_executable(nuno
   dataset_command.cpp
   torch_commands.cpp
   up_command.cpp)
-target_link_libraries(nuno PRIVATE nuno_supervisor nuno_robot_client nuno_skill_client nuno_common nuno_dataset nuno_scene_watch nuno_handkerchief_environment nuno_teach_window CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
+target_link_libraries(nuno PRIVATE nuno_supervisor nuno_robot_client nuno_skill_client nuno_common nuno_dataset nuno_scene_watch nuno_task_environments nuno_teach_window CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(nuno PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 target_compile_definitions(nuno PRIVATE NUNO_BUILD_UNIT_DIR="${NUNO_BUILD_UNIT_DIR}")

@@ -84,8 +84,12 @@ include(GoogleTest)
 gtest_discover_tests(teach_window_test DISCOVERY_TIMEOUT 30)
 
 nuno_service_test(handkerchief_environment_test service/handkerchief_environment_test.cpp)
-target_link_libraries(handkerchief_environment_test PRIVATE nuno_handkerchief_environment opencv_core)
+target_link_libraries(handkerchief_environment_test PRIVATE nuno_task_environments opencv_core)
 add_dependencies(handkerchief_environment_test nuno-hal nuno-perception nuno-skills)
+
+nuno_service_test(folding_environment_test service/folding_environment_test.cpp)
+target_link_libraries(folding_environment_test PRIVATE nuno_task_environments)
+add_dependencies(folding_environment_test nuno-hal nuno-perception nuno-skills)
 
 nuno_service_test(teach_test service/teach_test.cpp)
 target_link_libraries(teach_test PRIVATE nuno_dataset)

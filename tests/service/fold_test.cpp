@@ -183,7 +183,7 @@ TEST_F(FoldTest, TheGoalSequenceAlongPerceptionsLinesFoldsTheShirt) {
   std::printf("shirt folded by the robot: distances %.3f %.3f %.3f m, IoU %.3f: %s\n", folded->fold_distances_m()[0],
               folded->fold_distances_m()[1], folded->fold_distances_m()[2], folded->goal_silhouette_iou(),
               folded->folded() ? "folded" : "not folded");
-  EXPECT_GT(folded->goal_silhouette_iou(), 0.6f);  // spread: 0.33
+  EXPECT_GT(folded->goal_silhouette_iou(), 0.6f);  // spread: 0.24
 }
 
 TEST_F(FoldTest, AFoldThatCannotBeMadeIsRefusedAndNothingMoves) {

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include <opencv2/core/mat.hpp>
+#include "scene_observation.hpp"
 
 namespace nuno::learner_service {
 
@@ -33,10 +33,7 @@ std::optional<std::string> HandkerchiefEnvironment::take_scene_after(const nuno_
     return "no image stamped after the skill's end with its GraspCandidates within " + std::to_string(wait_s) +
            " s (fix: check that nuno-hal's camera publishes on " + scenes_.image_topic() + ")";
   }
-  if (const std::string problem = perception::rgb8_problem(scene->image); !problem.empty())
-    return problem + ": the learner needs rgb8 (check nuno-hal's camera settings)";
-  const cv::Mat small = learner::observation_from_image(perception::rgb8_view(scene->image));
-  std::memcpy(observation_.data(), small.data, learner::kObservationBytes);
+  if (const auto problem = detail::observe(*scene, observation_)) return problem;
   scene_ = std::move(scene);
   return std::nullopt;
 }
