@@ -79,29 +79,38 @@ DatasetPoint point_from(const json& j, const fs::path& file) {
 
 json info_json(const DatasetInfo& info) {
   const auto& c = info.camera;
-  return {{"format", kFormat},
-          {"schema_version", info.schema_version},
-          {"task", info.task},
-          {"actions",
-           {{"kind", "pick-drop"},
-            {"pick_count", info.actions.pick_count},
-            {"drop_count", info.actions.drop_count},
-            {"count", info.actions.size()},
-            {"numbering", "action = pick * drop_count + drop"}}},
-          {"camera",
-           {{"width_px", c.width_px},
-            {"height_px", c.height_px},
-            {"frame_id", c.frame_id},
-            {"distortion_model", c.distortion_model},
-            {"d", c.d},
-            {"k", c.k}}},
-          {"observation", {{"width_px", kObservationWidth_px}, {"height_px", kObservationHeight_px}, {"encoding", "rgb8"}}},
-          {"goal_red_share_of_cloth", info.goal_red_share_of_cloth}};
+  json actions = info.fold_lines() ? json{{"kind", kFoldLinesKind},
+                                          {"count", info.fold_line_count},
+                                          {"numbering", "action = the fold line's index in nuno-perception's FoldLines"}}
+                                   : json{{"kind", kPickDropKind},
+                                          {"pick_count", info.actions.pick_count},
+                                          {"drop_count", info.actions.drop_count},
+                                          {"count", info.actions.size()},
+                                          {"numbering", "action = pick * drop_count + drop"}};
+  json j = {{"format", kFormat},
+            {"schema_version", info.schema_version},
+            {"task", info.task},
+            {"actions", actions},
+            {"camera",
+             {{"width_px", c.width_px},
+              {"height_px", c.height_px},
+              {"frame_id", c.frame_id},
+              {"distortion_model", c.distortion_model},
+              {"d", c.d},
+              {"k", c.k}}},
+            {"observation", {{"width_px", kObservationWidth_px}, {"height_px", kObservationHeight_px}, {"encoding", "rgb8"}}}};
+  if (!info.fold_lines()) j["goal_red_share_of_cloth"] = info.goal_red_share_of_cloth;
+  return j;
 }
 
 void check_info(const DatasetInfo& info, const std::string& what) {
-  if (info.task.empty()) throw std::invalid_argument(what + ": task is empty; name the task (handkerchief)");
-  if (info.actions.pick_count < 1 || info.actions.drop_count < 1) {
+  if (info.task.empty()) throw std::invalid_argument(what + ": task is empty; name the task (handkerchief, shirt, shorts)");
+  if (info.action_kind != kPickDropKind && info.action_kind != kFoldLinesKind) {
+    throw std::invalid_argument(what + ": actions.kind is \"" + info.action_kind + "\"; it must be \"" + kPickDropKind +
+                                "\" or \"" + kFoldLinesKind + "\"");
+  }
+  if (info.fold_lines() && info.fold_line_count < 1) throw std::invalid_argument(what + ": fold_line_count must be >= 1");
+  if (!info.fold_lines() && (info.actions.pick_count < 1 || info.actions.drop_count < 1)) {
     throw std::invalid_argument(what + ": pick_count and drop_count must be >= 1");
   }
   if (info.camera.width_px < 1 || info.camera.height_px < 1) {
@@ -127,11 +136,15 @@ cv::Mat read_png(const fs::path& path) {
   return rgb;
 }
 
-json frame_json(const DatasetFrame& f, std::size_t index) {
-  json picks = json::array(), drops = json::array();
-  for (const auto& p : f.picks) picks.push_back(point_json(p));
-  for (const auto& p : f.drops) drops.push_back(point_json(p));
-  return {{"image", image_name(index)},
+json points_json(const std::vector<DatasetPoint>& points) {
+  json out = json::array();
+  for (const auto& p : points) out.push_back(point_json(p));
+  return out;
+}
+
+json frame_json(const DatasetFrame& f, std::size_t index, bool fold_lines) {
+  json picks = points_json(f.picks), drops = points_json(f.drops);
+  json j = {{"image", image_name(index)},
           {"observation", observation_name(index)},
           {"stamp_s", f.stamp_s},
           {"joint_state", {{"name", f.joint_names}, {"position_rad", f.joint_positions_rad}}},
@@ -140,18 +153,34 @@ json frame_json(const DatasetFrame& f, std::size_t index) {
           {"red_share_of_cloth", f.red_share_of_cloth},
           {"red_share_of_image", f.red_share_of_image},
           {"goal_label", f.goal_label}};
+  if (fold_lines) {
+    json lines = json::array();
+    for (const auto& l : f.fold_lines)
+      lines.push_back({{"name", l.name}, {"valid", l.valid}, {"picks", points_json(l.picks)}, {"drops", points_json(l.drops)}});
+    j["fold_lines"] = lines;
+  }
+  return j;
 }
 
 json episode_json(int index, const std::string& demonstrator, const std::vector<DatasetFrame>& frames,
-                  const std::vector<int>& actions, const PickDropActions& space) {
+                  const std::vector<int>& actions, const DatasetInfo& info) {
   json steps = json::array(), fs_json = json::array();
-  for (int a : actions) steps.push_back({{"action", a}, {"pick", space.pick_of(a)}, {"drop", space.drop_of(a)}});
-  for (std::size_t i = 0; i < frames.size(); ++i) fs_json.push_back(frame_json(frames[i], i));
+  for (std::size_t t = 0; t < actions.size(); ++t) {
+    const int a = actions[t];
+    if (info.fold_lines()) {
+      const auto& lines = frames[t].fold_lines;
+      steps.push_back({{"action", a}, {"line", a < static_cast<int>(lines.size()) ? lines[a].name : std::string()}});
+    } else {
+      steps.push_back({{"action", a}, {"pick", info.actions.pick_of(a)}, {"drop", info.actions.drop_of(a)}});
+    }
+  }
+  for (std::size_t i = 0; i < frames.size(); ++i) fs_json.push_back(frame_json(frames[i], i, info.fold_lines()));
   return {{"episode", index}, {"demonstrator", demonstrator}, {"steps", steps}, {"frames", fs_json}};
 }
 
 // Frames and actions of an episode.json (without images), checked against the action space.
-DatasetEpisode episode_from(const json& j, const fs::path& file, const PickDropActions& space) {
+DatasetEpisode episode_from(const json& j, const fs::path& file, const DatasetInfo& info) {
+  const int action_count = info.action_count();
   DatasetEpisode e;
   e.index = field<int>(j, "episode", file);
   e.demonstrator = field<std::string>(j, "demonstrator", file);
@@ -160,9 +189,9 @@ DatasetEpisode episode_from(const json& j, const fs::path& file, const PickDropA
   if (!steps.is_array() || !frames.is_array()) throw std::runtime_error(file.string() + ": steps and frames must be arrays");
   for (const auto& s : steps) {
     const int a = field<int>(s, "action", file);
-    if (a < 0 || a >= space.size()) {
+    if (a < 0 || a >= action_count) {
       throw std::runtime_error(file.string() + ": action " + std::to_string(a) + " is outside the dataset's " +
-                               std::to_string(space.size()) + " actions");
+                               std::to_string(action_count) + " actions");
     }
     e.actions.push_back(a);
   }
@@ -181,12 +210,22 @@ DatasetEpisode episode_from(const json& j, const fs::path& file, const PickDropA
     frame.red_share_of_cloth = field<double>(f, "red_share_of_cloth", file);
     frame.red_share_of_image = field<double>(f, "red_share_of_image", file);
     frame.goal_label = field<bool>(f, "goal_label", file);
+    if (info.fold_lines()) {
+      for (const auto& l : field<json>(f, "fold_lines", file)) {
+        DatasetFoldLine line;
+        line.name = field<std::string>(l, "name", file);
+        line.valid = field<bool>(l, "valid", file);
+        for (const auto& p : field<json>(l, "picks", file)) line.picks.push_back(point_from(p, file));
+        for (const auto& p : field<json>(l, "drops", file)) line.drops.push_back(point_from(p, file));
+        frame.fold_lines.push_back(std::move(line));
+      }
+    }
     e.frames.push_back(std::move(frame));
   }
   for (std::size_t i = 0; i + 1 < e.frames.size(); ++i) {
-    if (e.frames[i].picks.empty()) {
-      throw std::runtime_error(file.string() + ": frame " + std::to_string(i) +
-                               " has no pick candidates but an action follows it");
+    if (info.fold_lines() ? e.frames[i].fold_lines.empty() : e.frames[i].picks.empty()) {
+      throw std::runtime_error(file.string() + ": frame " + std::to_string(i) + " has no " +
+                               (info.fold_lines() ? "fold lines" : "pick candidates") + " but an action follows it");
     }
   }
   return e;
@@ -205,9 +244,19 @@ void check_frame(const DatasetFrame& f, const DatasetInfo& info, const std::stri
       throw std::invalid_argument(what + ": the observation must be 84x84 RGB (CV_8UC3); make it with observation_from_image()");
     }
   }
-  // No picks: the cloth is not in view; such a frame can only end an episode.
-  if ((!f.picks.empty() && static_cast<int>(f.picks.size()) != info.actions.pick_count) ||
-      static_cast<int>(f.drops.size()) != info.actions.drop_count) {
+  if (info.fold_lines()) {
+    // No lines: no garment in view; such a frame can only end an episode.
+    if (!f.fold_lines.empty() && static_cast<int>(f.fold_lines.size()) != info.fold_line_count) {
+      throw std::invalid_argument(what + ": " + std::to_string(f.fold_lines.size()) + " fold lines, but the dataset's " +
+                                  "actions need " + std::to_string(info.fold_line_count));
+    }
+    for (const auto& l : f.fold_lines)
+      if (l.picks.size() != l.drops.size() || l.picks.size() > 2)
+        throw std::invalid_argument(what + ": fold line " + l.name + " has " + std::to_string(l.picks.size()) +
+                                    " grasps and " + std::to_string(l.drops.size()) + " put-downs (one each per hand, at most 2)");
+  } else if ((!f.picks.empty() && static_cast<int>(f.picks.size()) != info.actions.pick_count) ||
+             static_cast<int>(f.drops.size()) != info.actions.drop_count) {
+    // (No picks: the cloth is not in view; such a frame can only end an episode.)
     throw std::invalid_argument(what + ": " + std::to_string(f.picks.size()) + " picks and " +
                                 std::to_string(f.drops.size()) + " drops, but the dataset's actions need " +
                                 std::to_string(info.actions.pick_count) + " and " +
@@ -232,13 +281,17 @@ DatasetInfo info_from(const json& j, const fs::path& file) {
   }
   info.task = field<std::string>(j, "task", file);
   const auto actions = field<json>(j, "actions", file);
-  if (field<std::string>(actions, "kind", file) != "pick-drop") {
-    throw std::runtime_error(file.string() + ": actions.kind must be \"pick-drop\"");
-  }
-  info.actions.pick_count = field<int>(actions, "pick_count", file);
-  info.actions.drop_count = field<int>(actions, "drop_count", file);
-  if (field<int>(actions, "count", file) != info.actions.size()) {
-    throw std::runtime_error(file.string() + ": actions.count is not pick_count x drop_count");
+  info.action_kind = field<std::string>(actions, "kind", file);
+  if (info.action_kind == kFoldLinesKind) {
+    info.fold_line_count = field<int>(actions, "count", file);
+  } else if (info.action_kind == kPickDropKind) {
+    info.actions.pick_count = field<int>(actions, "pick_count", file);
+    info.actions.drop_count = field<int>(actions, "drop_count", file);
+    if (field<int>(actions, "count", file) != info.actions.size()) {
+      throw std::runtime_error(file.string() + ": actions.count is not pick_count x drop_count");
+    }
+  } else {
+    throw std::runtime_error(file.string() + ": actions.kind must be \"" + kPickDropKind + "\" or \"" + kFoldLinesKind + "\"");
   }
   const auto camera = field<json>(j, "camera", file);
   info.camera.width_px = field<int>(camera, "width_px", file);
@@ -247,7 +300,7 @@ DatasetInfo info_from(const json& j, const fs::path& file) {
   info.camera.distortion_model = field<std::string>(camera, "distortion_model", file);
   info.camera.d = field<std::vector<double>>(camera, "d", file);
   info.camera.k = field<std::array<double, 9>>(camera, "k", file);
-  info.goal_red_share_of_cloth = field<double>(j, "goal_red_share_of_cloth", file);
+  if (!info.fold_lines()) info.goal_red_share_of_cloth = field<double>(j, "goal_red_share_of_cloth", file);
   try {
     check_info(info, file.string());
   } catch (const std::invalid_argument& e) {
@@ -295,7 +348,12 @@ DatasetWriter DatasetWriter::open_for_append(const fs::path& dir, const DatasetI
     throw std::runtime_error(dir.string() + " holds task \"" + info.task + "\", not \"" + expected.task +
                              "\"; record into another folder");
   }
-  if (!(info.actions == expected.actions)) {
+  if (info.action_kind != expected.action_kind || (info.fold_lines() && info.action_count() != expected.action_count())) {
+    throw std::runtime_error(dir.string() + " has " + std::to_string(info.action_count()) + " " + info.action_kind +
+                             " actions, not " + std::to_string(expected.action_count()) + " " + expected.action_kind +
+                             " actions; record into another folder");
+  }
+  if (!info.fold_lines() && !(info.actions == expected.actions)) {
     throw std::runtime_error(dir.string() + " has " + std::to_string(info.actions.pick_count) + " x " +
                              std::to_string(info.actions.drop_count) + " actions, not " +
                              std::to_string(expected.actions.pick_count) + " x " +
@@ -362,14 +420,16 @@ void DatasetWriter::Episode::add_action(int action) {
   if (frames_.size() != actions_.size() + 1) {
     throw std::invalid_argument("episode " + std::to_string(index_) + ": no frame awaits an action (add_frame first)");
   }
-  if (frames_.back().picks.empty()) {
+  const DatasetInfo& info = writer_->info_;
+  if (info.fold_lines() ? frames_.back().fold_lines.empty() : frames_.back().picks.empty()) {
     throw std::invalid_argument("episode " + std::to_string(index_) + ": frame " + std::to_string(frames_.size() - 1) +
-                                " has no pick candidates (the cloth is not in view); the episode must end there");
+                                (info.fold_lines() ? " has no fold lines (no garment in view)"
+                                                   : " has no pick candidates (the cloth is not in view)") +
+                                "; the episode must end there");
   }
-  if (action < 0 || action >= writer_->info_.actions.size()) {
+  if (action < 0 || action >= info.action_count()) {
     throw std::invalid_argument("episode " + std::to_string(index_) + ": action " + std::to_string(action) +
-                                " is outside the dataset's " + std::to_string(writer_->info_.actions.size()) +
-                                " actions");
+                                " is outside the dataset's " + std::to_string(info.action_count()) + " actions");
   }
   actions_.push_back(action);
 }
@@ -389,7 +449,7 @@ void DatasetWriter::Episode::commit() {
                            std::to_string(frames_.size()) + " frames, " + std::to_string(actions_.size()) + " actions)");
   }
   write_file_atomically(partial_ / kEpisodeFile,
-                        episode_json(index_, demonstrator_, frames_, actions_, writer_->info_.actions).dump(1) + "\n");
+                        episode_json(index_, demonstrator_, frames_, actions_, writer_->info_).dump(1) + "\n");
   // The folder's rename is the moment the episode joins the dataset.
   std::error_code ec;
   fs::rename(partial_, episode_dir(writer_->dir_, index_), ec);
@@ -437,7 +497,7 @@ DatasetEpisode read_dataset_episode(const fs::path& dir, int index, bool images)
   const fs::path folder = episode_dir(dir, index);
   const fs::path file = folder / kEpisodeFile;
   DatasetEpisode e =
-      episode_from(read_json(file, "remove the episode's folder or record it again"), file, info.actions);
+      episode_from(read_json(file, "remove the episode's folder or record it again"), file, info);
   if (e.index != index) throw std::runtime_error(file.string() + ": says episode " + std::to_string(e.index));
   for (std::size_t i = 0; i < e.frames.size(); ++i) {
     auto& f = e.frames[i];
@@ -502,8 +562,13 @@ Demonstrations dataset_demonstrations(const fs::path& dir) {
       Observation o;
       std::memcpy(o.data(), f.observation.data, kObservationBytes);  // read_png gives a continuous Mat
       t.states.push_back(o);
-      t.goal.push_back(f.red_share_of_cloth > info.goal_red_share_of_cloth ? 1 : 0);
-      t.evaluation_reward.push_back(f.red_share_of_image);
+      if (info.fold_lines()) {
+        t.goal.push_back(f.goal_label ? 1 : 0);
+        t.evaluation_reward.push_back(0.0);
+      } else {
+        t.goal.push_back(f.red_share_of_cloth > info.goal_red_share_of_cloth ? 1 : 0);
+        t.evaluation_reward.push_back(f.red_share_of_image);
+      }
     }
     t.actions = e.actions;
     out.trajectories.push_back(std::move(t));
@@ -532,7 +597,7 @@ void write_dataset_goal_labels(const fs::path& dir, int index, const std::vector
   const DatasetInfo info = read_dataset_info(dir);
   const fs::path file = episode_dir(dir, index) / kEpisodeFile;
   json j = read_json(file, "remove the episode's folder or record it again");
-  episode_from(j, file, info.actions);  // refuses a corrupt episode before changing it
+  episode_from(j, file, info);  // refuses a corrupt episode before changing it
   auto& frames = j.at("frames");
   if (frames.size() != labels.size()) {
     throw std::invalid_argument("episode " + std::to_string(index) + " has " + std::to_string(frames.size()) +

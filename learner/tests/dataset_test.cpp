@@ -241,5 +241,93 @@ TEST_F(DatasetTest, BadDatasetsGiveErrorsThatNameTheFileAndTheFix) {
   EXPECT_NE(message_of([&] { read_dataset_info(dir_); }).find("dataset.json is not valid JSON"), std::string::npos);
 }
 
+// The folding task's datasets: six fold lines per frame, action = the line's index.
+DatasetInfo folding_info() {
+  DatasetInfo info = small_info();
+  info.task = "shirt";
+  info.action_kind = kFoldLinesKind;
+  return info;
+}
+
+DatasetFrame folding_frame(std::uint32_t seed, bool garment = true) {
+  DatasetFrame f = frame(seed, 0.0);
+  f.picks.clear();
+  f.drops.clear();
+  if (!garment) return f;
+  const char* names[] = {"left-side", "centre", "right-side", "bottom-quarter", "bottom-half", "top-quarter"};
+  for (int k = 0; k < 6; ++k) {
+    DatasetFoldLine line;
+    line.name = names[k];
+    line.valid = k != 3;
+    if (line.valid) {
+      line.picks = {{1.0f * k, 2.0f, 0.33 + 0.01 * k, 0.09, 0.8}, {3.0f, 4.0f * k, 0.44, 0.15, 0.8}};
+      line.drops = {{5.0f, 6.0f, 0.33, 0.02, 0.8}, {7.0f, 8.0f, 0.44, -0.03 * k, 0.8}};
+    }
+    f.fold_lines.push_back(line);
+  }
+  return f;
+}
+
+TEST_F(DatasetTest, FoldLineEpisodesReadBackWithTheirLinesAndLabelledGoals) {
+  auto writer = DatasetWriter::create(dir_, folding_info());
+  {
+    auto e = writer.begin_episode("scripted mistakes=1 seed=3");
+    e.add_frame(folding_frame(1));
+    e.add_action(0);
+    e.add_frame(folding_frame(2));
+    e.add_action(4);
+    e.add_frame(folding_frame(3));
+    e.set_goal_label(2, true);
+    e.commit();
+  }
+  const DatasetInfo info = read_dataset_info(dir_);
+  EXPECT_TRUE(info.fold_lines());
+  EXPECT_EQ(info.task, "shirt");
+  EXPECT_EQ(info.action_count(), 6);
+  const DatasetEpisode e = read_dataset_episode(dir_, 0);
+  ASSERT_EQ(e.frames.size(), 3u);
+  EXPECT_EQ(e.actions, (std::vector<int>{0, 4}));
+  const auto& lines = e.frames[1].fold_lines;
+  ASSERT_EQ(lines.size(), 6u);
+  EXPECT_EQ(lines[4].name, "bottom-half");
+  EXPECT_FALSE(lines[3].valid);
+  EXPECT_TRUE(lines[3].picks.empty());
+  ASSERT_EQ(lines[4].picks.size(), 2u);
+  EXPECT_DOUBLE_EQ(lines[4].picks[0].x_m, 0.37);
+  EXPECT_DOUBLE_EQ(lines[4].drops[1].y_m, -0.12);
+  // The learner's view: goal flags are the labels (there is no image measure of folded).
+  const Demonstrations demos = dataset_demonstrations(dir_);
+  ASSERT_EQ(demos.trajectories.size(), 1u);
+  EXPECT_EQ(demos.trajectories[0].goal, (std::vector<std::uint8_t>{0, 0, 1}));
+  EXPECT_EQ(demos.trajectories[0].evaluation_reward, (std::vector<double>{0, 0, 0}));
+  EXPECT_EQ(dataset_goal_labels(dir_).size(), 1u);
+  EXPECT_TRUE(check_dataset(dir_).ok());
+  // The steps name their line.
+  std::ifstream in(dir_ / "episodes" / "episode-000000" / "episode.json");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"line\": \"bottom-half\""), std::string::npos);
+}
+
+TEST_F(DatasetTest, BadFoldLineRecordingsAreRefusedNamingWhatIsWrong) {
+  auto writer = DatasetWriter::create(dir_, folding_info());
+  auto e = writer.begin_episode("human");
+  DatasetFrame five = folding_frame(1);
+  five.fold_lines.pop_back();
+  EXPECT_NE(message_of([&] { e.add_frame(five); }).find("5 fold lines, but the dataset's actions need 6"), std::string::npos);
+  e.add_frame(folding_frame(1));
+  EXPECT_NE(message_of([&] { e.add_action(6); }).find("action 6 is outside the dataset's 6 actions"), std::string::npos);
+  e.add_action(1);
+  e.add_frame(folding_frame(2, /*garment=*/false));
+  EXPECT_NE(message_of([&] { e.add_action(0); }).find("has no fold lines (no garment in view)"), std::string::npos);
+  e.discard();
+  // A folding dataset is not a handkerchief one: appending with the other actions is refused.
+  EXPECT_NE(message_of([&] { DatasetWriter::open_for_append(dir_, small_info()); }).find("holds task \"shirt\""),
+            std::string::npos);
+  DatasetInfo pick_drop_shirt = small_info();
+  pick_drop_shirt.task = "shirt";
+  EXPECT_NE(message_of([&] { DatasetWriter::open_for_append(dir_, pick_drop_shirt); }).find("6 fold-lines actions, not 6 pick-drop actions; record into another folder"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace nuno::learner

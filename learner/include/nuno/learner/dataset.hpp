@@ -42,6 +42,11 @@ struct PickDropActions {
   bool operator==(const PickDropActions&) const = default;
 };
 
+/// dataset.json's actions.kind: the handkerchief's pick-drop actions, or the folding task's
+/// fold lines (action = the line's index in nuno-perception's FoldLines).
+inline constexpr const char* kPickDropKind = "pick-drop";
+inline constexpr const char* kFoldLinesKind = "fold-lines";
+
 /// The head camera the images came from (sensor_msgs/CameraInfo's fields that matter here).
 struct DatasetCamera {
   int width_px = 0;
@@ -56,18 +61,32 @@ struct DatasetCamera {
 /// What dataset.json holds.
 struct DatasetInfo {
   int schema_version = kDatasetSchemaVersion;
-  std::string task = "handkerchief";
-  PickDropActions actions;
+  std::string task = "handkerchief";  // handkerchief (pick-drop); shirt or shorts (fold-lines)
+  std::string action_kind = kPickDropKind;
+  PickDropActions actions;  // pick-drop
+  int fold_line_count = 6;  // fold-lines: nuno-perception's six lines
   DatasetCamera camera;
-  /// The task's goal test on a frame, from the image (the paper: "red area finally exceeds
-  /// 80 %"): red_share_of_cloth above this.
+  /// pick-drop: the task's goal test on a frame, from the image (the paper: "red area
+  /// finally exceeds 80 %"): red_share_of_cloth above this. fold-lines: goal states are the
+  /// frames labelled so (the paper: "operator selected goal state from demonstration
+  /// trajectories").
   double goal_red_share_of_cloth = 0.8;
+  bool fold_lines() const { return action_kind == kFoldLinesKind; }
+  int action_count() const { return fold_lines() ? fold_line_count : actions.size(); }
 };
 
 /// A point nuno-perception proposed: in the image and on the table (world frame).
 struct DatasetPoint {
   float u_px = 0, v_px = 0;
   double x_m = 0, y_m = 0, z_m = 0;
+};
+
+/// A fold line nuno-perception proposed (fold-lines datasets).
+struct DatasetFoldLine {
+  std::string name;
+  bool valid = false;               // false: the line misses the garment (the action moves nothing)
+  std::vector<DatasetPoint> picks;  // its grasps, one per hand
+  std::vector<DatasetPoint> drops;  // their put-downs
 };
 
 /// One settled state.
@@ -82,6 +101,9 @@ struct DatasetFrame {
   std::vector<DatasetPoint> drops;  // PickDropActions::drop_count of them
   double red_share_of_cloth = 0;    // both measured from the image by nuno-perception
   double red_share_of_image = 0;    // (the paper's evaluation reward)
+  /// fold-lines datasets: the image's fold lines, fold_line_count of them in action order;
+  /// none when no garment is in view (then the frame ends its episode). picks and drops stay empty.
+  std::vector<DatasetFoldLine> fold_lines;
   bool goal_label = false;          // marked as a goal state: in M_G
 };
 
@@ -186,9 +208,10 @@ struct DatasetCheck {
 /// space against dataset.json. Never throws for a bad dataset: it reports.
 DatasetCheck check_dataset(const std::filesystem::path& dir);
 
-/// The episodes as the learner's demonstrations: observations, actions, the task's goal
-/// test (DatasetInfo::goal_red_share_of_cloth) as the goal flags and the red share of the
-/// image as the evaluation reward. Throws what read_dataset_episode() throws.
+/// The episodes as the learner's demonstrations: observations, actions, the goal flags
+/// (pick-drop: the task's goal test, DatasetInfo::goal_red_share_of_cloth; fold-lines: the
+/// goal labels) and the evaluation reward (pick-drop: the red share of the image;
+/// fold-lines: 0, no image measure). Throws what read_dataset_episode() throws.
 Demonstrations dataset_demonstrations(const std::filesystem::path& dir);
 /// The observations of every frame marked as a goal state (M_G).
 std::vector<Observation> dataset_goal_labels(const std::filesystem::path& dir);
