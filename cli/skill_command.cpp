@@ -151,20 +151,22 @@ void add_skill_commands(CLI::App& app, Context& context) {
       return;
     }
     if (static_cast<std::size_t>(index) >= lines->lines().size() || !lines->lines()[index].valid()) {
-      std::fprintf(stderr, "nuno skill fold: the %s line misses the garment in the latest image (nothing to fold there)\n",
-                   std::string(perception::kFoldLineNames[static_cast<std::size_t>(index)]).c_str());
+      std::string valid;
+      for (const auto& l : lines->lines())
+        if (l.valid()) valid += (valid.empty() ? "" : ", ") + l.name();
+      std::fprintf(stderr,
+                   "nuno skill fold: the %s line misses the garment in the latest image, or finds no cloth to grasp on "
+                   "its moving side (valid now: %s; fix: choose one of those, nuno perception show draws them)\n",
+                   std::string(perception::kFoldLineNames[static_cast<std::size_t>(index)]).c_str(),
+                   valid.empty() ? "none" : valid.c_str());
       context.exit_code = 1;
       return;
     }
     const auto& line = lines->lines()[index];
-    nuno_msgs::msg::SkillRequest request;
-    request.skill(SR::FOLD);
-    for (std::size_t k = 0; k < line.picks().size(); ++k) {
-      request.fold_picks().push_back(line.picks()[k].position());
-      request.fold_drops().push_back(line.drops()[k].position());
+    const nuno_msgs::msg::SkillRequest request = skills::fold_request(line);
+    for (std::size_t k = 0; k < line.picks().size(); ++k)
       std::printf("grasp %zu: (%.3f, %.3f) -> (%.3f, %.3f)\n", k, line.picks()[k].position().x(),
                   line.picks()[k].position().y(), line.drops()[k].position().x(), line.drops()[k].position().y());
-    }
     run_request(context, *options, request, "fold");
   });
 

@@ -402,19 +402,25 @@ SkillsService::Outcome SkillsService::execute(const std::vector<skills::PlanPhas
     outcome.moved = true;
     log->debug("phase '{}' in {:.1f} ms wall, {:.3f} s robot time (planned {:.3f} s)", phase.name,
                1e3 * seconds_since(step_wall), robot_now_s().value_or(0.0) - step_robot_s, phase.duration_s());
+    // Every step of the phase has ended by now (a hand whose partner failed finished its own
+    // step: docs/skills.md, "FOLD"); each failure is reported, each timed-out arm stopped.
+    std::string reasons;
     for (std::size_t k = 0; k < done.size(); ++k) {
       const auto& [result, timeout] = done[k];
       if (result.ok) continue;
       const auto& s = phase.steps[k];
       const bool arm_step = s.step.kind == skills::PlanStep::Kind::Trajectory;
-      outcome.reason = "step '" + phase.name + "' (" + (arm_step ? s.group : s.hand) + "): " + result.outcome +
-                       (result.reason.empty() ? "" : ": " + result.reason);
+      std::string reason = "step '" + phase.name + "' (" + (arm_step ? s.group : s.hand) + "): " + result.outcome +
+                           (result.reason.empty() ? "" : ": " + result.reason);
       if (result.outcome == "TIMEOUT") {
-        outcome.reason += " after " + fmt(timeout.count() / 1000.0, "%.1f") + " s";
-        if (arm_step && !shutting_down())
-          outcome.reason += "; " + stop_arm(s.group, s.step.trajectory.points.back().positions);
-        if (!arm_step) outcome.reason += "; the gripper may still be moving (check nuno-hal)";
+        reason += " after " + fmt(timeout.count() / 1000.0, "%.1f") + " s";
+        if (arm_step && !shutting_down()) reason += "; " + stop_arm(s.group, s.step.trajectory.points.back().positions);
+        if (!arm_step) reason += "; the gripper may still be moving (check nuno-hal)";
       }
+      reasons += (reasons.empty() ? "" : "; and ") + reason;
+    }
+    if (!reasons.empty()) {
+      outcome.reason = reasons;
       return outcome;
     }
   }

@@ -64,7 +64,8 @@ void validate(const ClothSettings& s) {
     if (o.columns < 1 || o.columns > 200 || o.rows < 1 || o.rows > 200)
       bad_setting("outline.columns", o.columns, "an outline must be 1 to 200 cells in each direction (outline.rows too)");
     if (o.cells.size() != static_cast<std::size_t>(o.columns) * static_cast<std::size_t>(o.rows))
-      bad_setting("outline.cells", static_cast<double>(o.cells.size()), "must hold rows x columns entries");
+      bad_setting("outline.cells", static_cast<double>(o.cells.size()),
+                  "must hold rows x columns = " + std::to_string(o.rows * o.columns) + " entries");
     if (std::none_of(o.cells.begin(), o.cells.end(), [](std::uint8_t c) { return c != 0; }))
       bad_setting("outline.cells", 0, "must have at least one cloth cell");
   }
@@ -94,7 +95,8 @@ Cloth::Cloth(ClothSettings settings) : settings_(std::move(settings)) {
         row_.push_back(j);
       }
   if (settings_.max_grasped > static_cast<int>(count_))
-    bad_setting("max_grasped", settings_.max_grasped, "must be between 1 and the number of particles");
+    bad_setting("max_grasped", settings_.max_grasped,
+                "must be between 1 and the number of particles, " + std::to_string(count_) + " for this outline");
   particle_w_ = static_cast<double>(count_) / settings_.mass_kg;
 
   x_.assign(count_, Eigen::Vector3d::Zero());

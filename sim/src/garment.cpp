@@ -143,6 +143,9 @@ FoldTruth fold_truth(std::span<const Eigen::Vector3d> positions_m, std::span<con
   const std::size_t count = positions_m.size();
   if (grid_columns.size() != count || grid_rows.size() != count || goal_xy.size() != count)
     throw std::invalid_argument("fold_truth: positions, grid places and goal differ in length");
+  // A cloth that blew up has no fold to measure (and no silhouette grid to size): 1 m off.
+  for (std::size_t p = 0; p < count; ++p)
+    if (!positions_m[p].allFinite() || !goal_xy[p].allFinite()) return FoldTruth{std::vector<double>(folds.size(), 1.0), 0.0, false};
   std::vector<int> at_place(static_cast<std::size_t>(columns * rows), -1);
   for (std::size_t p = 0; p < count; ++p) at_place[static_cast<std::size_t>(grid_rows[p] * columns + grid_columns[p])] = static_cast<int>(p);
 
@@ -225,7 +228,8 @@ FoldTruth fold_truth(const Cloth& cloth, Garment g, const GarmentLayout& layout)
 bool fold_by_hand(Cloth& cloth, std::span<const Eigen::Vector3d> picks, std::span<const Eigen::Vector3d> drops) {
   constexpr double kDt = 1.0 / 60.0, kGrip_m = 0.02, kLayer_m = 0.01;
   // The arc rises to this share of the grip's distance from the line: a little slack, so that
-  // the flap does not pull its crease (and the garment) toward the grip.
+  // the flap does not pull its crease (and the garment) toward the grip. The robot's fold
+  // (skills::FoldMotionSettings) uses the same 0.9 and 1 cm: change both together.
   constexpr double kArcShare = 0.9;
   if (picks.size() != drops.size() || picks.empty()) return false;
   const auto x = cloth.positions();

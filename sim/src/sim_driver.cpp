@@ -527,6 +527,7 @@ void SimDriver::install_pending_cloth_locked() {
   // reset is the one time the physics thread allocates).
   cloth_snapshot_.positions.resize(cloth_.particle_count());
   cloth_rest_x_.resize(cloth_.particle_count());
+  nearest_.reserve(cloth_.particle_count());  // the grasp search's scratch: no allocation while grasping
   write_cloth_shape_locked();
   release_cloth_locked();  // a placed cloth is held by nobody, and wakes to settle ...
   if (pending_cloth_asleep_) {  // ... unless it already has
@@ -858,8 +859,11 @@ hal::Status SimDriver::reset_scene(const hal::SceneReset& reset) {
       std::mt19937_64 rng(reset.seed);
       auto uniform = [&rng] { return 2.0 * (static_cast<double>(rng() >> 11) * 0x1.0p-53) - 1.0; };  // [-1, 1)
       layout.placed.yaw_rad = tuning_.garment_max_yaw_rad * uniform();
+      // Drawn y first, then x: the order GCC evaluated them in when the seeds' layouts were
+      // measured (docs/folding-task.md); named, so no compiler can swap them.
+      const double shift_y = uniform(), shift_x = uniform();
       layout.placed.center_xy_m +=
-          Eigen::Vector2d(tuning_.garment_max_shift_x_m * 0.5 * (uniform() + 1), tuning_.garment_max_shift_y_m * uniform());
+          Eigen::Vector2d(tuning_.garment_max_shift_x_m * 0.5 * (shift_x + 1), tuning_.garment_max_shift_y_m * shift_y);
     }
     cloth.reset_flat(layout.placed.center_xy_m, layout.placed.yaw_rad, true);
   } else {

@@ -56,8 +56,8 @@ struct SimTuning {
   Eigen::Vector2d flat_scene_center_m{0.43, 0.0};
   /// The garment scenes (shirt, shorts): where each garment's centre lies, straight (seed 0),
   /// and how far other seeds turn it and shift it across (y: either way; x: only away from
-  /// the robot, so the hem stays on the table). x = 0.385 puts the hem 18 mm inside the
-  /// table's near edge (x = 0.268) and the collar at x = 0.50, within the arms' reach
+  /// the robot, so the hem stays on the table). x = 0.385 puts the hem at x = 0.268, 18 mm
+  /// inside the table's near edge at x = 0.25, and the collar at x = 0.50, within the arms' reach
   /// (docs/skills.md, "Reach on the table").
   Eigen::Vector2d shirt_center_m{0.385, 0.0};
   /// The shorts lie 7 cm to the robot's left: their centre fold lays the left leg on the
@@ -250,7 +250,7 @@ class SimDriver final : public hal::Driver, public hal::SimulationControl {
   int steps_to_cloth_ = 0;   // physics steps until the next cloth step
   bool cloth_awake_ = true;
   double cloth_rest_s_ = -1;  // how long no particle has moved cloth_rest_motion_m from cloth_rest_x_; < 0: no window
-  std::vector<Eigen::Vector3d> cloth_rest_x_;  // positions when the current rest window began (n*n)
+  std::vector<Eigen::Vector3d> cloth_rest_x_;  // positions when the current rest window began (one per particle)
   double cloth_free_s_ = 0;  // since the last grasp, release, reset or motion of a holding hand
   std::vector<HandGrasp> hand_grasps_;            // per grippers_ slot
   std::vector<std::uint32_t> grasp_particles_;    // union of the hands' particles (scratch)

@@ -116,16 +116,6 @@ class FoldTest : public ::testing::Test {
     return lines.value_or(nuno_msgs::msg::FoldLines{});
   }
 
-  static nuno_msgs::msg::SkillRequest fold_along(const nuno_msgs::msg::FoldLine& line) {
-    nuno_msgs::msg::SkillRequest request;
-    request.skill(SR::FOLD);
-    for (std::size_t k = 0; k < line.picks().size(); ++k) {
-      request.fold_picks().push_back(line.picks()[k].position());
-      request.fold_drops().push_back(line.drops()[k].position());
-    }
-    return request;
-  }
-
   static const nuno_msgs::msg::FoldLine& line_named(const nuno_msgs::msg::FoldLines& lines, const std::string& name) {
     for (const auto& line : lines.lines())
       if (line.name() == name) return line;
@@ -160,7 +150,7 @@ TEST_F(FoldTest, TheGoalSequenceAlongPerceptionsLinesFoldsTheShirt) {
     ASSERT_EQ(lines.lines().size(), 6u);
     const auto& line = line_named(lines, sequence[k]);
     ASSERT_TRUE(line.valid());
-    const auto call = skill_->call(fold_along(line), 120s);
+    const auto call = skill_->call(skills::fold_request(line), 120s);
     ASSERT_TRUE(call.answered) << call.error << "\n" << skills_->stderr_text();
     ASSERT_TRUE(call.result.success()) << call.result.reason();
     EXPECT_EQ(call.result.arm(), SR::ARM_AUTO);  // both hands
@@ -175,7 +165,7 @@ TEST_F(FoldTest, TheGoalSequenceAlongPerceptionsLinesFoldsTheShirt) {
         },
         30s));
     // Made: within the success rule's 0.04 m for the side folds; the third fold, which
-    // turns three pinched layers over, lands 0.014-0.058 m off from run to run (the fast
+    // turns three pinched layers over, lands 0.022-0.068 m off from run to run (the fast
     // clock's timing differs: docs/folding-task.md), so it is held to 0.6 of its spread value (0.074 m).
     EXPECT_LT(state->fold_distances_m()[k], k < 2 ? 0.04f : 0.6f * spread->fold_distances_m()[k]) << "fold " << sequence[k];
   }

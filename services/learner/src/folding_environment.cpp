@@ -98,18 +98,13 @@ learner::StepResult FoldingEnvironment::do_step(int action) {
     ++missed_lines_;
     last_result_ = {};
     last_result_.success(false);
-    last_result_.reason("fold line " + line.name() + " misses the garment; the robot did not move");
+    last_result_.reason("fold line " + line.name() +
+                        " misses the garment or finds no cloth to grasp on its moving side; the robot did not move");
     if (const auto error = take_scene_after(scenes_.newest_image_stamp_ns()))
       return {.aborted = true, .abort_reason = "after fold line " + line.name() + ": " + *error};
     return {};
   }
-  nuno_msgs::msg::SkillRequest request;
-  request.skill(nuno_msgs::msg::SkillRequest_Constants::FOLD);
-  for (std::size_t k = 0; k < line.picks().size() && k < line.drops().size(); ++k) {
-    request.fold_picks().push_back(line.picks()[k].position());
-    request.fold_drops().push_back(line.drops()[k].position());
-  }
-  const skills::SkillCall call = skills_.call(request, settings_.step_timeout);
+  const skills::SkillCall call = skills_.call(skills::fold_request(line), settings_.step_timeout);
   if (!call.answered) return {.aborted = true, .abort_reason = "fold " + line.name() + ": " + call.error};
   last_result_ = call.result;
   if (const auto error = take_scene_after(stamp_ns_of(call.result.header().stamp())))

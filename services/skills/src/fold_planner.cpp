@@ -19,7 +19,7 @@ double FoldPlan::motion_s() const {
   return total;
 }
 
-FoldPlanner::FoldPlanner(const PickPlacePlanner& arms, FoldSettings settings) : arms_(arms), settings_(settings) {}
+FoldPlanner::FoldPlanner(const PickPlacePlanner& arms, FoldMotionSettings settings) : arms_(arms), settings_(settings) {}
 
 FoldPlan FoldPlanner::plan(const FoldRequest& request, std::span<const double> current) const {
   FoldPlan refused;
@@ -36,7 +36,8 @@ FoldPlan FoldPlanner::plan(const FoldRequest& request, std::span<const double> c
   }
   for (std::size_t k = 0; k < request.picks.size(); ++k) {
     if (!request.picks[k].allFinite() || !request.drops[k].allFinite()) {
-      refused.reason = "fold point " + std::to_string(k) + " is not finite; send finite coordinates (world frame, metres)";
+      refused.reason = std::string("fold ") + (request.picks[k].allFinite() ? "drop " : "pick ") + std::to_string(k) +
+                       " is not finite; send finite coordinates (world frame, metres)";
       return refused;
     }
     if ((request.picks[k] - request.drops[k]).head<2>().norm() < 0.01) {
@@ -165,16 +166,25 @@ FoldPlan FoldPlanner::plan_with(const FoldRequest& request, std::span<const ArmC
         reason = rise.reason + " (above the drop)";
         continue;
       }
+      // The joint-space moves (to above the pick, from above the drop home) must not sweep
+      // the tool below the approach height (the pick-and-place's rule).
+      const double clearance_z = std::max(pick.z(), drop.z()) + s.approach_height_m;
+      std::vector<double> home;
+      const auto initial = model.initial_positions_rad();
+      for (auto i : arm.joint_group().joint_indices) home.push_back(initial[i]);
+      if (detail::joint_segment_dips(arm, q0, arm.arm_joints(q0), column.arm_rad.back(), clearance_z)) {
+        reason = "the joint-space approach would sweep the " + arm.group() + " tool below its ends and the approach height";
+        continue;
+      }
+      if (s.return_home && detail::joint_segment_dips(arm, q0, rise.arm_rad.back(), home, clearance_z)) {
+        reason = "the joint-space return home would sweep the " + arm.group() + " tool below its ends and the approach height";
+        continue;
+      }
       out.descend.push_back({column.arm_rad.back(), 0.0, true});  // joint space to above the pick
       detail::append_path(out.descend, column, true, true);
       detail::append_path(out.fold, over, false, true);
       detail::append_path(out.retreat, rise, false, true);
-      if (s.return_home) {
-        std::vector<double> home;
-        const auto initial = model.initial_positions_rad();
-        for (auto i : arm.joint_group().joint_indices) home.push_back(initial[i]);
-        out.retreat.push_back({home, 0.0, true});
-      }
+      if (s.return_home) out.retreat.push_back({home, 0.0, true});
       planned = true;
       break;
     }

@@ -209,18 +209,8 @@ PickPlacePlan PickPlacePlanner::plan_for_arm(const PickPlaceRequest& request, Ar
   // and the clearance height (the higher surface + approach_height_m), the segment gets a
   // straight vertical detour up to that height at its low end.
   const double clearance_z = std::max(request.pick.z(), request.drop.z()) + s.approach_height_m;
-  const auto tool_z = [&](const std::vector<double>& arm_joints) {
-    return arm.tool_pose(arm.with_arm_joints(q0, arm_joints)).translation().z();
-  };
   const auto dips = [&](const std::vector<double>& a, const std::vector<double>& b) {
-    constexpr int kSamples = 16;
-    const double floor = std::min({tool_z(a), tool_z(b), clearance_z}) - 0.005;
-    std::vector<double> mid(a.size());
-    for (int k = 1; k < kSamples; ++k) {
-      for (std::size_t j = 0; j < a.size(); ++j) mid[j] = a[j] + (b[j] - a[j]) * k / kSamples;
-      if (tool_z(mid) < floor) return true;
-    }
-    return false;
+    return detail::joint_segment_dips(arm, q0, a, b, clearance_z);
   };
   const auto raise = [&](const std::vector<double>& arm_joints) {
     const Eigen::Isometry3d from = arm.tool_pose(arm.with_arm_joints(q0, arm_joints));

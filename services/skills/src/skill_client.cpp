@@ -10,6 +10,16 @@
 
 namespace nuno::skills {
 
+nuno_msgs::msg::SkillRequest fold_request(const nuno_msgs::msg::FoldLine& line) {
+  nuno_msgs::msg::SkillRequest request;
+  request.skill(nuno_msgs::msg::SkillRequest_Constants::FOLD);
+  for (std::size_t k = 0; k < line.picks().size() && k < line.drops().size(); ++k) {
+    request.fold_picks().push_back(line.picks()[k].position());
+    request.fold_drops().push_back(line.drops()[k].position());
+  }
+  return request;
+}
+
 namespace topics = common::topics;
 using Clock = std::chrono::steady_clock;
 constexpr auto kResend = std::chrono::milliseconds(1000);  // how often an unanswered request is sent again

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "nuno/hal/trajectory.hpp"
 
@@ -47,6 +48,21 @@ ToolPath solve_tool_line(const ArmKinematics& arm, std::span<const double> q0, c
   return solve_tool_path(arm, q0, from, start_arm, poses);
 }
 
+bool joint_segment_dips(const ArmKinematics& arm, std::span<const double> q0, const std::vector<double>& a,
+                        const std::vector<double>& b, double clearance_z_m) {
+  const auto tool_z = [&](const std::vector<double>& arm_joints) {
+    return arm.tool_pose(arm.with_arm_joints(q0, arm_joints)).translation().z();
+  };
+  constexpr int kSamples = 16;
+  const double floor = std::min({tool_z(a), tool_z(b), clearance_z_m}) - 0.005;
+  std::vector<double> mid(a.size());
+  for (int k = 1; k < kSamples; ++k) {
+    for (std::size_t j = 0; j < a.size(); ++j) mid[j] = a[j] + (b[j] - a[j]) * k / kSamples;
+    if (tool_z(mid) < floor) return true;
+  }
+  return false;
+}
+
 void append_path(Waypoints& out, const ToolPath& path, bool reversed, bool stop_at_end) {
   const std::size_t n = path.arm_rad.size();
   for (std::size_t k = 1; k < n; ++k) {
@@ -80,6 +96,10 @@ std::vector<double> segment_durations(const hal::RobotModel& model, const ArmKin
 
 std::string build_trajectories(const hal::RobotModel& model, const std::string& name, std::span<ArmTrajectory> arms,
                                std::vector<double> durations_s) {
+  for (const ArmTrajectory& arm : arms)
+    if (arm.points->size() != durations_s.size())
+      throw std::logic_error("build_trajectories(" + name + "): " + std::to_string(arm.points->size()) +
+                             " waypoints for " + std::to_string(durations_s.size()) + " segment durations");
   std::vector<hal::TrajectoryRequest> requests(arms.size());
   for (int attempt = 0;; ++attempt) {
     std::string error;

@@ -42,6 +42,13 @@ ToolPath solve_tool_path(const ArmKinematics& arm, std::span<const double> q0, c
 ToolPath solve_tool_line(const ArmKinematics& arm, std::span<const double> q0, const Eigen::Isometry3d& from,
                          const std::vector<double>& start_arm, const Eigen::Isometry3d& to, double spacing_m);
 
+/// Whether the straight joint-space segment from `a` to `b` (arm joints, group order; `q0`
+/// the other model joints) takes the tool below both its ends and `clearance_z_m` (world),
+/// by forward kinematics at 15 points along it: such a segment would sweep the tool through
+/// whatever lies on the table.
+bool joint_segment_dips(const ArmKinematics& arm, std::span<const double> q0, const std::vector<double>& a,
+                        const std::vector<double>& b, double clearance_z_m);
+
 /// Appends `path`'s waypoints after its start (from its end back when `reversed`).
 void append_path(Waypoints& out, const ToolPath& path, bool reversed, bool stop_at_end);
 

@@ -8,8 +8,9 @@
 // conv layer's activations A_k (64 maps of 7 x 7, after their ReLU, the DQN trunk of every
 // network here):
 //   w_k = mean over the 7 x 7 cells of dy / dA_k,   map = ReLU(sum_k w_k A_k) / its maximum.
-// The outputs explained are the ones before any softmax or sigmoid, as Grad-CAM prescribes:
-// EDPN's softmax is monotone in beta P, so P and log pi give maps of one shape.
+// The outputs explained are the ones before any softmax or sigmoid, as Grad-CAM prescribes
+// (the map of log pi would differ: its gradient subtracts the policy-weighted mean of every
+// action's).
 
 #include <cstdint>
 #include <vector>

@@ -36,7 +36,7 @@ struct ClothOutline {
 /// Everything that defines a cloth and its world. Units in the names; defaults are the
 /// paper's handkerchief (about 0.35 m, light cotton) on the table of deploy/urdf/nextage.urdf.
 struct ClothSettings {
-  int particles_per_side = 25;  // n: the cloth is an n x n grid of particles (n >= 3)
+  int particles_per_side = 25;  // n: the square cloth is an n x n grid of particles (n >= 3); with an outline, n only sets the spacing
   double side_m = 0.35;         // edge length of the square at rest; the grid spacing is side_m / (n - 1)
   // Non-empty: the cloth is this outline's cells instead of the n x n square, on a grid of
   // the same spacing ((columns + 1) x (rows + 1) particle places, the cloth's corners used).

@@ -5,8 +5,10 @@
 //
 // A garment's local frame (Cloth::reset_flat): local x runs along its length, from the hem
 // (shirt) or the legs' hems (shorts) at grid column 0 to the collar or waistband; local y
-// across it, from its right side at grid row 0 to its left. Laid with yaw 0, front up, the
-// hem is nearest the robot and the garment's left is the robot's left (world +y).
+// across it, grid row 0 on the robot's right. Laid with yaw 0, front up, the hem is nearest
+// the robot. "Left" and "right" (the fold lines' names too) are always the robot's — world
+// +y is left — not the wearer's: a shirt lying front up has the wearer's left sleeve on
+// the robot's right.
 
 #include <array>
 #include <optional>

@@ -19,8 +19,9 @@
 
 namespace nuno::skills {
 
-/// The fold's own settings (the [planner] keys it shares: heights, speeds, IK).
-struct FoldSettings {
+/// The fold's own settings (the [planner] keys it shares: heights, speeds, IK). The cloth
+/// solver's fold by hand (sim::fold_by_hand) uses the same 0.9 and 1 cm: change both together.
+struct FoldMotionSettings {
   double arc_height_share = 0.9;  // the arc rises to this share of the grasp's distance from the line
   double release_above_m = 0.01;  // the put-down is this much higher than the grasp (the layer it lands on)
 };
@@ -43,7 +44,7 @@ struct FoldPlan {
 /// Plans folds for one robot model: the arms of a PickPlacePlanner. Immutable after construction.
 class FoldPlanner {
  public:
-  FoldPlanner(const PickPlacePlanner& arms, FoldSettings settings = {});
+  FoldPlanner(const PickPlacePlanner& arms, FoldMotionSettings settings = {});
 
   /// Checks the request (1 or 2 finite picks, as many drops, each drop at least 1 cm from its
   /// pick), gives each pick a hand (two picks: the left hand the one further left, else the
@@ -58,7 +59,7 @@ class FoldPlanner {
   FoldPlan plan_with(const FoldRequest& request, std::span<const ArmChoice> arms, std::span<const double> current) const;
 
   const PickPlacePlanner& arms_;
-  FoldSettings settings_;
+  FoldMotionSettings settings_;
 };
 
 }  // namespace nuno::skills

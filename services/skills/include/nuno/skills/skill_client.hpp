@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "nuno_msgs/msg/FoldLine.h"
 #include "nuno_msgs/msg/SkillRequestPubSubTypes.h"
 #include "nuno_msgs/msg/SkillResultPubSubTypes.h"
 
@@ -17,6 +18,10 @@
 #include "nuno/common/signals.hpp"
 
 namespace nuno::skills {
+
+/// The SkillRequest FOLD of a fold line: its grasps and put-downs, one hand each (request_id
+/// left 0: SkillClient::call gives it one).
+nuno_msgs::msg::SkillRequest fold_request(const nuno_msgs::msg::FoldLine& line);
 
 /// What became of one request.
 struct SkillCall {
