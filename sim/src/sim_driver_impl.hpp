@@ -42,7 +42,7 @@ struct SimTuning {
   double grasp_radius_m = 0.02;          // closing grasps the particles this close to the point between the fingertips
   // ... on a garment: a pinch of its folded layers. The held particles keep their places in
   // the hand while the fold turns the layers over, so a smaller pinch lets the cloth beside
-  // it turn (measured: a shirt's third fold 0.050 m from its goal with 2 cm, 0.036 m with 1.2 cm).
+  // it turn (docs/simulation.md, "Garments").
   double garment_grasp_radius_m = 0.012;
   // The cloth falls asleep (stops being stepped) once no particle has moved more than
   // cloth_rest_motion_m over the last cloth_rest_time_s (net: a few particles jittering in
