@@ -2,21 +2,19 @@
 // reset or a fold along one of nuno-perception's fold lines.
 
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include "nuno_msgs/msg/FoldLinesPubSubTypes.h"
-
 #include "cli.hpp"
 #include "nuno/common/topics.hpp"
 #include "nuno/perception/fold_lines.hpp"
+#include "nuno/perception/scene_watch.hpp"
 #include "nuno/skills/arm_choice.hpp"
 #include "nuno/skills/skill_client.hpp"
 
@@ -43,27 +41,20 @@ std::string fold_line_names() {
   return names;
 }
 
-// The newest FoldLines nuno-perception publishes that shows a garment, within `wait_s`.
+// The fold lines of the newest image nuno-perception has seen, within `wait_s`.
 std::optional<nuno_msgs::msg::FoldLines> latest_fold_lines(common::DdsNode& node, const std::string& robot, double wait_s,
                                                            std::string& error) {
-  std::mutex mutex;
-  std::condition_variable arrived;
-  std::optional<nuno_msgs::msg::FoldLines> latest;
-  std::uint64_t seen = 0;
-  common::Reader<nuno_msgs::msg::FoldLines, nuno_msgs::msg::FoldLinesPubSubType> reader(
-      node, common::topics::fold_lines(robot), common::topics::kLatest, [&](const nuno_msgs::msg::FoldLines& msg) {
-        std::lock_guard lock(mutex);
-        latest = msg;
-        ++seen;
-        arrived.notify_all();
-      });
-  std::unique_lock lock(mutex);
-  const bool found = arrived.wait_for(lock, std::chrono::milliseconds(static_cast<long>(wait_s * 1000)),
-                                      [&] { return latest && latest->garment_found(); });
-  if (found) return latest;
-  error = seen == 0 ? "nothing on " + common::topics::fold_lines(robot) + " within " + std::to_string(static_cast<int>(wait_s)) +
-                          " s (fix: is nuno-perception running? nuno topic hz " + common::topics::fold_lines(robot) + ")"
-                    : "nuno-perception sees no garment (fix: lay one out, e.g. nuno sim reset --scene shirt)";
+  perception::SceneWatch watch(node, robot, "head_camera", nullptr, /*fold_lines=*/true);
+  const auto scene = watch.wait_for_scene(std::numeric_limits<std::int64_t>::min(),
+                                          std::chrono::milliseconds(static_cast<long>(wait_s * 1000)));
+  if (scene && scene->fold_lines->garment_found()) return scene->fold_lines;
+  const std::string topic = watch.fold_lines_topic();
+  error = !scene && watch.fold_lines_seen() == 0
+              ? "nothing on " + topic + " within " + std::to_string(static_cast<int>(wait_s)) +
+                    " s (fix: is nuno-perception running? nuno topic hz " + topic + ")"
+          : !scene ? "no image with its fold lines within " + std::to_string(static_cast<int>(wait_s)) +
+                         " s (fix: check that nuno-hal's camera publishes)"
+                   : "nuno-perception sees no garment (fix: lay one out, e.g. nuno sim reset --scene shirt)";
   return std::nullopt;
 }
 

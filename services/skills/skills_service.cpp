@@ -310,10 +310,7 @@ SkillsService::Outcome SkillsService::pick_place(const skills::PickPlaceRequest&
     return outcome;
   }
   result.arm(static_cast<std::uint8_t>(plan.arm));
-  const double start_s = robot_now_s().value_or(0.0);
-  outcome = execute(skills::phases_of(plan));
-  result.execution_s(result.execution_s() + std::max(0.0, robot_now_s().value_or(start_s) - start_s));
-  return outcome;
+  return execute_timed(skills::phases_of(plan), result);
 }
 
 SkillsService::Outcome SkillsService::fold(const nuno_msgs::msg::SkillRequest& msg, nuno_msgs::msg::SkillResult& result) {
@@ -335,8 +332,13 @@ SkillsService::Outcome SkillsService::fold(const nuno_msgs::msg::SkillRequest& m
   }
   // One hand: that arm; two: ARM_AUTO stands for both.
   result.arm(plan.arms.size() == 1 ? static_cast<std::uint8_t>(plan.arms[0]) : SR::ARM_AUTO);
+  return execute_timed(plan.phases, result);
+}
+
+SkillsService::Outcome SkillsService::execute_timed(const std::vector<skills::PlanPhase>& phases,
+                                                    nuno_msgs::msg::SkillResult& result) {
   const double start_s = robot_now_s().value_or(0.0);
-  outcome = execute(plan.phases);
+  Outcome outcome = execute(phases);
   result.execution_s(result.execution_s() + std::max(0.0, robot_now_s().value_or(start_s) - start_s));
   return outcome;
 }

@@ -81,6 +81,8 @@ class SkillsService {
   /// Runs `phases` in order, the steps of a phase at once (one per arm), then waits for the
   /// cloth to settle. The hands start open.
   Outcome execute(const std::vector<skills::PlanPhase>& phases);
+  /// execute(), its robot time added to `result`'s execution_s.
+  Outcome execute_timed(const std::vector<skills::PlanPhase>& phases, nuno_msgs::msg::SkillResult& result);
   /// Preempts whatever `group` is executing with a hold where it is, and waits for it;
   /// returns what became of the arm, for the failure reason. `step_end_rad` is where the
   /// interrupted step was going (group order): the arm cannot have gone past it.

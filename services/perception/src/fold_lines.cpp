@@ -154,16 +154,12 @@ FoldDetection detect_fold_lines(const cv::Mat& image, ChannelOrder order, const 
 
   // Garment pixels: saturated and bright enough, whatever the hue (the table is blue-grey at
   // saturation 0.22, the robot, floor and background below 0.1).
-  const int min_value = static_cast<int>(std::ceil(settings.colors.min_value * 255));
-  const int saturation_q = static_cast<int>(std::lround(settings.colors.min_saturation * 1024));
+  const ColorClassifier classifier(settings.colors);
   cv::Mat mask(image.rows, image.cols, CV_8UC1);
   for (int v = 0; v < image.rows; ++v) {
     const std::uint8_t* px = image.ptr<std::uint8_t>(v);
     std::uint8_t* out = mask.ptr<std::uint8_t>(v);
-    for (int u = 0; u < image.cols; ++u, px += 3) {
-      const int mx = std::max(px[0], std::max(px[1], px[2])), mn = std::min(px[0], std::min(px[1], px[2]));
-      out[u] = mx >= min_value && mx > mn && (mx - mn) * 1024 >= saturation_q * mx ? 255 : 0;
-    }
+    for (int u = 0; u < image.cols; ++u, px += 3) out[u] = classifier.coloured(px[0], px[1], px[2]) ? 255 : 0;
   }
   (void)order;  // the mask does not depend on the channel order
 

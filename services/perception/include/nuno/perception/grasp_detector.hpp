@@ -59,12 +59,20 @@ class ColorClassifier {
  public:
   explicit ColorClassifier(const ColorThresholds& thresholds = {});
 
+  /// Whether one 8-bit pixel reaches the minimum saturation and value, whatever its hue
+  /// (cloth of any colour; the garments' mask uses this alone). Channel order does not matter.
+  bool coloured(int r, int g, int b) const {
+    const int mx = std::max(r, std::max(g, b));
+    const int chroma = mx - std::min(r, std::min(g, b));
+    return mx >= min_value_ && chroma > 0 && chroma * 1024 >= saturation_q_ * mx;
+  }
+
   /// kRedPixel, kGreenPixel or kOtherPixel for one 8-bit rgb pixel.
   PixelLabel classify(int r, int g, int b) const {
     const int mx = std::max(r, std::max(g, b));
     const int mn = std::min(r, std::min(g, b));
     const int chroma = mx - mn;
-    const bool coloured = mx >= min_value_ && chroma > 0 && chroma * 1024 >= saturation_q_ * mx;
+    const bool coloured = this->coloured(r, g, b);
     // Red: max is r, hue = 60 (g - b) / chroma degrees. Green: max is g, hue = 120 + 60 (b - r) / chroma.
     const bool red = coloured && r == mx && std::abs(g - b) * 1024 <= red_q_ * chroma;
     const int green_offset = (b - r) * 1024;
