@@ -17,6 +17,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "cli.hpp"
 #include "teach_window.hpp"
@@ -147,17 +148,26 @@ int run_teach(Context& context, const TeachOptions& o) {
   std::printf("recording %d episode(s) of at most %d steps into %s (episode %d on), demonstrator: %s\n", o.episodes,
               o.max_steps, o.dataset.c_str(), writer.next_episode_index(), demonstrator.c_str());
 
+  // Episodes lost to the robot or the scene (not to the person's d or q): the scripted
+  // demonstrator records such an episode again from a new reset, a few times.
+  std::vector<std::string> lost;
+  int attempt = 0;  // of the episode being recorded, from 0
+  constexpr int kScriptedAttempts = 3;
   for (int e = 0; e < o.episodes; ++e) {
     const int index = writer.next_episode_index();
-    std::printf("episode %d: reset (three random pick-and-drops, seed %u)...\n", index, o.seed * 1000 + index);
+    const std::uint64_t reset_seed =
+        o.seed * 1000ULL + static_cast<std::uint64_t>(index) + 1000000ULL * static_cast<std::uint64_t>(attempt);
+    std::printf("episode %d: reset (three random pick-and-drops, seed %llu)...\n", index,
+                static_cast<unsigned long long>(reset_seed));
     std::fflush(stdout);
-    env.reset(o.seed * 1000 + static_cast<std::uint64_t>(index));
+    env.reset(reset_seed);
     // Three random pick-and-drops sometimes leave the red side up already: nothing to show.
     for (int again = 1; o.scripted && env.is_goal() && again <= 10; ++again) {
       std::printf("  the reset left the cloth red side up (%.2f); resetting again\n",
                   env.scene().candidates.red_share_of_cloth());
-      env.reset(o.seed * 1000 + static_cast<std::uint64_t>(index) + 100000 * static_cast<std::uint64_t>(again));
+      env.reset(reset_seed + 100000 * static_cast<std::uint64_t>(again));
     }
+    std::string lost_to;  // why the episode ended before its first action, when it did
     auto episode = writer.begin_episode(demonstrator);
     episode.add_frame(frame_of(env.scene(), joints.get()));
     bool quit = false, keep = true;
@@ -166,6 +176,7 @@ int run_teach(Context& context, const TeachOptions& o) {
       int action = 0;
       if (o.scripted) {
         if (env.is_goal()) {  // the demonstrator marks the goal state and ends the episode
+          if (step == 0) lost_to = "eleven resets in a row left the cloth red side up";
           episode.set_goal_label(episode.frame_count() - 1, true);
           break;
         }
@@ -200,6 +211,7 @@ int run_teach(Context& context, const TeachOptions& o) {
       const learner::StepResult r = env.step(action);
       if (r.aborted) {
         std::printf("  step %d aborted: %s; the episode ends here\n", step, r.abort_reason.c_str());
+        if (step == 0) lost_to = "step 0 aborted: " + r.abort_reason;
         break;
       }
       episode.add_action(action);
@@ -222,15 +234,39 @@ int run_teach(Context& context, const TeachOptions& o) {
     if (keep && episode.frame_count() >= 2) {
       episode.commit();
       std::printf("episode %d saved: %zu steps\n", index, episode.frame_count() - 1);
+      attempt = 0;
     } else {
       episode.discard();
       std::printf("episode %d discarded\n", index);
+      if (!quit && !lost_to.empty()) {
+        lost.push_back("episode " + std::to_string(index) + " (attempt " + std::to_string(attempt + 1) + "): " + lost_to);
+        if (o.scripted && ++attempt < kScriptedAttempts) {
+          std::printf("  recording episode %d again from a new reset\n", index);
+          --e;
+          continue;
+        }
+        if (o.scripted) {
+          std::fprintf(stderr, "nuno teach: episode %d could not be recorded in %d attempts; stopping\n", index,
+                       kScriptedAttempts);
+          break;
+        }
+        attempt = 0;
+      }
     }
     if (quit) break;
   }
   std::printf("%s: %zu episodes (nuno dataset info %s)\n", o.dataset.c_str(),
               learner::dataset_episode_indices(o.dataset).size(), o.dataset.c_str());
-  return context.shutdown && context.shutdown->received() ? 130 : 0;
+  if (context.shutdown && context.shutdown->received()) return 130;
+  // A scripted episode recorded on a later attempt was not lost (attempt is back to 0); a
+  // person's aborted one was.
+  const bool short_of_episodes = o.scripted ? attempt > 0 : !lost.empty();
+  if (short_of_episodes) {
+    for (const auto& why : lost) std::fprintf(stderr, "nuno teach: %s\n", why.c_str());
+    std::fprintf(stderr, "nuno teach: fewer episodes saved than the %d asked for (the reasons above)\n", o.episodes);
+    return 1;
+  }
+  return 0;
 }
 
 }  // namespace
@@ -258,7 +294,8 @@ void add_teach_command(CLI::App& app, Context& context) {
   teach->add_option("--error-rate", options->error_rate, "--scripted: share of random actions (imperfect demonstrations)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  teach->add_option("--seed", options->seed, "resets (seed x 1000 + episode) and the scripted demonstrator's mistakes")
+  teach->add_option("--seed", options->seed, "resets (seed x 1000 + episode, + 1000000 per attempt when an episode is recorded again) and the scripted "
+                    "demonstrator's mistakes")
       ->capture_default_str();
   teach->callback([&context, options] {
     try {

@@ -5,7 +5,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <csignal>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -19,6 +21,7 @@
 #include "nuno/common/message_checks.hpp"
 #include "nuno/common/rejections.hpp"
 #include "nuno/common/service_notify.hpp"
+#include "nuno/common/signals.hpp"
 
 namespace nuno::common {
 namespace {
@@ -34,6 +37,32 @@ sensor_msgs::msg::Image image(std::uint32_t width, std::uint32_t height, const s
   msg.step(step);
   msg.data(std::vector<std::uint8_t>(bytes, 0));
   return msg;
+}
+
+// A thread started before the ShutdownSignal (as OpenBLAS starts its pool while the library
+// loads) does not block SIGTERM; sent while nobody waits, the signal lands there. It must
+// count as a shutdown request, not kill the process (nuno-hal exited 143 under CI load).
+TEST(ShutdownSignalTest, ASignalTakenByAThreadStartedBeforeItCountsAndDoesNotKill) {
+  EXPECT_EXIT(
+      {
+        std::thread early([] { std::this_thread::sleep_for(std::chrono::seconds(5)); });
+        early.detach();
+        ShutdownSignal shutdown;
+        kill(getpid(), SIGTERM);  // the main thread blocks it and is not waiting: the early thread takes it
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        const bool seen = shutdown.received() && shutdown.wait(std::chrono::milliseconds(2000)) && shutdown.count() == 1;
+        _exit(seen ? 0 : 1);
+      },
+      ::testing::ExitedWithCode(0), "");
+}
+
+TEST(ShutdownSignalTest, ASignalToTheWaitingThreadIsCountedOnce) {
+  ShutdownSignal shutdown;
+  EXPECT_FALSE(shutdown.wait(std::chrono::milliseconds(120)));
+  kill(getpid(), SIGINT);
+  EXPECT_TRUE(shutdown.wait(std::chrono::milliseconds(2000)));
+  EXPECT_EQ(shutdown.count(), 1);
+  EXPECT_TRUE(shutdown.received());
 }
 
 TEST(MessageChecksTest, AnImageMustHoldExactlyStepTimesHeightBytes) {
