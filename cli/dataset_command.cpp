@@ -9,6 +9,7 @@
 
 #include "cli.hpp"
 #include "nuno/learner/dataset.hpp"
+#include "nuno/perception/fold_lines.hpp"
 
 namespace nuno::cli {
 namespace {
@@ -24,16 +25,49 @@ struct DatasetOptions {
   int best_count = 2;
 };
 
+// A fold-lines dataset's episodes: its folds by name and its goal labels (the operator's
+// selection: there is no goal test on an image).
+int print_fold_episodes(const DatasetOptions& o, const std::vector<int>& indices) {
+  std::printf("goal states: the frames labelled so\n");
+  std::printf("%8s %6s %12s  %-44s %s\n", "episode", "steps", "goal labels", "folds", "demonstrator");
+  int steps = 0, labels = 0, labelled_last = 0;
+  for (int index : indices) {
+    const auto e = learner::read_dataset_episode(o.dir, index, false);
+    int episode_labels = 0;
+    for (const auto& f : e.frames) episode_labels += f.goal_label;
+    std::string folds;
+    for (int a : e.actions)
+      folds += (folds.empty() ? "" : ", ") +
+               (a >= 0 && a < perception::kFoldLineCount ? std::string(perception::kFoldLineNames[static_cast<std::size_t>(a)])
+                                                         : std::to_string(a));
+    steps += static_cast<int>(e.actions.size());
+    labels += episode_labels;
+    labelled_last += !e.frames.empty() && e.frames.back().goal_label;
+    std::printf("%8d %6zu %12d  %-44s %s\n", index, e.actions.size(), episode_labels, folds.c_str(), e.demonstrator.c_str());
+  }
+  std::printf("%zu episodes, %d steps, %d goal labels; %d of %zu episodes end in a goal state\n", indices.size(), steps,
+              labels, labelled_last, indices.size());
+  return 0;
+}
+
 int print_info(const DatasetOptions& o) {
   const learner::DatasetInfo info = learner::read_dataset_info(o.dir);
   const auto& a = info.actions;
   std::printf("dataset %s: task %s, schema %d\n", o.dir.c_str(), info.task.c_str(), info.schema_version);
-  std::printf("actions: %d (%d picks x %d drops, action = pick * %d + drop)\n", a.size(), a.pick_count, a.drop_count,
-              a.drop_count);
+  if (info.fold_lines()) {
+    std::printf("actions: %d fold lines (", info.fold_line_count);
+    for (int k = 0; k < info.fold_line_count && k < perception::kFoldLineCount; ++k)
+      std::printf("%s%d %s", k ? ", " : "", k, std::string(perception::kFoldLineNames[static_cast<std::size_t>(k)]).c_str());
+    std::printf(")\n");
+  } else {
+    std::printf("actions: %d (%d picks x %d drops, action = pick * %d + drop)\n", a.size(), a.pick_count, a.drop_count,
+                a.drop_count);
+  }
   std::printf("camera: %dx%d, frame %s; observations 84x84 RGB\n", info.camera.width_px, info.camera.height_px,
               info.camera.frame_id.c_str());
-  std::printf("goal test: red share of the cloth above %.2f\n", info.goal_red_share_of_cloth);
   const auto indices = learner::dataset_episode_indices(o.dir);
+  if (info.fold_lines()) return print_fold_episodes(o, indices);
+  std::printf("goal test: red share of the cloth above %.2f\n", info.goal_red_share_of_cloth);
   int steps = 0, labels = 0, reaching = 0;
   // The red shares of the cloth, as nuno-perception measured them, at the first and last frame.
   std::printf("%8s %6s %12s %12s %10s %10s  %s\n", "episode", "steps", "goal labels", "goal states", "red first",

@@ -10,7 +10,7 @@
 #include <thread>
 #include <vector>
 
-#include "cli.hpp"
+#include "sim_reset.hpp"
 #include "nuno/common/dds.hpp"
 #include "nuno/common/topics.hpp"
 #include "nuno/hal/simulation_control.hpp"
@@ -25,10 +25,7 @@ using SimControlWriter = common::Writer<nuno_msgs::msg::SimControl, nuno_msgs::m
 using Clock = std::chrono::steady_clock;
 
 struct SimOptions {
-  double timeout_s = 120.0;  // a 50-action crumple takes about 50 s
-  std::string scene = "flat-green";
-  std::uint32_t seed = 1;
-  std::uint32_t count = 3;
+  SimReset reset;
   bool no_wait = false;
 };
 
@@ -92,69 +89,74 @@ std::string no_sim_message(const Context& context, double timeout_s) {
   return text;
 }
 
-void run_reset(Context& context, const SimOptions& options) {
+}  // namespace
+
+SimResetOutcome reset_sim_scene(Context& context, const SimReset& reset) {
   namespace SC = nuno_msgs::msg::SimControl_Constants;
-  const auto deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000));
+  const auto deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>(reset.timeout_s * 1000));
   common::DdsNode node("nuno-cli", context.domain_id);
   ClothStateWatch watch(node, context.robot);
   SimControlWriter writer(node, common::topics::sim_control(context.robot), common::topics::kCommand);
 
   // The reset counter before ours tells when ours has been done.
   const auto before = watch.wait([](const auto&) { return true; }, deadline, context.shutdown);
-  if (!before) {
-    std::fprintf(stderr, "nuno sim reset: %s\n", no_sim_message(context, options.timeout_s).c_str());
-    context.exit_code = 1;
-    return;
-  }
+  if (!before) return {.state = std::nullopt, .error = no_sim_message(context, reset.timeout_s)};
   while (writer.matched_readers() == 0 && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   nuno_msgs::msg::SimControl command;
   command.command(SC::RESET_SCENE);
-  command.scene(options.scene);
-  command.seed(options.seed);
-  command.count(options.count);
-  if (writer.matched_readers() == 0 || !writer.write(command)) {
-    std::fprintf(stderr, "nuno sim reset: nuno-hal does not read %s (fix: is its driver the simulation?)\n",
-                 writer.topic_name().c_str());
-    context.exit_code = 1;
-    return;
-  }
-  if (options.scene == "crumpled" && options.count > 0)
-    std::fprintf(stderr, "nuno sim reset: crumpling with %u random pick-and-drops (about %u s)...\n", options.count,
-                 options.count);
+  command.scene(reset.scene);
+  command.seed(reset.seed);
+  command.count(reset.count);
+  if (writer.matched_readers() == 0 || !writer.write(command))
+    return {.state = std::nullopt,
+            .error = "nuno-hal does not read " + writer.topic_name() + " (fix: is its driver the simulation?)"};
   const std::uint32_t resets_before = before->scene_resets();
   const std::uint32_t failures_before = before->scene_reset_failures();
   const auto refused = [&](const nuno_msgs::msg::ClothState& s) { return s.scene_reset_failures() > failures_before; };
   const auto done = [&](const nuno_msgs::msg::ClothState& s) {
-    return s.scene_resets() > resets_before && s.scene() == options.scene;
+    return s.scene_resets() > resets_before && s.scene() == reset.scene;
   };
   const auto answered = watch.wait([&](const auto& s) { return refused(s) || done(s); }, deadline, context.shutdown);
-  if (answered && refused(*answered)) {
-    std::fprintf(stderr, "nuno sim reset: %s\n", answered->scene_reset_error().c_str());
-    context.exit_code = 1;
-    return;
-  }
-  const auto after =
-      answered && !options.no_wait
-          ? watch.wait([&](const auto& s) { return done(s) && s.settled(); }, deadline, context.shutdown)
-          : answered;
+  if (answered && refused(*answered)) return {.state = std::nullopt, .error = answered->scene_reset_error()};
+  const auto after = answered && reset.wait_settled
+                         ? watch.wait([&](const auto& s) { return done(s) && s.settled(); }, deadline, context.shutdown)
+                         : answered;
   if (!after) {
-    std::fprintf(stderr,
-                 "nuno sim reset: the reset to '%s' was not reported %s within %.1f s (fix: --timeout for long "
-                 "crumples, about a second per action; else check nuno-hal's log)\n",
-                 options.scene.c_str(), answered ? "settled" : "done", options.timeout_s);
+    char text[320];
+    std::snprintf(text, sizeof text,
+                  "the reset to '%s' was not reported %s within %.1f s (fix: --timeout for long crumples, about a "
+                  "second per action; else check nuno-hal's log)",
+                  reset.scene.c_str(), answered ? "settled" : "done", reset.timeout_s);
+    return {.state = std::nullopt, .error = text};
+  }
+  return {.state = after, .error = ""};
+}
+
+namespace {
+
+void run_reset(Context& context, const SimOptions& options) {
+  if (options.reset.scene == "crumpled" && options.reset.count > 0)
+    std::fprintf(stderr, "nuno sim reset: crumpling with %u random pick-and-drops (about %u s)...\n",
+                 options.reset.count, options.reset.count);
+  SimReset reset = options.reset;
+  reset.wait_settled = !options.no_wait;
+  const SimResetOutcome outcome = reset_sim_scene(context, reset);
+  if (!outcome.state) {
+    std::fprintf(stderr, "nuno sim reset: %s\n", outcome.error.c_str());
     context.exit_code = 1;
     return;
   }
-  print_state(*after);
+  print_state(*outcome.state);
 }
 
 void run_state(Context& context, const SimOptions& options) {
-  const auto deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000));
+  const double timeout_s = options.reset.timeout_s;
+  const auto deadline = Clock::now() + std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
   common::DdsNode node("nuno-cli", context.domain_id);
   ClothStateWatch watch(node, context.robot);
   const auto state = watch.wait([](const auto&) { return true; }, deadline, context.shutdown);
   if (!state) {
-    std::fprintf(stderr, "nuno sim state: %s\n", no_sim_message(context, options.timeout_s).c_str());
+    std::fprintf(stderr, "nuno sim state: %s\n", no_sim_message(context, timeout_s).c_str());
     context.exit_code = 1;
     return;
   }
@@ -171,18 +173,18 @@ void add_sim_commands(CLI::App& app, Context& context) {
 
   auto* reset = sim->add_subcommand(
       "reset", "reset the robot and lay the cloth out: nuno sim reset --scene crumpled --seed 7 --count 3");
-  reset->add_option("--scene", options->scene,
+  reset->add_option("--scene", options->reset.scene,
                     "flat-green (back up), flat-red (front up), crumpled, or a garment spread out: shirt, shorts")
       ->check(CLI::IsMember(std::vector<std::string>(hal::kSceneNames.begin(), hal::kSceneNames.end())))
       ->capture_default_str();
-  reset->add_option("--seed", options->seed,
+  reset->add_option("--seed", options->reset.seed,
                     "crumpled: seed of the pick-and-drops; shirt, shorts: 0 straight, others turned and shifted a little")
       ->capture_default_str();
-  reset->add_option("--count", options->count, "crumpled: random pick-and-drops from flat green-up")
+  reset->add_option("--count", options->reset.count, "crumpled: random pick-and-drops from flat green-up")
       ->check(CLI::Range(0, hal::SceneReset::kMaxCrumpleActions))
       ->capture_default_str();
   reset
-      ->add_option("--timeout", options->timeout_s,
+      ->add_option("--timeout", options->reset.timeout_s,
                    "seconds to wait for the reset to be done and the cloth to settle (a crumple: about 1 s per action)")
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
@@ -190,7 +192,7 @@ void add_sim_commands(CLI::App& app, Context& context) {
   reset->callback([&context, options] { run_reset(context, *options); });
 
   auto* state = sim->add_subcommand("state", "print the cloth's ground truth: red shares, covered area, motion");
-  state->add_option("--timeout", options->timeout_s, "seconds to wait for a cloth state")
+  state->add_option("--timeout", options->reset.timeout_s, "seconds to wait for a cloth state")
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
   state->callback([&context, options] { run_state(context, *options); });

@@ -1,7 +1,7 @@
 // The commands whose work needs torch, done by companion programs that link it (nuno itself
 // does not): nuno experiment -> nuno-experiment (the paper's comparisons on its simulation
 // tasks, sim/tasks/apps/), nuno train, nuno eval and nuno explain -> nuno-learner train /
-// eval / explain (the handkerchief task on the robot's topics, services/learner/). Each is
+// eval / explain (the handkerchief and folding tasks on the robot's topics, services/learner/). Each is
 // exec'd from the folder nuno itself is in, as git runs its subcommands, with every argument
 // passed through.
 
@@ -88,8 +88,9 @@ void add_learner_command(CLI::App& app, Context& context, const std::string& com
 
 void add_learner_commands(CLI::App& app, Context& context) {
   add_learner_command(app, context, "train",
-                      "learn the handkerchief task through the robot's topics from a dataset: nuno train --demos DIR "
-                      "--method ga-gail --iterations 14 --out RUN [--resume] (runs nuno-learner; see nuno train --help)");
+                      "learn a task (handkerchief, shirt, shorts) through the robot's topics from a dataset: nuno train "
+                      "--demos DIR [--task shirt] --method ga-gail --out RUN [--resume] (runs nuno-learner; see nuno "
+                      "train --help)");
   add_learner_command(app, context, "eval",
                       "try a trained policy: nuno eval RUN --init random,flat-green,crumpled --trials 5 (the success "
                       "table and image strips; runs nuno-learner; see nuno eval --help)");

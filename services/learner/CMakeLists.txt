@@ -7,6 +7,6 @@ target_link_libraries(nuno_task_environments PUBLIC nuno_learner_env nuno_datase
 
 # nuno-learner: train, eval and plot on the robot's topics (links torch; `nuno train` and
 # `nuno eval` run it).
-add_executable(nuno-learner app/main.cpp app/run_support.cpp app/train.cpp app/eval.cpp app/explain.cpp app/trials.cpp)
+add_executable(nuno-learner app/main.cpp app/run_support.cpp app/train.cpp app/eval.cpp app/explain.cpp app/task.cpp app/trials.cpp)
 target_link_libraries(nuno-learner PRIVATE nuno_task_environments nuno_learner nuno_curve_plot
                       opencv_core opencv_imgproc opencv_imgcodecs CLI11::CLI11)

@@ -1,8 +1,10 @@
 // nuno train and nuno eval as a user runs them, against the simulated robot's services on a
 // private domain: a dataset from nuno teach, a goal label, two GA-GAIL iterations of 2
 // episodes x 2 pick-and-drops through the topics (followed on rt/nuno/learner/status), a
-// checkpoint, the learning curve, a resumed third iteration, and the policy's trials.
+// checkpoint, the learning curve, a resumed third iteration, and the policy's trials; and the
+// folding task the same way.
 
+#include <algorithm>
 #include <csignal>
 #include <chrono>
 #include <filesystem>
@@ -167,6 +169,68 @@ TEST_F(TrainTest, TrainsOnTwoScenesAtOnceAndTestsFromFlatGreenUp) {
   EXPECT_GE(requests, 2u) << served;
   std::string why;
   EXPECT_TRUE(second.stop(why)) << why;
+}
+
+// The folding task as a user runs it: shirt demonstrations from nuno teach's scripted
+// demonstrator, a GA-GAIL iteration with the paper's folding settings through the topics, a
+// test trial from the shirt laid out straight, nuno eval's table from both initial states,
+// and nuno explain naming a fold line; and the refusals of a dataset or a method the task
+// cannot use. Last in this file: it leaves a shirt on the table.
+TEST_F(TrainTest, TeachesTrainsTestsAndEvaluatesTheShirt) {
+  const std::string demos = (dir_ / "demos").string(), run = (dir_ / "run").string();
+  // Without mistakes the demonstrator folds left-side, right-side, bottom-half.
+  auto r = nuno({"teach", "--task", "shirt", "--dataset", demos, "--scripted", "--error-rate", "0", "--seed", "4",
+                 "--episodes", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
+  EXPECT_NE(r.out.find("folds left-side, right-side, bottom-half"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("step 0: fold left-side"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("step 2: fold bottom-half"), std::string::npos) << r.out;
+  r = nuno({"dataset", "info", demos});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("shirt"), std::string::npos) << r.out;
+  // The operator's goal label (the simulation's "folded" is not guaranteed on the fast clock).
+  r = nuno({"dataset", "label", demos, "--episode", "0", "--frame", "3"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+
+  r = nuno({"train", "--task", "shirt", "--demos", demos, "--episodes", "2", "--iterations", "1", "--test-trials", "1",
+            "--threads", "1", "--out", run});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
+  EXPECT_NE(r.err.find("on the shirt task: M 2 x T 3, 1 iterations"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("test trial 1/1 from laid out straight: goal silhouette IoU"), std::string::npos) << r.err;
+  const auto metrics = lines_of(fs::path(run) / "metrics.csv");
+  ASSERT_EQ(metrics.size(), 2u);
+  EXPECT_NE(metrics[0].find(",mean_final_goal_silhouette_iou,"), std::string::npos) << metrics[0];
+  EXPECT_EQ(lines_of(fs::path(run) / "test.csv").size(), 2u);
+  const auto run_txt = lines_of(fs::path(run) / "run.txt");
+  EXPECT_NE(std::find(run_txt.begin(), run_txt.end(), "task = shirt"), run_txt.end());
+  EXPECT_NE(std::find(run_txt.begin(), run_txt.end(), "T = 3"), run_txt.end());
+  EXPECT_GT(fs::file_size(fs::path(run) / "curve.png"), 1000u);
+
+  r = nuno({"eval", run, "--init", "straight,turned", "--trials", "1", "--threads", "1"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
+  EXPECT_NE(r.out.find("on the shirt task after 1 iterations"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("turned"), std::string::npos) << r.out;
+  const auto trials = lines_of(fs::path(run) / "eval" / "trials.csv");
+  ASSERT_EQ(trials.size(), 3u);
+  EXPECT_NE(trials[0].find("final_goal_silhouette_iou"), std::string::npos) << trials[0];
+  EXPECT_TRUE(fs::exists(fs::path(run) / "eval" / "straight-trial-1.png"));
+  r = nuno({"eval", run, "--init", "flat-green"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("not an initial state of the shirt task (fix: one of straight,turned)"), std::string::npos)
+      << r.err;
+
+  r = nuno({"explain", run, "--image", (fs::path(demos) / "episodes" / "episode-000000" / "frame-000.png").string(),
+            "--threads", "1"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("(fold line "), std::string::npos) << r.out;
+
+  // A shirt dataset is no shorts one, and folding has no task reward for DQfD.
+  r = nuno({"train", "--task", "shorts", "--demos", demos, "--out", (dir_ / "shorts").string()});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("holds shirt demonstrations, not shorts ones (fix: --task shirt"), std::string::npos) << r.err;
+  r = nuno({"train", "--task", "shirt", "--method", "dqfd", "--demos", demos, "--out", (dir_ / "dqfd").string()});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("method dqfd does not run on the shirt task"), std::string::npos) << r.err;
 }
 
 }  // namespace

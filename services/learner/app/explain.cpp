@@ -18,6 +18,7 @@
 #include "nuno/learner/generators.hpp"
 #include "nuno/learner/grad_cam.hpp"
 #include "nuno/learner/runtime.hpp"
+#include "nuno/perception/fold_lines.hpp"
 
 namespace nuno::learner_app {
 
@@ -42,9 +43,13 @@ class ActionsOnly final : public learner::Environment {
   learner::Observation observation_{};
 };
 
-std::string describe_action(int action, const learner::PickDropActions& actions) {
-  return "action " + std::to_string(action) + " (pick " + std::to_string(actions.pick_of(action)) + ", drop " +
-         std::to_string(actions.drop_of(action)) + ")";
+// "action 13 (pick 2, drop 1)", or for a fold-line task "action 2 (fold line right-side)".
+std::string describe_action(int action, const learner::DatasetInfo& task) {
+  if (task.fold_lines())
+    return "action " + std::to_string(action) + " (fold line " +
+           std::string(perception::kFoldLineNames[static_cast<std::size_t>(action)]) + ")";
+  return "action " + std::to_string(action) + " (pick " + std::to_string(task.actions.pick_of(action)) + ", drop " +
+         std::to_string(task.actions.drop_of(action)) + ")";
 }
 
 std::string fixed3(double x) {
@@ -149,8 +154,9 @@ int explain_command(const fs::path& run, const ExplainOptions& o, const Connecti
   const RunSpec spec = RunSpec::read(run);
   const fs::path checkpoint = run_checkpoint(run);
   const learner::Method method = learner::parse_method(spec.method);
-  // The task's actions, as train and eval build the environment.
-  const learner::PickDropActions actions = learner_service::HandkerchiefSettings{}.actions;
+  // The task's actions, as the run's dataset has them (train refuses a dataset whose actions are not the task's).
+  const learner::DatasetInfo actions = learner::read_dataset_info(spec.demos);
+  const int action_count = actions.action_count();
 
   // Everything the options can get wrong, before the slow part.
   const bool generator = o.network == "generator", goal = o.network == "goal-discriminator";
@@ -175,15 +181,18 @@ int explain_command(const fs::path& run, const ExplainOptions& o, const Connecti
   if (!per_action && o.action >= 0)
     throw std::invalid_argument("--action " + std::to_string(o.action) + ": " + subject +
                                 " has a single output, not one per action (fix: leave --action out)");
-  if (per_action && o.action >= actions.size())
+  if (per_action && o.action >= action_count)
     throw std::invalid_argument("--action " + std::to_string(o.action) + " is outside this run's actions 0.." +
-                                std::to_string(actions.size() - 1) + " (fix: pick p, drop d is action " +
-                                std::to_string(actions.drop_count) + " p + d; leave --action out for the best)");
+                                std::to_string(action_count - 1) + " (fix: " +
+                                (actions.fold_lines() ? "the fold lines' numbers"
+                                                      : "pick p, drop d is action " +
+                                                            std::to_string(actions.actions.drop_count) + " p + d") +
+                                "; leave --action out for the best)");
   cv::Mat observation_rgb;
   const learner::Observation observation = read_observation(o.image, observation_rgb);
 
   learner::set_compute_threads(connection.threads, 1);
-  ActionsOnly env(actions.size());
+  ActionsOnly env(action_count);
   std::unique_ptr<learner::GaGailTrainer> trainer;
   try {
     trainer = make_trainer(spec, {&env});

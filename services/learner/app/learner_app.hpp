@@ -17,19 +17,39 @@
 #include "nuno/common/signals.hpp"
 #include "nuno/learner/ga_gail.hpp"
 #include "nuno/learner/generators.hpp"
-#include "nuno/learner_service/handkerchief_environment.hpp"
+#include "nuno/learner_service/environment_timing.hpp"
+#include "sensor_msgs/msg/Image.h"
 #include "nuno_msgs/msg/LearnerStatus.h"
 #include "nuno_msgs/msg/LearnerStatusPubSubTypes.h"
 
 namespace nuno::learner_app {
+
+/// The tasks nuno train learns, with the paper's settings of each (its tables): handkerchief
+/// (turning it over with pick-and-drops), shirt and shorts (folding along fold lines).
+struct TaskParameters {
+  int steps;       // T
+  int iterations;  // the paper's samples at M = 10: handkerchief 4,200, shirt 390, shorts 220
+  double eta, sigma;
+  int discriminator_epochs, generator_epochs;  // J, K
+  bool folding;
+  const char* measure;         // what each frame is reported with
+  const char* measure_column;  // ... in metrics.csv (mean_final_...), test.csv and trials.csv (final_...)
+  const char* success;         // the success test, for tables and plots
+  const char* test_init;       // the initial state of --test-trials (lay_out_init) ...
+  const char* test_init_text;  // ... in words: "flat green-up", "laid out straight"
+  const char* eval_inits;      // every initial state eval knows, comma-separated; the first is its default
+};
+inline constexpr const char* kTaskNames = "handkerchief, shirt, shorts";
+/// Throws SettingsError naming the task and kTaskNames.
+const TaskParameters& task_parameters(const std::string& task);
 
 /// What a run is: written to RUN/run.txt by train, read back by --resume and eval.
 struct RunSpec {
   std::string task = "handkerchief";
   std::string demos;   // the dataset folder (absolute in run.txt)
   std::string method = "ga-gail";
-  int episodes = 10;   // M; the paper's handkerchief table: M 10, T 30, eta 1, sigma 0.05, J 5, K 10
-  int steps = 30;      // T
+  int episodes = 10;   // M (the paper's, every task)
+  int steps = 30;      // T: nuno train sets its task's when not given
   unsigned long long seed = 1;
 
   /// run.txt's text ("key = value" lines).
@@ -52,13 +72,48 @@ struct Connection {
 };
 
 /// The trainer for `spec` on `envs` (instances of the task, in lockstep), with its demonstrations and goal labels from the
-/// dataset and the paper's handkerchief settings. Throws for a dataset it cannot use.
+/// dataset and the paper's settings of the task. Throws for a dataset or a method the task cannot use.
 std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, std::vector<learner::Environment*> envs);
 
-/// The demonstrations' own success rate: share of the dataset's episodes whose last frame
-/// has a red share of the cloth above the dataset's goal threshold (the paper's
-/// "Imperfect demo" column).
+/// The demonstrations' own success rate (the paper's "Imperfect demo" column): share of the
+/// dataset's episodes whose last frame is a goal state, for pick-drop datasets a red share of
+/// the cloth above the dataset's goal threshold, for fold-line ones a frame labelled goal.
 double demonstration_success_rate(const std::filesystem::path& demos);
+
+/// Where a robot is: its DDS domain and topic namespace.
+struct RobotAt {
+  std::uint32_t domain = 0;
+  std::string robot = "nextage";
+};
+
+/// One robot's environment of a run's task (HandkerchiefEnvironment or FoldingEnvironment)
+/// with what train and eval report of its frames.
+class TaskRobot {
+ public:
+  virtual ~TaskRobot() = default;
+  virtual learner::Environment& environment() = 0;
+  /// The camera image the current observation was made from (after a reset).
+  virtual const sensor_msgs::msg::Image& image() const = 0;
+  /// The current frame's TaskParameters::measure: the red share of the cloth (from the image)
+  /// or the goal silhouette IoU (the simulation's ground truth).
+  virtual double measure() const = 0;
+  virtual const learner_service::EnvironmentTiming& timing() const = 0;
+};
+
+/// The task's environment on the robot `where` (`node` on its domain). `laid_out`: reset()
+/// moves nothing and starts from the scene as it is (lay_out_init lays eval's initial states
+/// out first); otherwise the task's own reset: three random pick-and-drops (handkerchief), or
+/// the garment's scene laid out by the simulation from the episode's seed (shirt, shorts).
+std::unique_ptr<TaskRobot> make_task_robot(const std::string& task, common::DdsNode& node, const RobotAt& where,
+                                           bool laid_out, common::ShutdownSignal* shutdown);
+
+/// Lays the simulation out in the initial state `init` of TaskParameters::eval_inits with
+/// `nuno sim reset`, run as a child on the robot's domain: handkerchief flat-green, flat-red,
+/// crumpled (the scenes of those names); shirt and shorts straight (the garment's scene with
+/// seed 0) and turned (its scene from `seed`: turned up to 0.10 rad and shifted). Nothing for
+/// random (the handkerchief's own reset). Throws naming the state when it fails (a real robot
+/// has no sim/control).
+void lay_out_init(const std::string& task, const std::string& init, unsigned long long seed, const RobotAt& where);
 
 /// Publishes rt/nuno/learner/status (reliable, keep last 1) and draws the progress line on
 /// stderr: rewritten in place on a terminal, otherwise left to the callers' lines.
@@ -95,7 +150,7 @@ class SettingsError : public std::runtime_error {
 struct TrainOptions {
   std::filesystem::path out;  // the run folder
   bool resume = false;        // continue the run in `out` (--resume)
-  int iterations = 14;        // the paper's 4,200 samples at M x T = 300
+  int iterations = 14;        // set from TaskParameters::iterations when not given
   /// > 0: after every iteration that many trials from flat green-up (laid out by the
   /// simulation) with the policy as it is, into RUN/test.csv and metrics.csv's test columns.
   int test_trials = 0;
@@ -115,7 +170,7 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
                   common::ShutdownSignal& shutdown);
 
 struct EvalOptions {
-  std::string inits = "flat-green";  // comma-separated: random, flat-green, flat-red, crumpled
+  std::string inits;  // comma-separated, of the task's TaskParameters::eval_inits; empty: the first of them
   int trials = 5;
   int steps = 0;  // 0: the run's T
   unsigned long long seed = 1;
@@ -135,30 +190,24 @@ struct ExplainOptions {
 /// says what was written. Throws naming the run, checkpoint, image, action or network and the fix.
 int explain_command(const std::filesystem::path& run, const ExplainOptions& options, const Connection& connection);
 
-/// Lays the simulated cloth out as `scene` (flat-green, flat-red, crumpled) with `nuno sim
-/// reset`, run as a child on connection's domain; throws naming the scene when it fails (a
-/// real robot has no sim/control).
-void lay_out_scene(const std::string& scene, unsigned long long seed, const Connection& connection);
-
-/// One trial of a policy: env.reset(seed), then `steps` pick-and-drops with actions sampled
-/// from `policy`; success is the paper's (the red share of the cloth above the goal
-/// threshold at the end, measured from the image).
+/// One trial of a policy: reset(seed), then `steps` actions sampled from `policy`; success is
+/// the paper's, the task's goal test at the end (handkerchief: the red share of the cloth
+/// above the goal threshold, measured from the image; folding: the simulation's "folded").
 struct Trial {
-  std::vector<cv::Mat> frames_rgb;         // the scene's image at the start and after every step
-  std::vector<double> red_share_of_cloth;  // of each frame
+  std::vector<cv::Mat> frames_rgb;  // the scene's image at the start and after every step
+  std::vector<double> measure;      // of each frame: TaskRobot::measure
   int steps = 0;                           // taken
   std::string abort_reason;                // not empty: a step was aborted and the trial ended there
   int goal_reached_at_step = -1;           // the first frame above the threshold; -1: none
   bool success = false;
   bool aborted() const { return !abort_reason.empty(); }
 };
-Trial run_trial(learner_service::HandkerchiefEnvironment& env, std::uint64_t seed, const learner::Generator& policy,
-                int steps, std::mt19937_64& rng);
+Trial run_trial(TaskRobot& robot, std::uint64_t seed, const learner::Generator& policy, int steps, std::mt19937_64& rng);
 
 /// Draws the success rate against samples (iteration x M x T, the paper's axis) of the
 /// runs' metrics.csv into `png`, one band per method over its runs, with the first run's
 /// demonstrations' own success rate as a reference line; a single run also gets its final
-/// red share of the cloth. Throws std::runtime_error naming a missing or malformed file.
+/// measure (TaskParameters::measure). The runs must be of one task. Throws std::runtime_error naming a missing or malformed file.
 void plot_runs(const std::vector<std::filesystem::path>& runs, const std::filesystem::path& png);
 
 }  // namespace nuno::learner_app

@@ -1,6 +1,6 @@
 // nuno-learner: the learner on the robot's topics (links torch; the nuno command runs it
 // for `nuno train`, `nuno eval` and `nuno explain`).
-//   nuno-learner train --demos DIR --method ga-gail --iterations 14 --out RUN [--resume]
+//   nuno-learner train --demos DIR [--task shirt] --method ga-gail --out RUN [--resume]
 //   nuno-learner train --config learner.conf        (nuno-learner@.service: resumes by itself)
 //   nuno-learner eval RUN --init random,flat-green,crumpled --trials 5
 //   nuno-learner explain RUN --image FRAME.png [--action N] [--network generator]
@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "nuno-learner: %s\n", e.what());
     return 2;
   }
-  CLI::App app{"nuno-learner: GA-GAIL and its baselines on the handkerchief task, through the robot's topics"};
+  CLI::App app{"nuno-learner: GA-GAIL and its baselines on the handkerchief and folding tasks, through the robot's topics"};
   app.require_subcommand(1);
   app.fallthrough();  // --domain, --robot, --threads also after the subcommand
   app.add_option("--domain", connection.domain, "DDS domain id (default: $ROS_DOMAIN_ID or 0)");
@@ -36,7 +36,11 @@ int main(int argc, char** argv) {
   std::string out, config;
   auto* train = app.add_subcommand("train", "learn from a dataset recorded with nuno teach; writes RUN/metrics.csv, "
                                             "RUN/curve.png and RUN/checkpoint after every iteration");
-  train->add_option("--task", spec.task, "handkerchief")->capture_default_str();
+  train->add_option("--task", spec.task,
+                    "handkerchief (turn it red side up with pick-and-drops), shirt or shorts (fold it along fold lines; "
+                    "needs a dataset of that task, nuno teach --task); sets the paper's T, iterations, eta, sigma, J, K")
+      ->check(CLI::IsMember({"handkerchief", "shirt", "shorts"}))
+      ->capture_default_str();
   auto* config_option = train->add_option(
       "--config", config,
       "the settings below from a file's [train] section instead (docs/configuration.md), as nuno-learner@.service "
@@ -48,17 +52,21 @@ int main(int argc, char** argv) {
   std::vector<CLI::Option*> settings;
   settings.push_back(train->add_option("--demos", spec.demos, "the dataset recorded with nuno teach (required)"));
   settings.push_back(train->add_option("--method", spec.method, learner::method_keys())->capture_default_str());
-  settings.push_back(train->add_option("--iterations", options.iterations, "GA-GAIL iterations (the paper: 14 = 4,200 samples)")
-                         ->check(CLI::PositiveNumber)
-                         ->capture_default_str());
+  auto* iterations_option = train->add_option(
+      "--iterations", options.iterations,
+      "GA-GAIL iterations (default: the paper's samples, handkerchief 14 = 4,200, shirt 13 = 390, shorts 11 = 220)");
+  settings.push_back(iterations_option->check(CLI::PositiveNumber));
   settings.push_back(train->add_option("--out", out, "the run folder (required)"));
   settings.push_back(train->add_flag("--resume", options.resume, "continue the run in --out from its checkpoint"));
   settings.push_back(train->add_option("--episodes", spec.episodes, "M, episodes per iteration")->check(CLI::PositiveNumber)->capture_default_str());
-  settings.push_back(train->add_option("--steps", spec.steps, "T, pick-and-drops per episode")->check(CLI::PositiveNumber)->capture_default_str());
+  auto* steps_option = train->add_option(
+      "--steps", spec.steps, "T, actions per episode (default: the task's, handkerchief 30, shirt 3, shorts 2)");
+  settings.push_back(steps_option->check(CLI::PositiveNumber));
   settings.push_back(train->add_option("--seed", spec.seed, "networks, sampling and the episodes' resets")->capture_default_str());
   settings.push_back(train->add_option("--test-trials", options.test_trials,
-                    "after every iteration, trials of T steps from flat green-up with the policy as it is (the paper's "
-                    "learning curves: 3; the simulation lays the cloth out): RUN/test.csv and metrics.csv's test columns")
+                    "after every iteration, trials of T steps from flat green-up (folding: the garment laid out "
+                    "straight) with the policy as it is (the paper's learning curves: 3; the simulation lays the cloth "
+                    "out): RUN/test.csv and metrics.csv's test columns")
       ->check(CLI::Range(0, 100))
       ->capture_default_str());
   settings.push_back(train->add_option("--scenes", connection.scenes,
@@ -81,9 +89,9 @@ int main(int argc, char** argv) {
                                           "(RUN/eval/)");
   eval->add_option("run", run, "the run folder of nuno train")->required();
   eval->add_option("--init", eval_options.inits,
-                   "initial states, comma-separated: random (three random pick-and-drops, the paper's reset), "
-                   "flat-green, flat-red, crumpled (laid out by the simulation)")
-      ->capture_default_str();
+                   "initial states, comma-separated; handkerchief: flat-green (the default), flat-red, crumpled (laid "
+                   "out by the simulation), random (three random pick-and-drops, the paper's reset); shirt, shorts: "
+                   "straight (the default), turned (laid out by the simulation, turned and shifted)");
   eval->add_option("--trials", eval_options.trials, "trials per initial state")->check(CLI::PositiveNumber)->capture_default_str();
   eval->add_option("--steps", eval_options.steps, "pick-and-drops per trial (0: the run's T)")->capture_default_str();
   eval->add_option("--seed", eval_options.seed, "the policy's sampling and the initial states")->capture_default_str();
@@ -100,12 +108,13 @@ int main(int argc, char** argv) {
       ->required();
   explain->add_option("--out", explain_options.out, "the PNG to write (default: beside the image, <stem>-gradcam.png)");
   explain->add_option("--action", explain_options.action,
-                      "the action whose output is explained: pick p, drop d is action 6p + d (default: the "
-                      "network's best action; D_D(s) and D_G(s) have a single output and take none)")
+                      "the action whose output is explained: pick p, drop d is action 6p + d; for shirt and shorts "
+                      "the fold line's number, 0 left-side .. 5 top-quarter (default: the network's best action; "
+                      "D_D(s) and D_G(s) have a single output and take none)")
       ->check(CLI::Validator(
           [](std::string& text) {
             return !text.empty() && text.front() == '-'
-                       ? text + " is not an action (fix: 0 or more; pick p, drop d is action 6p + d)"
+                       ? text + " is not an action (fix: 0 or more; pick p, drop d is action 6p + d, or a fold line's number)"
                        : std::string();
           },
           "N", "action"));
@@ -136,6 +145,9 @@ int main(int argc, char** argv) {
       } else {
         if (spec.demos.empty() || out.empty()) throw learner_app::SettingsError("train needs --demos DIR and --out RUN (or --config FILE)");
         options.out = out;
+        const auto& task = learner_app::task_parameters(spec.task);
+        if (steps_option->count() == 0) spec.steps = task.steps;
+        if (iterations_option->count() == 0) options.iterations = task.iterations;
       }
       return learner_app::train_command(spec, options, connection, shutdown);
     }

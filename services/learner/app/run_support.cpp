@@ -93,16 +93,17 @@ TrainOptions read_train_config(const fs::path& file, RunSpec& spec, Connection& 
     const fs::path p(*value);
     return (p.is_absolute() ? p : base / p).lexically_normal();
   };
-  spec.task = train.take_choice("task", spec.task, {"handkerchief"});
+  spec.task = train.take_choice("task", spec.task, comma_list(kTaskNames));
+  const TaskParameters& task = task_parameters(spec.task);
   spec.demos = path_of("demos", "the dataset recorded with nuno teach").string();
   spec.method = train.take_choice("method", spec.method, comma_list(learner::method_keys()));
   spec.episodes = static_cast<int>(train.take_int("episodes", spec.episodes, 1, 1000));
-  spec.steps = static_cast<int>(train.take_int("steps", spec.steps, 1, 1000));
+  spec.steps = static_cast<int>(train.take_int("steps", task.steps, 1, 1000));
   spec.seed = static_cast<unsigned long long>(train.take_int("seed", static_cast<std::int64_t>(spec.seed), 0, INT64_MAX));
   TrainOptions options;
   options.service = true;
   options.out = path_of("out", "the run folder; a restart continues the run in it");
-  options.iterations = static_cast<int>(train.take_int("iterations", options.iterations, 1, 100000));
+  options.iterations = static_cast<int>(train.take_int("iterations", task.iterations, 1, 100000));
   options.test_trials = static_cast<int>(train.take_int("test_trials", options.test_trials, 0, 100));
   connection.scenes = static_cast<int>(train.take_int("scenes", connection.scenes, 1, 16));
   if (const auto robots = train.take("robots")) connection.robots = comma_list(*robots);
@@ -112,8 +113,22 @@ TrainOptions read_train_config(const fs::path& file, RunSpec& spec, Connection& 
 }
 
 std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, std::vector<learner::Environment*> envs) {
-  learner::Demonstrations demos = learner::dataset_demonstrations(spec.demos);
+  const TaskParameters& task = task_parameters(spec.task);
+  const learner::DatasetInfo info = learner::read_dataset_info(spec.demos);
+  if (info.task != spec.task)
+    throw std::runtime_error(spec.demos + " holds " + info.task + " demonstrations, not " + spec.task +
+                             " ones (fix: --task " + info.task + ", or record " + spec.task +
+                             " demonstrations with nuno teach --task " + spec.task + ")");
   const auto method = learner::parse_method(spec.method);
+  // The folding task has no reward on the robot (its "folded" is the simulation's truth, for
+  // evaluation only), and a fixed D_G(s) pre-trains on thousands of random folds.
+  if (task.folding && (learner::uses_task_reward(method) || method == learner::Method::kGaGailFixedDg))
+    throw std::runtime_error(std::string("method ") + learner::method_key(method) + " does not run on the " + spec.task +
+                             " task: " +
+                             (learner::uses_task_reward(method) ? "it learns from a task reward, which folding has not"
+                                                                : "its D_G(s) pre-trains on 4,500 states of random folds") +
+                             " (fix: ga-gail, gail-edpn, bc or another discriminator method)");
+  learner::Demonstrations demos = learner::dataset_demonstrations(spec.demos);
   std::vector<learner::Observation> goals;
   if (learner::uses_goal_discriminator(method)) {
     goals = learner::dataset_goal_labels(spec.demos);
@@ -124,9 +139,9 @@ std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, std::v
   settings.method = method;
   settings.episodes_per_iteration = spec.episodes;
   settings.steps_per_episode = spec.steps;
-  settings.temperature = {.eta = 1.0, .sigma = 0.05};
-  settings.discriminator_epochs = 5;
-  settings.generator_epochs = 10;
+  settings.temperature = {.eta = task.eta, .sigma = task.sigma};
+  settings.discriminator_epochs = task.discriminator_epochs;
+  settings.generator_epochs = task.generator_epochs;
   settings.random_seed = spec.seed;
   settings.validate();
   return std::make_unique<learner::GaGailTrainer>(std::move(envs), std::move(demos), std::move(goals), settings);
@@ -138,7 +153,9 @@ double demonstration_success_rate(const fs::path& demos) {
   for (int index : learner::dataset_episode_indices(demos)) {
     const learner::DatasetEpisode e = learner::read_dataset_episode(demos, index, false);
     ++episodes;
-    successes += !e.frames.empty() && e.frames.back().red_share_of_cloth > info.goal_red_share_of_cloth;
+    if (e.frames.empty()) continue;
+    successes += info.fold_lines() ? e.frames.back().goal_label
+                                   : e.frames.back().red_share_of_cloth > info.goal_red_share_of_cloth;
   }
   return episodes ? static_cast<double>(successes) / episodes : 0.0;
 }
@@ -202,7 +219,7 @@ struct RunMetrics {
   }
 };
 
-RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration) {
+RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration, const TaskParameters& task) {
   const fs::path csv = run / "metrics.csv";
   std::ifstream in(csv);
   std::string header;
@@ -218,7 +235,7 @@ RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration) {
     throw std::runtime_error(csv.string() + " has no column " + name + " (fix: it was written by another version)");
   };
   const std::size_t it = column("iteration"), success = column("success_rate"),
-                    red = column("mean_final_red_share_of_cloth");
+                    red = column(std::string("mean_final_") + task.measure_column);
   // Runs before the column was added have no goal_reached_rate.
   const auto reached = std::find(names.begin(), names.end(), "goal_reached_rate");
   const auto test = std::find(names.begin(), names.end(), "test_success_rate");  // ... and none of the test columns
@@ -253,29 +270,32 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png) {
   std::vector<learner::CurveSeries> series;
   std::map<std::string, std::size_t> series_of_method, test_series_of_method;
   RunMetrics last;
-  std::string first_demos;  // the reference line's dataset
+  std::string first_demos, first_task;  // the reference line's dataset, and the runs' task
   for (const auto& run : runs) {
     const RunSpec spec = RunSpec::read(run);
-    if (first_demos.empty()) first_demos = spec.demos;
+    if (first_demos.empty()) first_demos = spec.demos, first_task = spec.task;
+    if (spec.task != first_task)
+      throw std::runtime_error(run.string() + " is a " + spec.task + " run, " + runs.front().string() + " a " +
+                               first_task + " one (fix: plot the runs of one task together)");
     const std::string method = learner::method_name(learner::parse_method(spec.method));
-    last = read_run_metrics(run, spec.episodes * spec.steps);
+    last = read_run_metrics(run, spec.episodes * spec.steps, task_parameters(spec.task));
     if (!series_of_method.count(method)) {
       series_of_method[method] = series.size();
       series.push_back({.label = method + " success rate", .runs = {}});
     }
     auto& points = series[series_of_method[method]].runs.emplace_back();
     for (std::size_t i = 0; i < last.samples.size(); ++i) points.emplace_back(last.samples[i], last.success[i]);
-    if (last.has_test()) {  // the paper's curves: test trials from flat green-up after every iteration
+    if (last.has_test()) {  // the paper's curves: test trials from the task's test_init after every iteration
       if (!test_series_of_method.count(method)) {
         test_series_of_method[method] = series.size();
-        series.push_back({.label = method + " test from flat green-up", .runs = {}});
+        series.push_back({.label = method + " test from " + task_parameters(spec.task).test_init_text, .runs = {}});
       }
       auto& tests = series[test_series_of_method[method]].runs.emplace_back();
       for (std::size_t i = 0; i < last.samples.size(); ++i) tests.emplace_back(last.samples[i], last.test_success[i]);
     }
   }
   if (runs.size() == 1) {
-    series.push_back({.label = "final red share of the cloth", .runs = {{}}});
+    series.push_back({.label = std::string("final ") + task_parameters(first_task).measure, .runs = {{}}});
     auto& points = series.back().runs[0];
     for (std::size_t i = 0; i < last.samples.size(); ++i) points.emplace_back(last.samples[i], last.red_share[i]);
     if (!last.reached.empty()) {
@@ -288,7 +308,7 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png) {
   char demo_label[64];
   std::snprintf(demo_label, sizeof demo_label, "demonstrations' own success %.0f %%", 100 * demo);
   learner::plot_curves(series,
-                       {.title = "handkerchief: success (red share of the cloth > 0.8 at the episode's end)",
+                       {.title = first_task + ": success (" + task_parameters(first_task).success + ")",
                         .x_label = "samples",
                         .y_label = "success rate",
                         .reference_lines = {{demo_label, demo}},

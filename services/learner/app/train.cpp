@@ -1,9 +1,9 @@
-// nuno-learner train: GA-GAIL (or a baseline) on the handkerchief task through the robot's
-// topics, from a dataset recorded with nuno teach. Writes RUN/run.txt, RUN/metrics.csv (a row
-// per iteration), RUN/checkpoint and RUN/curve.png (after every iteration), RUN/test.csv with
-// --test-trials; --scenes runs episodes on several robots (one per domain) at once; --resume
-// continues; Ctrl-C finishes the running iteration, saves and exits; a second Ctrl-C stops
-// after the running pick-and-drop and loses that iteration.
+// nuno-learner train: GA-GAIL (or a baseline) on a task (handkerchief, shirt, shorts) through
+// the robot's topics, from a dataset recorded with nuno teach. Writes RUN/run.txt,
+// RUN/metrics.csv (a row per iteration), RUN/checkpoint and RUN/curve.png (after every
+// iteration), RUN/test.csv with --test-trials; --scenes runs episodes on several robots (one
+// per domain) at once; --resume continues; Ctrl-C finishes the running iteration, saves and
+// exits; a second Ctrl-C stops after the running step and loses that iteration.
 
 #include <cmath>
 #include <cstdio>
@@ -19,7 +19,6 @@
 #include "nuno/common/service_notify.hpp"
 #include "nuno/common/topics.hpp"
 #include "nuno/learner/runtime.hpp"
-#include "nuno/learner_service/handkerchief_environment.hpp"
 
 namespace nuno::learner_app {
 namespace {
@@ -42,39 +41,30 @@ struct SharedProgress {
   std::uint32_t full_episodes = 0;  // of the running iteration, all T steps done
 };
 
-/// The handkerchief environment of one scene, also counting how its episodes end (success
-/// is the paper's: the red share of the cloth above 0.8 at the episode's last frame,
-/// measured from the image), telling the status board about every step, and seeing Ctrl-C
-/// between steps.
+/// The task environment of one scene, also counting how its episodes end (success is the
+/// paper's: the task's goal test at the episode's last frame), telling the status board about
+/// every step, and seeing Ctrl-C between steps.
 class ScoredEnvironment final : public learner::Environment {
  public:
-  ScoredEnvironment(learner_service::HandkerchiefEnvironment& env, SharedProgress& shared, int steps_per_episode)
-      : env_(env), shared_(shared), steps_per_episode_(steps_per_episode) {}
+  ScoredEnvironment(TaskRobot& robot, SharedProgress& shared, int steps_per_episode)
+      : robot_(robot), env_(robot.environment()), shared_(shared), steps_per_episode_(steps_per_episode) {}
   struct Tally {
-    int episodes = 0, successes = 0, reached = 0;  // reached: above 0.8 at some frame of the episode
-    double final_red_share_sum = 0;
-    learner_service::HandkerchiefTiming timing;  // since the last call
+    int episodes = 0, successes = 0, reached = 0;  // reached: a goal state at some frame of the episode
+    double final_measure_sum = 0;                  // TaskRobot::measure of the episodes' last frames
+    learner_service::EnvironmentTiming timing;     // since the last call
 
     void add(const Tally& other) {
       episodes += other.episodes, successes += other.successes, reached += other.reached;
-      final_red_share_sum += other.final_red_share_sum;
-      timing.reset_s += other.timing.reset_s, timing.step_skill_s += other.timing.step_skill_s;
-      timing.step_planning_s += other.timing.step_planning_s, timing.step_scene_s += other.timing.step_scene_s;
-      timing.resets += other.timing.resets, timing.steps += other.timing.steps;
+      final_measure_sum += other.final_measure_sum;
+      timing.add(other.timing);
     }
   };
   /// Closes the running episode's count; returns the tally since the last call.
   Tally take_tally() {
     close_episode();
     Tally t = tally_;
-    const auto& now = env_.timing();
-    t.timing = {.reset_s = now.reset_s - timing_.reset_s,
-                .step_skill_s = now.step_skill_s - timing_.step_skill_s,
-                .step_planning_s = now.step_planning_s - timing_.step_planning_s,
-                .step_scene_s = now.step_scene_s - timing_.step_scene_s,
-                .resets = now.resets - timing_.resets,
-                .steps = now.steps - timing_.steps};
-    timing_ = now;
+    t.timing = robot_.timing().since(timing_);
+    timing_ = robot_.timing();
     tally_ = {};
     return t;
   }
@@ -86,7 +76,7 @@ class ScoredEnvironment final : public learner::Environment {
     ++tally_.episodes;
     tally_.successes += env_.is_goal();
     tally_.reached += reached_;
-    tally_.final_red_share_sum += env_.scene().candidates.red_share_of_cloth();
+    tally_.final_measure_sum += robot_.measure();
   }
   int do_action_count() const override { return env_.action_count(); }
   // Between robot actions: the first Ctrl-C lets the iteration finish, the second stops here
@@ -140,57 +130,62 @@ class ScoredEnvironment final : public learner::Environment {
   double do_evaluation_reward() const override { return env_.evaluation_reward(); }
   bool do_steps_concurrently() const override { return env_.steps_concurrently(); }
 
-  learner_service::HandkerchiefEnvironment& env_;
+  TaskRobot& robot_;
+  learner::Environment& env_;
   SharedProgress& shared_;
   const int steps_per_episode_;
   int episode_steps_ = 0;
   bool running_ = false, reached_ = false;
   Tally tally_;
-  learner_service::HandkerchiefTiming timing_;
+  learner_service::EnvironmentTiming timing_;
 };
 
 // The trainer's columns, then how the episodes ended and where their wall time went
 // (generation_seconds = reset + skill + scene + the policy's forward passes).
-std::string csv_header() {
-  return learner::IterationLog::csv_header() +
-         ",success_rate,mean_final_red_share_of_cloth,goal_reached_rate,reset_seconds,skill_seconds,"
-         "skill_planning_seconds,scene_seconds,test_success_rate,test_mean_final_red_share_of_cloth";
+std::string csv_header(const TaskParameters& task) {
+  const std::string measure = task.measure_column;
+  return learner::IterationLog::csv_header() + ",success_rate,mean_final_" + measure +
+         ",goal_reached_rate,reset_seconds,skill_seconds,skill_planning_seconds,scene_seconds,test_success_rate,"
+         "test_mean_final_" + measure;
 }
 
-constexpr const char* kTestCsvHeader = "iteration,trial,seed,steps,aborted,final_red_share_of_cloth,success,goal_reached_at_step";
+std::string test_csv_header(const TaskParameters& task) {
+  return std::string("iteration,trial,seed,steps,aborted,final_") + task.measure_column + ",success,goal_reached_at_step";
+}
 
 /// The iteration's test trials (--test-trials): what the paper's learning curves show.
 struct TestTally {
   int trials = 0, successes = 0;
-  double final_red_share_sum = 0;
+  double final_measure_sum = 0;
   /// NaN without trials: an empty cell of the curve.
   double success_rate() const { return trials ? static_cast<double>(successes) / trials : std::nan(""); }
-  double mean_final_red_share() const { return trials ? final_red_share_sum / trials : std::nan(""); }
+  double mean_final_measure() const { return trials ? final_measure_sum / trials : std::nan(""); }
 };
 
-// `trials` trials of T pick-and-drops from flat green-up, laid out by the simulation, with
-// the policy as it is after `iteration`; a row each in test.csv. A first Ctrl-C skips the
-// trials not started yet.
-TestTally test_policy(learner_service::HandkerchiefEnvironment& env, const learner::Generator& policy, int iteration,
-                      int trials, const RunSpec& spec, const Connection& connection, common::ShutdownSignal& shutdown,
-                      StatusBoard& board, const fs::path& test_csv) {
+// `trials` trials of T steps from the task's test_init, laid out by the simulation on the
+// robot `where`, with the policy as it is after `iteration`; a row each in test.csv. A first
+// Ctrl-C skips the trials not started yet.
+TestTally test_policy(TaskRobot& robot, const learner::Generator& policy, int iteration, int trials, const RunSpec& spec,
+                      const RobotAt& where, common::ShutdownSignal& shutdown, StatusBoard& board,
+                      const fs::path& test_csv) {
+  const TaskParameters& task = task_parameters(spec.task);
   TestTally tally;
   const bool fresh = !fs::exists(test_csv);  // also a run resumed with tests that had none
   std::ofstream csv(test_csv, std::ios::app);
-  if (fresh) csv << kTestCsvHeader << "\n";
+  if (fresh) csv << test_csv_header(task) << "\n";
   for (int trial = 1; trial <= trials && shutdown.count() == 0; ++trial) {
     const std::uint64_t seed = spec.seed * 1000000 + static_cast<std::uint64_t>(iteration) * 100 + trial;
-    lay_out_scene("flat-green", seed, connection);
+    lay_out_init(spec.task, task.test_init, seed, where);
     std::mt19937_64 rng(seed);
-    const Trial t = run_trial(env, seed, policy, spec.steps, rng);
+    const Trial t = run_trial(robot, seed, policy, spec.steps, rng);
     ++tally.trials;
     tally.successes += t.success;
-    tally.final_red_share_sum += t.red_share_of_cloth.back();
-    csv << iteration << ',' << trial << ',' << seed << ',' << t.steps << ',' << t.aborted() << ','
-        << t.red_share_of_cloth.back() << ',' << t.success << ',' << t.goal_reached_at_step << "\n" << std::flush;
+    tally.final_measure_sum += t.measure.back();
+    csv << iteration << ',' << trial << ',' << seed << ',' << t.steps << ',' << t.aborted() << ',' << t.measure.back()
+        << ',' << t.success << ',' << t.goal_reached_at_step << "\n" << std::flush;
     board.break_line();
-    std::fprintf(stderr, "  test trial %d/%d from flat green-up: red share of the cloth %.2f after %d steps: %s%s\n", trial,
-                 trials, t.red_share_of_cloth.back(), t.steps, t.success ? "success" : (t.aborted() ? "aborted" : "failure"),
+    std::fprintf(stderr, "  test trial %d/%d from %s: %s %.2f after %d steps: %s%s\n", trial, trials, task.test_init_text,
+                 task.measure, t.measure.back(), t.steps, t.success ? "success" : (t.aborted() ? "aborted" : "failure"),
                  t.aborted() ? (" (" + t.abort_reason + ")").c_str() : "");
   }
   return tally;
@@ -239,7 +234,7 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
                   common::ShutdownSignal& shutdown) {
   const fs::path& out = options.out;
   const int iterations = options.iterations, test_trials = options.test_trials;
-  if (spec.task != "handkerchief") throw SettingsError("--task " + spec.task + ": only handkerchief runs on the robot");
+  const TaskParameters& task = task_parameters(spec.task);
   const fs::path checkpoint = out / "checkpoint", metrics = out / "metrics.csv", run_txt = out / "run.txt",
                  test_csv = out / "test.csv";
   // A service continues its run after a restart; a person says --resume.
@@ -283,27 +278,28 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
     board.publish();
   };
   try {
-    learner_service::HandkerchiefSettings env_settings;
-    env_settings.robot = connection.robot;
     // A robot (a simulated scene) per domain, from connection.domain on; the status goes out
     // on the first. No shutdown signal for the environments: a step in progress finishes
     // (the robot is mid-motion); Ctrl-C is seen between steps.
     std::vector<std::unique_ptr<common::DdsNode>> scene_nodes;
-    std::vector<std::unique_ptr<learner_service::HandkerchiefEnvironment>> robots;
+    std::vector<std::unique_ptr<TaskRobot>> robots;
     std::vector<std::unique_ptr<ScoredEnvironment>> scenes;
     std::vector<learner::Environment*> envs;
     SharedProgress shared(board, shutdown, options.service);
     const int scene_count = connection.robots.empty() ? connection.scenes : static_cast<int>(connection.robots.size());
+    const RobotAt first{.domain = connection.domain,
+                        .robot = connection.robots.empty() ? connection.robot : connection.robots.front()};
     for (int k = 0; k < scene_count; ++k) {
       common::DdsNode* scene_node = &node;
-      learner_service::HandkerchiefSettings scene_settings = env_settings;
+      RobotAt where = first;
       if (!connection.robots.empty()) {
-        scene_settings.robot = connection.robots[static_cast<std::size_t>(k)];  // all on this node's domain
+        where.robot = connection.robots[static_cast<std::size_t>(k)];  // all on this node's domain
       } else if (k > 0) {
-        scene_nodes.push_back(std::make_unique<common::DdsNode>("nuno-learner", connection.domain + k));
+        where.domain = connection.domain + static_cast<std::uint32_t>(k);
+        scene_nodes.push_back(std::make_unique<common::DdsNode>("nuno-learner", where.domain));
         scene_node = scene_nodes.back().get();
       }
-      robots.push_back(std::make_unique<learner_service::HandkerchiefEnvironment>(*scene_node, scene_settings));
+      robots.push_back(make_task_robot(spec.task, *scene_node, where, /*laid_out=*/false, nullptr));
       scenes.push_back(std::make_unique<ScoredEnvironment>(*robots.back(), shared, spec.steps));
       envs.push_back(scenes.back().get());
     }
@@ -324,16 +320,11 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
       }
     }();
     // The test trials' scenes are laid out by the simulation: the first scene's robot.
-    std::optional<learner_service::HandkerchiefEnvironment> test_env;
-    if (test_trials > 0) {
-      learner_service::HandkerchiefSettings as_laid_out = env_settings;
-      if (!connection.robots.empty()) as_laid_out.robot = connection.robots.front();
-      as_laid_out.reset_pick_places = 0;
-      test_env.emplace(node, as_laid_out);
-    }
+    std::unique_ptr<TaskRobot> test_robot;
+    if (test_trials > 0) test_robot = make_task_robot(spec.task, node, first, /*laid_out=*/true, nullptr);
 
     fs::create_directories(out);
-    if (resume && read_text(metrics).rfind(csv_header() + "\n", 0) != 0)
+    if (resume && read_text(metrics).rfind(csv_header(task) + "\n", 0) != 0)
       throw SettingsError(metrics.string() + " is not a metrics.csv of this version (fix: move the run folder away)");
     if (resume && fs::exists(checkpoint / "trainer.txt")) {
       trainer->load_checkpoint(checkpoint);
@@ -342,11 +333,11 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
       std::fprintf(stderr, "resumed %s at iteration %d\n", out.c_str(), trainer->iteration());
     } else if (resume) {
       // Killed before its first checkpoint: that iteration again, from the start.
-      std::ofstream(metrics, std::ios::trunc) << csv_header() << "\n";
+      std::ofstream(metrics, std::ios::trunc) << csv_header(task) << "\n";
       fs::remove(test_csv);
     } else {
       std::ofstream(run_txt) << spec.describe();
-      std::ofstream(metrics) << csv_header() << "\n";
+      std::ofstream(metrics) << csv_header(task) << "\n";
     }
     board.status().iteration(static_cast<std::uint32_t>(trainer->iteration()));
     board.status().samples(static_cast<std::uint64_t>(trainer->iteration()) * spec.episodes * spec.steps);
@@ -360,8 +351,8 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
                                  : std::to_string(connection.scenes) + " scenes at once, domains " +
                                        std::to_string(connection.domain) + "-" +
                                        std::to_string(connection.domain + connection.scenes - 1);
-    std::fprintf(stderr, "%s on the handkerchief task: M %d x T %d, %d iterations (%lld samples), %s; status on %s\n",
-                 board.status().method().c_str(), spec.episodes, spec.steps, iterations,
+    std::fprintf(stderr, "%s on the %s task: M %d x T %d, %d iterations (%lld samples), %s; status on %s\n",
+                 board.status().method().c_str(), spec.task.c_str(), spec.episodes, spec.steps, iterations,
                  static_cast<long long>(board.status().samples_planned()), where.c_str(),
                  common::topics::learner_status().c_str());
     const auto progress = [&] {
@@ -397,23 +388,23 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
       const auto tally = take_tally();
       TestTally test;
       std::string test_error;  // the iteration is saved first, then this is reported
-      if (test_env) {
+      if (test_robot) {
         board.status().state("testing");
         board.publish(shared.steps_taken);
         try {
-          test = test_policy(*test_env, trainer->generator(), trainer->iteration(), test_trials, spec, connection,
-                             shutdown, board, test_csv);
+          test = test_policy(*test_robot, trainer->generator(), trainer->iteration(), test_trials, spec, first, shutdown,
+                             board, test_csv);
         } catch (const std::exception& e) {
           test_error = e.what();
         }
       }
       const double success = tally.episodes ? static_cast<double>(tally.successes) / tally.episodes : 0.0;
-      const double red = tally.episodes ? tally.final_red_share_sum / tally.episodes : 0.0;
+      const double final_measure = tally.episodes ? tally.final_measure_sum / tally.episodes : 0.0;
       const double reached = tally.episodes ? static_cast<double>(tally.reached) / tally.episodes : 0.0;
-      std::ofstream(metrics, std::ios::app) << log.csv_row() << ',' << success << ',' << red << ',' << reached << ','
-                                            << tally.timing.reset_s << ',' << tally.timing.step_skill_s << ','
-                                            << tally.timing.step_planning_s << ',' << tally.timing.step_scene_s << ','
-                                            << test.success_rate() << ',' << test.mean_final_red_share() << "\n";
+      std::ofstream(metrics, std::ios::app) << log.csv_row() << ',' << success << ',' << final_measure << ','
+                                            << reached << ',' << tally.timing.reset_s << ',' << tally.timing.step_skill_s
+                                            << ',' << tally.timing.step_planning_s << ',' << tally.timing.step_scene_s
+                                            << ',' << test.success_rate() << ',' << test.mean_final_measure() << "\n";
       trainer->save_checkpoint(checkpoint);
       plot_runs({out}, out / "curve.png");
       shared.watchdog.beat();
@@ -423,24 +414,25 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
                                  test_error + " (the iteration is saved: --resume without --test-trials goes on)");
       copy_log(log, board.status());
       board.status().success_rate(static_cast<float>(success));
-      board.status().mean_final_red_share_of_cloth(static_cast<float>(red));
+      // A folding run has no red share: -1 (its goal silhouette IoU is in metrics.csv).
+      board.status().mean_final_red_share_of_cloth(task.folding ? -1.0f : static_cast<float>(final_measure));
       board.status().goal_reached_rate(static_cast<float>(reached));
       board.status().test_success_rate(test.trials ? static_cast<float>(test.success_rate()) : -1.0f);
       board.status().episode(0);
       board.break_line();
       for (const auto& reason : log.abort_reasons) std::fprintf(stderr, "  aborted episode: %s\n", reason.c_str());
       std::fprintf(stderr,
-                   "iteration %d/%d: %lld samples, success %.2f (%d of %d; goal reached in %d), final red share %.2f, "
+                   "iteration %d/%d: %lld samples, success %.2f (%d of %d; goal reached in %d), final %s %.2f, "
                    "D_D acc %.2f/%.2f, "
                    "D_G acc %.2f/%.2f, %.0f s (resets %.0f s, pick-and-drops %.0f s, images %.0f s, networks %.0f s)\n",
                    log.iteration, iterations, static_cast<long long>(log.environment_steps), success, tally.successes,
-                   tally.episodes, tally.reached, red, log.demonstration_accuracy, log.demonstration_generated_accuracy,
+                   tally.episodes, tally.reached, task.measure, final_measure, log.demonstration_accuracy, log.demonstration_generated_accuracy,
                    log.goal_accuracy, log.goal_generated_accuracy, log.seconds, tally.timing.reset_s,
                    tally.timing.step_skill_s, tally.timing.step_scene_s,
                    log.discriminator_seconds + log.generator_seconds);
       if (test.trials)
-        std::fprintf(stderr, "  test from flat green-up: %d of %d trials succeeded, final red share %.2f\n",
-                     test.successes, test.trials, test.mean_final_red_share());
+        std::fprintf(stderr, "  test from %s: %d of %d trials succeeded, final %s %.2f\n", task.test_init_text,
+                     test.successes, test.trials, task.measure, test.mean_final_measure());
       board.publish(shared.steps_taken);
       if (shutdown.count() > 0) {
         board.break_line();

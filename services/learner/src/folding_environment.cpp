@@ -76,7 +76,22 @@ std::optional<std::string> FoldingEnvironment::take_scene_after(std::int64_t aft
   return std::nullopt;
 }
 
+namespace {
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+}  // namespace
+
 void FoldingEnvironment::do_reset(std::uint64_t seed) {
+  const auto started = std::chrono::steady_clock::now();
+  struct Count {  // the reset's wall time, however it ends
+    EnvironmentTiming& t;
+    std::chrono::steady_clock::time_point started;
+    ~Count() {
+      t.reset_s += seconds_since(started);
+      ++t.resets;
+    }
+  } count{timing_, started};
   if (settings_.lay_out) settings_.lay_out(seed);
   // The scene as laid out: the first image taken after it.
   if (const auto error = take_scene_after(scenes_.newest_image_stamp_ns())) throw std::runtime_error("episode start: " + *error);
@@ -100,15 +115,24 @@ learner::StepResult FoldingEnvironment::do_step(int action) {
     last_result_.success(false);
     last_result_.reason("fold line " + line.name() +
                         " misses the garment or finds no cloth to grasp on its moving side; the robot did not move");
-    if (const auto error = take_scene_after(scenes_.newest_image_stamp_ns()))
-      return {.aborted = true, .abort_reason = "after fold line " + line.name() + ": " + *error};
+    ++timing_.steps;
+    const auto started = std::chrono::steady_clock::now();
+    const auto error = take_scene_after(scenes_.newest_image_stamp_ns());
+    timing_.step_scene_s += seconds_since(started);
+    if (error) return {.aborted = true, .abort_reason = "after fold line " + line.name() + ": " + *error};
     return {};
   }
+  auto started = std::chrono::steady_clock::now();
   const skills::SkillCall call = skills_.call(skills::fold_request(line), settings_.step_timeout);
+  timing_.step_skill_s += seconds_since(started);
+  ++timing_.steps;
   if (!call.answered) return {.aborted = true, .abort_reason = "fold " + line.name() + ": " + call.error};
+  timing_.step_planning_s += call.result.planning_s();
   last_result_ = call.result;
-  if (const auto error = take_scene_after(stamp_ns_of(call.result.header().stamp())))
-    return {.aborted = true, .abort_reason = "after fold " + line.name() + ": " + *error};
+  started = std::chrono::steady_clock::now();
+  const auto error = take_scene_after(stamp_ns_of(call.result.header().stamp()));
+  timing_.step_scene_s += seconds_since(started);
+  if (error) return {.aborted = true, .abort_reason = "after fold " + line.name() + ": " + *error};
   return {};
 }
 

@@ -52,7 +52,7 @@ void HandkerchiefEnvironment::do_reset(std::uint64_t seed) {
   }
   const auto started = std::chrono::steady_clock::now();
   struct Count {  // the reset's wall time, however it ends
-    HandkerchiefTiming& t;
+    EnvironmentTiming& t;
     std::chrono::steady_clock::time_point started;
     ~Count() {
       t.reset_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

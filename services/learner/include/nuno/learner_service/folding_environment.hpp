@@ -28,6 +28,7 @@
 #include "nuno/common/latest.hpp"
 #include "nuno/common/signals.hpp"
 #include "nuno/learner/environment.hpp"
+#include "nuno/learner_service/environment_timing.hpp"
 #include "nuno/perception/scene_watch.hpp"
 #include "nuno/skills/skill_client.hpp"
 #include "nuno_msgs/msg/ClothStatePubSubTypes.h"
@@ -70,6 +71,7 @@ class FoldingEnvironment final : public learner::Environment {
   const nuno_msgs::msg::SkillResult& last_result() const { return last_result_; }
   /// Steps whose line missed the garment (nothing moved), since construction.
   int missed_lines() const { return missed_lines_; }
+  const EnvironmentTiming& timing() const { return timing_; }
 
  private:
   int do_action_count() const override;
@@ -93,6 +95,7 @@ class FoldingEnvironment final : public learner::Environment {
   nuno_msgs::msg::SkillResult last_result_;
   learner::Observation observation_{};
   int missed_lines_ = 0;
+  EnvironmentTiming timing_;
 };
 
 }  // namespace nuno::learner_service

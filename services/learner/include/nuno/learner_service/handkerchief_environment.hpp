@@ -30,6 +30,7 @@
 #include "nuno/common/signals.hpp"
 #include "nuno/learner/dataset.hpp"
 #include "nuno/learner/environment.hpp"
+#include "nuno/learner_service/environment_timing.hpp"
 #include "nuno/perception/scene_watch.hpp"
 #include "nuno/skills/skill_client.hpp"
 
@@ -55,15 +56,6 @@ struct HandkerchiefSettings {
   std::chrono::milliseconds cloth_return_timeout{120000};
 };
 
-/// Where an environment's wall time went, summed since construction.
-struct HandkerchiefTiming {
-  double reset_s = 0;          // episode resets: the random pick-and-drops and their scene
-  double step_skill_s = 0;     // steps: SkillRequest to SkillResult (planning, motion, settle wait)
-  double step_planning_s = 0;  // ... of which the skill service planned (SkillResult.planning_s)
-  double step_scene_s = 0;     // steps: SkillResult to the next image with its candidates
-  int resets = 0, steps = 0;
-};
-
 class HandkerchiefEnvironment final : public learner::Environment {
  public:
   HandkerchiefEnvironment(common::DdsNode& node, HandkerchiefSettings settings,
@@ -75,7 +67,7 @@ class HandkerchiefEnvironment final : public learner::Environment {
   const perception::PerceivedScene& scene() const;
   /// The last SkillResult (of the reset or the last step).
   const nuno_msgs::msg::SkillResult& last_result() const { return last_result_; }
-  const HandkerchiefTiming& timing() const { return timing_; }
+  const EnvironmentTiming& timing() const { return timing_; }
 
  private:
   int do_action_count() const override { return settings_.actions.size(); }
@@ -102,7 +94,7 @@ class HandkerchiefEnvironment final : public learner::Environment {
   std::optional<perception::PerceivedScene> scene_;
   nuno_msgs::msg::SkillResult last_result_;
   learner::Observation observation_{};
-  HandkerchiefTiming timing_;
+  EnvironmentTiming timing_;
 };
 
 /// The scripted demonstrator's choice for turning the cloth over (what the end-to-end test's
