@@ -122,10 +122,9 @@ SimResetOutcome reset_sim_scene(Context& context, const SimReset& reset) {
                          ? watch.wait([&](const auto& s) { return done(s) && s.settled(); }, deadline, context.shutdown)
                          : answered;
   if (!after) {
+    if (context.shutdown && context.shutdown->received()) return {.state = std::nullopt, .error = "interrupted"};
     char text[320];
-    std::snprintf(text, sizeof text,
-                  "the reset to '%s' was not reported %s within %.1f s (fix: --timeout for long crumples, about a "
-                  "second per action; else check nuno-hal's log)",
+    std::snprintf(text, sizeof text, "the reset to '%s' was not reported %s within %.1f s (fix: check nuno-hal's log)",
                   reset.scene.c_str(), answered ? "settled" : "done", reset.timeout_s);
     return {.state = std::nullopt, .error = text};
   }
@@ -142,7 +141,8 @@ void run_reset(Context& context, const SimOptions& options) {
   reset.wait_settled = !options.no_wait;
   const SimResetOutcome outcome = reset_sim_scene(context, reset);
   if (!outcome.state) {
-    std::fprintf(stderr, "nuno sim reset: %s\n", outcome.error.c_str());
+    std::fprintf(stderr, "nuno sim reset: %s%s\n", outcome.error.c_str(),
+                 reset.scene == "crumpled" ? "; a crumple takes about a second per action: --timeout" : "");
     context.exit_code = 1;
     return;
   }

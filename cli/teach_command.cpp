@@ -18,6 +18,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cli.hpp"
@@ -382,6 +383,8 @@ int teach_folding(Context& context, const TeachOptions& o, common::DdsNode& node
         context, {.scene = o.task, .seed = static_cast<std::uint32_t>(seed % 4294967296ULL), .count = 0,
                   .timeout_s = 120.0, .wait_settled = true});
     if (!laid.state) throw std::runtime_error("laying the " + o.task + " out: " + laid.error);
+    // Images in flight were taken before the garment settled: the episode starts from a later one.
+    std::this_thread::sleep_for(200ms);
   };
   learner_service::FoldingEnvironment env(node, settings, context.shutdown);
   learner::DatasetInfo info;
@@ -469,7 +472,7 @@ int run_teach(Context& context, TeachOptions o) {
   if (folding && o.window)
     throw std::invalid_argument("--window draws the handkerchief's picks and drops; for --task " + o.task +
                                 " type the fold lines in the terminal (nuno perception show draws them)");
-  if (o.max_steps == 0) o.max_steps = folding ? static_cast<int>(learner_service::goal_fold_sequence(o.task).size()) : 20;
+  if (o.max_steps == 0) o.max_steps = folding ? learner_service::folding_steps(o.task) : 20;
   common::DdsNode node("nuno-teach", context.domain_id);
   const std::string camera_name = learner_service::HandkerchiefSettings{}.camera;
   JointStates joints(node, topics::joint_states(context.robot), topics::kSensorData);
@@ -507,7 +510,7 @@ void add_teach_command(CLI::App& app, Context& context) {
       "demonstrator choose (--scripted)");
   teach->add_option("--task", options->task,
                     "handkerchief (pick-and-drops), or shirt or shorts (fold lines: type a line's number or name)")
-      ->check(CLI::IsMember({"handkerchief", "shirt", "shorts"}))
+      ->check(CLI::IsMember({"handkerchief", learner_service::kFoldingGarments[0], learner_service::kFoldingGarments[1]}))
       ->capture_default_str();
   teach->add_option("--dataset", options->dataset, "the dataset folder (new, or an existing one with --resume)")
       ->required();

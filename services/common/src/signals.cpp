@@ -31,6 +31,7 @@ constexpr std::chrono::milliseconds kHandlerPoll{50};
 }  // namespace
 
 ShutdownSignal::ShutdownSignal() {
+  caught_elsewhere.store(0, std::memory_order_relaxed);
   const sigset_t set = shutdown_set();
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   struct sigaction action {};
@@ -42,10 +43,12 @@ ShutdownSignal::ShutdownSignal() {
 }
 
 ShutdownSignal::~ShutdownSignal() {
-  sigaction(SIGINT, &previous_int_, nullptr);
-  sigaction(SIGTERM, &previous_term_, nullptr);
+  // Unblocked first, with the counting handler still there: a signal pending or arriving now
+  // is counted, not the default kill; then the handlers as they were.
   const sigset_t set = shutdown_set();
   pthread_sigmask(SIG_UNBLOCK, &set, nullptr);
+  sigaction(SIGINT, &previous_int_, nullptr);
+  sigaction(SIGTERM, &previous_term_, nullptr);
 }
 
 int ShutdownSignal::take_caught() {

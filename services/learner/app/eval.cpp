@@ -21,16 +21,22 @@
 #include "learner_app.hpp"
 #include "nuno/learner/generators.hpp"
 #include "nuno/learner/runtime.hpp"
+#include "nuno/perception/fold_lines.hpp"
 
 namespace nuno::learner_app {
 namespace {
 
 namespace fs = std::filesystem;
 
+// "a, b,c" -> {"a", "b", "c"}.
 std::vector<std::string> split(const std::string& text) {
   std::vector<std::string> out;
   std::stringstream in(text);
-  for (std::string item; std::getline(in, item, ',');) out.push_back(item);
+  for (std::string item; std::getline(in, item, ',');) {
+    item.erase(0, item.find_first_not_of(' '));
+    item.erase(item.find_last_not_of(' ') + 1);
+    out.push_back(item);
+  }
   return out;
 }
 
@@ -43,7 +49,6 @@ std::vector<std::string> split_inits(const std::string& text, const std::string&
     if (std::find(known.begin(), known.end(), item) == known.end())
       throw std::invalid_argument("--init " + item + ": not an initial state of the " + task + " task (fix: one of " +
                                   task_parameters(task).eval_inits + ")");
-  if (out.empty()) throw std::invalid_argument(std::string("--init is empty (fix: e.g. --init ") + task_parameters(task).eval_inits + ")");
   return out;
 }
 
@@ -64,6 +69,15 @@ void write_strip(const std::vector<cv::Mat>& frames_rgb, const std::vector<doubl
     small.copyTo(strip(cv::Rect((i % kPerRow) * kW, (i / kPerRow) * kH, kW, kH)));
   }
   if (!cv::imwrite(png.string(), strip)) throw std::runtime_error("cannot write " + png.string());
+}
+
+// "left-side right-side bottom-half" for a folding task, "17 3 42" (pick x 6 + drop) for the handkerchief.
+std::string actions_text(const std::vector<int>& actions, const TaskParameters& task) {
+  std::string text;
+  for (int a : actions)
+    text += (text.empty() ? "" : " ") +
+            (task.folding ? std::string(perception::kFoldLineNames[static_cast<std::size_t>(a)]) : std::to_string(a));
+  return text;
 }
 
 struct InitResult {
@@ -99,14 +113,18 @@ int eval_command(const fs::path& run, const EvalOptions& o, const Connection& co
   std::mt19937_64 rng(o.seed);
   std::vector<InitResult> results(inits.size());
   std::ofstream csv(out / "trials.csv");
-  csv << "init,trial,seed,steps,aborted,final_" << task.measure_column << ",success,goal_reached_at_step\n";
+  csv << "init,trial,seed,steps,aborted,final_" << task.measure_column << ",success,goal_reached_at_step,actions\n";
   for (std::size_t k = 0; k < inits.size(); ++k) {
     const std::string& init = inits[k];
     for (int trial = 1; trial <= o.trials; ++trial) {
       if (shutdown.received()) return 130;
       const unsigned long long seed = o.seed * 1000 + static_cast<unsigned long long>(k * 100 + trial);
       TaskRobot& robot = init == "random" ? *random_robot : *laid_out_robot;
-      lay_out_init(spec.task, init, seed, where);
+      try {
+        lay_out_init(spec.task, init, seed, where);
+      } catch (const std::exception& e) {
+        throw std::runtime_error(std::string(e.what()) + (task.folding ? "" : "; on a real robot use --init random"));
+      }
       const Trial t = run_trial(robot, seed, policy, steps, rng);
       if (t.aborted())
         std::fprintf(stderr, "  %s trial %d: step %d aborted: %s\n", init.c_str(), trial, t.steps, t.abort_reason.c_str());
@@ -120,9 +138,10 @@ int eval_command(const fs::path& run, const EvalOptions& o, const Connection& co
       const fs::path strip = out / (init + "-trial-" + std::to_string(trial) + ".png");
       write_strip(t.frames_rgb, t.measure, strip);
       csv << init << ',' << trial << ',' << seed << ',' << t.steps << ',' << t.aborted() << ',' << final_measure << ','
-          << t.success << ',' << t.goal_reached_at_step << "\n" << std::flush;
-      std::fprintf(stderr, "  %s trial %d/%d: %s %.2f -> %.2f after %d steps: %s%s (%s)\n", init.c_str(), trial,
+          << t.success << ',' << t.goal_reached_at_step << ',' << actions_text(t.actions, task) << "\n" << std::flush;
+      std::fprintf(stderr, "  %s trial %d/%d: %s %.2f -> %.2f after %d steps (%s): %s%s (%s)\n", init.c_str(), trial,
                    o.trials, task.measure, t.measure.front(), final_measure, t.steps,
+                   actions_text(t.actions, task).c_str(),
                    t.success ? "success" : (t.aborted() ? "aborted" : "failure"),
                    t.goal_reached_at_step >= 0 ? (", goal first reached at step " + std::to_string(t.goal_reached_at_step)).c_str() : "",
                    strip.c_str());

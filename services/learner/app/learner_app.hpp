@@ -32,7 +32,8 @@ struct TaskParameters {
   double eta, sigma;
   int discriminator_epochs, generator_epochs;  // J, K
   bool folding;
-  const char* measure;         // what each frame is reported with
+  const char* measure;         // what each frame is reported with ...
+  const char* measure_short;   // ... in the iteration lines
   const char* measure_column;  // ... in metrics.csv (mean_final_...), test.csv and trials.csv (final_...)
   const char* success;         // the success test, for tables and plots
   const char* test_init;       // the initial state of --test-trials (lay_out_init) ...
@@ -151,7 +152,7 @@ struct TrainOptions {
   std::filesystem::path out;  // the run folder
   bool resume = false;        // continue the run in `out` (--resume)
   int iterations = 14;        // set from TaskParameters::iterations when not given
-  /// > 0: after every iteration that many trials from flat green-up (laid out by the
+  /// > 0: after every iteration that many trials from the task's test_init (laid out by the
   /// simulation) with the policy as it is, into RUN/test.csv and metrics.csv's test columns.
   int test_trials = 0;
   /// As nuno-learner@.service (train --config): the run in `out` is continued when there is
@@ -196,9 +197,10 @@ int explain_command(const std::filesystem::path& run, const ExplainOptions& opti
 struct Trial {
   std::vector<cv::Mat> frames_rgb;  // the scene's image at the start and after every step
   std::vector<double> measure;      // of each frame: TaskRobot::measure
+  std::vector<int> actions;         // the actions taken, in order
   int steps = 0;                           // taken
   std::string abort_reason;                // not empty: a step was aborted and the trial ended there
-  int goal_reached_at_step = -1;           // the first frame above the threshold; -1: none
+  int goal_reached_at_step = -1;           // the first frame that is a goal state; -1: none
   bool success = false;
   bool aborted() const { return !abort_reason.empty(); }
 };

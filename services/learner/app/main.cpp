@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
                    "out by the simulation), random (three random pick-and-drops, the paper's reset); shirt, shorts: "
                    "straight (the default), turned (laid out by the simulation, turned and shifted)");
   eval->add_option("--trials", eval_options.trials, "trials per initial state")->check(CLI::PositiveNumber)->capture_default_str();
-  eval->add_option("--steps", eval_options.steps, "pick-and-drops per trial (0: the run's T)")->capture_default_str();
+  eval->add_option("--steps", eval_options.steps, "actions per trial (0: the run's T)")->capture_default_str();
   eval->add_option("--seed", eval_options.seed, "the policy's sampling and the initial states")->capture_default_str();
   eval->add_option("--out", eval_options.out, "where the strips and trials.csv go (default RUN/eval)");
 

@@ -126,7 +126,8 @@ std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, std::v
     throw std::runtime_error(std::string("method ") + learner::method_key(method) + " does not run on the " + spec.task +
                              " task: " +
                              (learner::uses_task_reward(method) ? "it learns from a task reward, which folding has not"
-                                                                : "its D_G(s) pre-trains on 4,500 states of random folds") +
+                                                                : "its D_G(s) pre-trains on 4,500 states of random folds, "
+                                                                  "1,500 episodes on the robot") +
                              " (fix: ga-gail, gail-edpn, bc or another discriminator method)");
   learner::Demonstrations demos = learner::dataset_demonstrations(spec.demos);
   std::vector<learner::Observation> goals;

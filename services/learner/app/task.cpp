@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -24,13 +25,15 @@ const TaskParameters& task_parameters(const std::string& task) {
   // of the folding task (shirt and shorts differ in T only).
   static const TaskParameters kHandkerchief{
       .steps = 30, .iterations = 14, .eta = 1.0, .sigma = 0.05, .discriminator_epochs = 5, .generator_epochs = 10,
-      .folding = false, .measure = "red share of the cloth", .measure_column = "red_share_of_cloth",
+      .folding = false, .measure = "red share of the cloth", .measure_short = "red share",
+      .measure_column = "red_share_of_cloth",
       .success = "red share of the cloth > 0.80 at the end", .test_init = "flat-green", .test_init_text = "flat green-up",
       .eval_inits = "flat-green,flat-red,crumpled,random"};
   static const TaskParameters kShirt{
       .steps = 3, .iterations = 13, .eta = 0.7, .sigma = 0.03, .discriminator_epochs = 10, .generator_epochs = 20,
-      .folding = true, .measure = "goal silhouette IoU", .measure_column = "goal_silhouette_iou",
-      .success = "folded at the end (the simulation's truth: goal silhouette IoU >= 0.70, folds within 0.04 m)",
+      .folding = true, .measure = "goal silhouette IoU", .measure_short = "goal silhouette IoU",
+      .measure_column = "goal_silhouette_iou",
+      .success = "folded at the end: the simulation's goal silhouette IoU >= 0.70, folds within 0.04 m",
       .test_init = "straight", .test_init_text = "laid out straight", .eval_inits = "straight,turned"};
   static const TaskParameters kShorts = [] {
     TaskParameters p = kShirt;
@@ -56,6 +59,9 @@ void lay_out_scene(const std::string& scene, unsigned long long seed, const Robo
   argv.push_back(nullptr);
   const pid_t pid = fork();
   if (pid == 0) {
+    // A group of its own: a Ctrl-C in the terminal is nuno-learner's to handle (it finishes
+    // the iteration), not a kill of the reset half done.
+    setpgid(0, 0);
     sigset_t all;
     sigfillset(&all);
     pthread_sigmask(SIG_UNBLOCK, &all, nullptr);
@@ -123,11 +129,11 @@ void lay_out_init(const std::string& task, const std::string& init, unsigned lon
   if (init == "random") return;
   const bool folding = task_parameters(task).folding;
   try {
-    if (folding) lay_out_scene(task, init == "straight" ? 0 : seed | 1, where);  // an odd seed: never the straight 0
+    // The garment's scene with seed 0 lies straight, with any other seed turned and shifted.
+    if (folding) lay_out_scene(task, init == "straight" ? 0 : std::max<unsigned long long>(seed, 1), where);
     else lay_out_scene(init, seed, where);
   } catch (const std::exception& e) {
-    throw std::runtime_error("initial state " + init + ": " + e.what() +
-                             (folding ? "" : "; on a real robot use --init random"));
+    throw std::runtime_error("initial state " + init + ": " + e.what());
   }
 }
 

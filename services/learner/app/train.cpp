@@ -36,6 +36,7 @@ struct SharedProgress {
   const bool service;  // TrainOptions::service: the first SIGTERM stops now
   common::ProgressWatchdog watchdog;  // every reset and pick-and-drop is progress
   std::mutex mutex;  // the scenes step on threads of their own: everything here under it
+  const char* step_name = "pick-and-drop";  // what a step is: "pick-and-drop" or "fold"
   bool announced = false;
   std::int64_t steps_taken = 0;
   std::uint32_t full_episodes = 0;  // of the running iteration, all T steps done
@@ -90,7 +91,7 @@ class ScoredEnvironment final : public learner::Environment {
       shared_.announced = true;
       shared_.board.break_line();
       std::fprintf(stderr, "Ctrl-C: finishing iteration %u (then saved); Ctrl-C again to stop after this "
-                           "pick-and-drop and lose it\n", shared_.board.status().iteration() + 1);
+                           "%s and lose it\n", shared_.board.status().iteration() + 1, shared_.step_name);
     }
   }
   void do_reset(std::uint64_t seed) override {
@@ -102,7 +103,14 @@ class ScoredEnvironment final : public learner::Environment {
       s.episode(std::min(s.episode() + 1, s.episodes_per_iteration()));
       shared_.board.publish(shared_.steps_taken);
     }
-    env_.reset(seed);
+    try {
+      env_.reset(seed);
+    } catch (const std::exception&) {
+      // A stop that came during the reset (a garment's lay-out is a child process, which
+      // systemd stops with the rest of the unit) is a stop, not a failure.
+      if (shared_.shutdown.count() > 0) throw StoppedNow{};
+      throw;
+    }
     running_ = true;
     reached_ = env_.is_goal();
     episode_steps_ = 0;
@@ -240,7 +248,7 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
   // A service continues its run after a restart; a person says --resume.
   const bool resume = options.resume || (options.service && fs::exists(run_txt));
   const std::string same_settings = options.service ? "put back the [train] settings it was started with"
-                                                    : "resume with the same --demos, --method, --episodes, --steps and --seed";
+                                                    : "resume with the same --task, --demos, --method, --episodes, --steps and --seed";
   if (resume) {
     if (!fs::exists(run_txt)) throw SettingsError(out.string() + " holds no run to resume (no run.txt); drop --resume");
     if (read_text(run_txt) != spec.describe())
@@ -286,6 +294,7 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
     std::vector<std::unique_ptr<ScoredEnvironment>> scenes;
     std::vector<learner::Environment*> envs;
     SharedProgress shared(board, shutdown, options.service);
+    shared.step_name = task.folding ? "fold" : "pick-and-drop";
     const int scene_count = connection.robots.empty() ? connection.scenes : static_cast<int>(connection.robots.size());
     const RobotAt first{.domain = connection.domain,
                         .robot = connection.robots.empty() ? connection.robot : connection.robots.front()};
@@ -424,15 +433,15 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
       std::fprintf(stderr,
                    "iteration %d/%d: %lld samples, success %.2f (%d of %d; goal reached in %d), final %s %.2f, "
                    "D_D acc %.2f/%.2f, "
-                   "D_G acc %.2f/%.2f, %.0f s (resets %.0f s, pick-and-drops %.0f s, images %.0f s, networks %.0f s)\n",
+                   "D_G acc %.2f/%.2f, %.0f s (resets %.0f s, %ss %.0f s, images %.0f s, networks %.0f s)\n",
                    log.iteration, iterations, static_cast<long long>(log.environment_steps), success, tally.successes,
-                   tally.episodes, tally.reached, task.measure, final_measure, log.demonstration_accuracy, log.demonstration_generated_accuracy,
-                   log.goal_accuracy, log.goal_generated_accuracy, log.seconds, tally.timing.reset_s,
+                   tally.episodes, tally.reached, task.measure_short, final_measure, log.demonstration_accuracy, log.demonstration_generated_accuracy,
+                   log.goal_accuracy, log.goal_generated_accuracy, log.seconds, tally.timing.reset_s, shared.step_name,
                    tally.timing.step_skill_s, tally.timing.step_scene_s,
                    log.discriminator_seconds + log.generator_seconds);
       if (test.trials)
         std::fprintf(stderr, "  test from %s: %d of %d trials succeeded, final %s %.2f\n", task.test_init_text,
-                     test.successes, test.trials, task.measure, test.mean_final_measure());
+                     test.successes, test.trials, task.measure_short, test.mean_final_measure());
       board.publish(shared.steps_taken);
       if (shutdown.count() > 0) {
         board.break_line();

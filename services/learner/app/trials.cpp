@@ -17,11 +17,13 @@ Trial run_trial(TaskRobot& robot, std::uint64_t seed, const learner::Generator& 
   take_frame();
   if (env.is_goal()) t.goal_reached_at_step = 0;
   for (; t.steps < steps; ++t.steps) {
-    const learner::StepResult r = env.step(policy.sample_action(env.observation(), rng));
+    const int action = policy.sample_action(env.observation(), rng);
+    const learner::StepResult r = env.step(action);
     if (r.aborted) {
       t.abort_reason = r.abort_reason;
       return t;
     }
+    t.actions.push_back(action);
     take_frame();
     if (t.goal_reached_at_step < 0 && env.is_goal()) t.goal_reached_at_step = t.steps + 1;
   }
