@@ -30,8 +30,9 @@ run shirt-b-gagail train --task shirt --demos shirt-demos-b --method ga-gail --s
 run shirt-b-bc train --task shirt --demos shirt-demos-b --method bc --episodes 1 --seed 1 --test-trials 3 --out shirt-b-bc
 run shorts-b-gagail train --task shorts --demos shorts-demos-b --method ga-gail --seed 1 --test-trials 3 --out shorts-b-gagail
 run shorts-b-bc train --task shorts --demos shorts-demos-b --method bc --episodes 1 --seed 1 --test-trials 3 --out shorts-b-bc
+run shirt-b-gagail-long train --task shirt --demos shirt-demos-b --method ga-gail --seed 1 --iterations 40 --test-trials 3 --out shirt-b-gagail-long
 for r in shirt-gagail-s1 shirt-gagail-s2 shirt-gagail-long shirt-bc-s1 shorts-gagail-s1 shorts-gagail-s2 shorts-bc-s1 \
-         shirt-b-gagail shirt-b-bc shorts-b-bc; do
+         shirt-b-gagail shirt-b-bc shorts-b-bc shirt-b-gagail-long; do
   evalrun $r
 done
 "$N" explain shirt-b-gagail --image shirt-demos-b/episodes/episode-000000/frame-000.png --out folding-gradcam-shirt-ga-gail.png
