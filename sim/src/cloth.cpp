@@ -11,7 +11,7 @@
 #include <Eigen/Geometry>
 
 #if defined(__SSE2__)
-#include <emmintrin.h>
+#include <immintrin.h>
 #endif
 
 namespace nuno::sim {
@@ -175,6 +175,10 @@ Cloth::Cloth(ClothSettings settings) : settings_(std::move(settings)) {
       vertex_triangles_[p][k++] = static_cast<std::uint32_t>(t);
     }
 
+#if defined(__SSE2__) && (defined(__x86_64__) || defined(__i386__))
+  avx2_ = settings_.avx2_distance_sweep && __builtin_cpu_supports("avx2");
+#endif
+
   const auto grasp_capacity = static_cast<std::size_t>(settings_.max_grasped);
   grasped_.assign(grasp_capacity, 0);
   grasp_from_m_.assign(grasp_capacity, Eigen::Vector3d::Zero());
@@ -253,8 +257,9 @@ void Cloth::do_substep(double h, double grasp_blend) {
   const double keep = std::max(0.0, 1.0 - settings_.damping_per_s * h);
   const double max_speed = settings_.max_speed_mps;
   const double max_separation = settings_.max_separation_mps;
+  const double inv_h = 1.0 / h;
   for (std::size_t p = 0; p < count_; ++p) {
-    Eigen::Vector3d v = (x_[p] - x_prev_[p]) / h;
+    Eigen::Vector3d v = (x_[p] - x_prev_[p]) * inv_h;
     if (any_pushed_) {
       // Pushed out of another layer: the push stops the approach, and separates no faster
       // than max_separation_mps (a full push as velocity makes layers at rest jitter).
@@ -299,52 +304,98 @@ inline void solve_distance(Eigen::Vector3d& a, Eigen::Vector3d& b, double rest_m
   b -= (gain_b * stretch) * d;
 }
 
+#if defined(__SSE2__)
+// Two constraints of one colour (no shared particle) in SSE2 registers, with the same
+// operations in the same order as solve_distance(): bit-identical to one at a time.
+struct DistancePair {
+  double *a0, *b0, *a1, *b1;
+  __m128d d0xy, d1xy, d0z, d1z;  // a - b of each: x and y, then z in the low lane
+  __m128d dx, dy, dz;            // the same by component, constraint 0 in the low lane
+
+  DistancePair(Eigen::Vector3d* x, std::uint32_t ia0, std::uint32_t ib0, std::uint32_t ia1, std::uint32_t ib1)
+      : a0(x[ia0].data()), b0(x[ib0].data()), a1(x[ia1].data()), b1(x[ib1].data()) {
+    d0xy = _mm_sub_pd(_mm_loadu_pd(a0), _mm_loadu_pd(b0));
+    d1xy = _mm_sub_pd(_mm_loadu_pd(a1), _mm_loadu_pd(b1));
+    d0z = _mm_sub_sd(_mm_load_sd(a0 + 2), _mm_load_sd(b0 + 2));
+    d1z = _mm_sub_sd(_mm_load_sd(a1 + 2), _mm_load_sd(b1 + 2));
+    dx = _mm_unpacklo_pd(d0xy, d1xy);
+    dy = _mm_unpackhi_pd(d0xy, d1xy);
+    dz = _mm_unpacklo_pd(d0z, d1z);
+  }
+  // a += sa d and b -= sb d, constraint 0's factors in the low lanes.
+  void apply(__m128d sa, __m128d sb) const {
+    const __m128d sa0 = _mm_unpacklo_pd(sa, sa), sa1 = _mm_unpackhi_pd(sa, sa);
+    const __m128d sb0 = _mm_unpacklo_pd(sb, sb), sb1 = _mm_unpackhi_pd(sb, sb);
+    _mm_storeu_pd(a0, _mm_add_pd(_mm_loadu_pd(a0), _mm_mul_pd(sa0, d0xy)));
+    _mm_store_sd(a0 + 2, _mm_add_sd(_mm_load_sd(a0 + 2), _mm_mul_sd(sa0, d0z)));
+    _mm_storeu_pd(b0, _mm_sub_pd(_mm_loadu_pd(b0), _mm_mul_pd(sb0, d0xy)));
+    _mm_store_sd(b0 + 2, _mm_sub_sd(_mm_load_sd(b0 + 2), _mm_mul_sd(sb0, d0z)));
+    _mm_storeu_pd(a1, _mm_add_pd(_mm_loadu_pd(a1), _mm_mul_pd(sa1, d1xy)));
+    _mm_store_sd(a1 + 2, _mm_add_sd(_mm_load_sd(a1 + 2), _mm_mul_sd(sa1, d1z)));
+    _mm_storeu_pd(b1, _mm_sub_pd(_mm_loadu_pd(b1), _mm_mul_pd(sb1, d1xy)));
+    _mm_store_sd(b1 + 2, _mm_sub_sd(_mm_load_sd(b1 + 2), _mm_mul_sd(sb1, d1z)));
+  }
+};
+
+template <class Constraint>
+inline void solve_distance_pair(Eigen::Vector3d* x, const Constraint& c0, const Constraint& c1) {
+  const DistancePair pair(x, c0.a, c0.b, c1.a, c1.b);
+  const __m128d length2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(pair.dx, pair.dx), _mm_mul_pd(pair.dy, pair.dy)),
+                                     _mm_mul_pd(pair.dz, pair.dz));
+  if (_mm_movemask_pd(_mm_cmplt_pd(length2, _mm_set1_pd(1e-24))) != 0) {
+    solve_distance(x[c0.a], x[c0.b], c0.rest_m, c0.gain_a, c0.gain_b);
+    solve_distance(x[c1.a], x[c1.b], c1.rest_m, c1.gain_a, c1.gain_b);
+    return;
+  }
+  const __m128d length = _mm_sqrt_pd(length2);
+  const __m128d stretch = _mm_div_pd(_mm_sub_pd(_mm_set_pd(c1.rest_m, c0.rest_m), length), length);
+  pair.apply(_mm_mul_pd(_mm_set_pd(c1.gain_a, c0.gain_a), stretch), _mm_mul_pd(_mm_set_pd(c1.gain_b, c0.gain_b), stretch));
+}
+
+// Four constraints of one colour: the differences and updates in pairs as above, the
+// square roots and divisions (whose unit bounds the sweep: 1.6 ns per constraint in SSE2
+// registers here, 0.8 in AVX2's) four at once. The same operations per constraint, so
+// bit-identical too. Its caller checks that the processor has AVX2.
+template <class Constraint>
+__attribute__((target("avx2"))) std::size_t solve_distance_quads(Eigen::Vector3d* x, const Constraint* constraints,
+                                                                  std::size_t begin, std::size_t end) {
+  std::size_t c = begin;
+  for (; c + 3 < end; c += 4) {
+    const Constraint &c0 = constraints[c], &c1 = constraints[c + 1], &c2 = constraints[c + 2], &c3 = constraints[c + 3];
+    const DistancePair low(x, c0.a, c0.b, c1.a, c1.b), high(x, c2.a, c2.b, c3.a, c3.b);
+    const __m256d dx = _mm256_insertf128_pd(_mm256_castpd128_pd256(low.dx), high.dx, 1);
+    const __m256d dy = _mm256_insertf128_pd(_mm256_castpd128_pd256(low.dy), high.dy, 1);
+    const __m256d dz = _mm256_insertf128_pd(_mm256_castpd128_pd256(low.dz), high.dz, 1);
+    const __m256d length2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+    if (_mm256_movemask_pd(_mm256_cmp_pd(length2, _mm256_set1_pd(1e-24), _CMP_LT_OQ)) != 0) {
+      solve_distance_pair(x, c0, c1);
+      solve_distance_pair(x, c2, c3);
+      continue;
+    }
+    const __m256d length = _mm256_sqrt_pd(length2);
+    const __m256d stretch =
+        _mm256_div_pd(_mm256_sub_pd(_mm256_set_pd(c3.rest_m, c2.rest_m, c1.rest_m, c0.rest_m), length), length);
+    const __m256d sa = _mm256_mul_pd(_mm256_set_pd(c3.gain_a, c2.gain_a, c1.gain_a, c0.gain_a), stretch);
+    const __m256d sb = _mm256_mul_pd(_mm256_set_pd(c3.gain_b, c2.gain_b, c1.gain_b, c0.gain_b), stretch);
+    low.apply(_mm256_castpd256_pd128(sa), _mm256_castpd256_pd128(sb));
+    high.apply(_mm256_extractf128_pd(sa, 1), _mm256_extractf128_pd(sb, 1));
+  }
+  return c;
+}
+#endif
+
 }  // namespace
 
 void Cloth::solve_distances() {
-  // Constraints of one colour share no particle, so two of them are solved at once in SSE2
-  // registers, with the same operations in the same order as one at a time: the result is
-  // bit-identical to the scalar sweep.
+  // Constraints of one colour share no particle, so they are solved four or two at a time
+  // in vector registers, bit-identically to one at a time (see solve_distance_pair).
   Eigen::Vector3d* const x = x_.data();
   for (std::size_t k = 0; k + 1 < colour_start_.size(); ++k) {
     std::size_t c = colour_start_[k];
     const std::size_t end = colour_start_[k + 1];
 #if defined(__SSE2__)
-    for (; c + 1 < end; c += 2) {
-      const DistanceConstraint& c0 = constraints_[c];
-      const DistanceConstraint& c1 = constraints_[c + 1];
-      double* const a0 = x[c0.a].data();
-      double* const b0 = x[c0.b].data();
-      double* const a1 = x[c1.a].data();
-      double* const b1 = x[c1.b].data();
-      const __m128d d0xy = _mm_sub_pd(_mm_loadu_pd(a0), _mm_loadu_pd(b0));
-      const __m128d d1xy = _mm_sub_pd(_mm_loadu_pd(a1), _mm_loadu_pd(b1));
-      const __m128d d0z = _mm_sub_sd(_mm_load_sd(a0 + 2), _mm_load_sd(b0 + 2));
-      const __m128d d1z = _mm_sub_sd(_mm_load_sd(a1 + 2), _mm_load_sd(b1 + 2));
-      const __m128d dx = _mm_unpacklo_pd(d0xy, d1xy), dy = _mm_unpackhi_pd(d0xy, d1xy);
-      const __m128d dz = _mm_unpacklo_pd(d0z, d1z);
-      const __m128d length2 =
-          _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)), _mm_mul_pd(dz, dz));
-      if (_mm_movemask_pd(_mm_cmplt_pd(length2, _mm_set1_pd(1e-24))) != 0) {
-        solve_distance(x[c0.a], x[c0.b], c0.rest_m, c0.gain_a, c0.gain_b);
-        solve_distance(x[c1.a], x[c1.b], c1.rest_m, c1.gain_a, c1.gain_b);
-        continue;
-      }
-      const __m128d length = _mm_sqrt_pd(length2);
-      const __m128d stretch = _mm_div_pd(_mm_sub_pd(_mm_set_pd(c1.rest_m, c0.rest_m), length), length);
-      const __m128d sa = _mm_mul_pd(_mm_set_pd(c1.gain_a, c0.gain_a), stretch);
-      const __m128d sb = _mm_mul_pd(_mm_set_pd(c1.gain_b, c0.gain_b), stretch);
-      const __m128d sa0 = _mm_unpacklo_pd(sa, sa), sa1 = _mm_unpackhi_pd(sa, sa);
-      const __m128d sb0 = _mm_unpacklo_pd(sb, sb), sb1 = _mm_unpackhi_pd(sb, sb);
-      _mm_storeu_pd(a0, _mm_add_pd(_mm_loadu_pd(a0), _mm_mul_pd(sa0, d0xy)));
-      _mm_store_sd(a0 + 2, _mm_add_sd(_mm_load_sd(a0 + 2), _mm_mul_sd(sa0, d0z)));
-      _mm_storeu_pd(b0, _mm_sub_pd(_mm_loadu_pd(b0), _mm_mul_pd(sb0, d0xy)));
-      _mm_store_sd(b0 + 2, _mm_sub_sd(_mm_load_sd(b0 + 2), _mm_mul_sd(sb0, d0z)));
-      _mm_storeu_pd(a1, _mm_add_pd(_mm_loadu_pd(a1), _mm_mul_pd(sa1, d1xy)));
-      _mm_store_sd(a1 + 2, _mm_add_sd(_mm_load_sd(a1 + 2), _mm_mul_sd(sa1, d1z)));
-      _mm_storeu_pd(b1, _mm_sub_pd(_mm_loadu_pd(b1), _mm_mul_pd(sb1, d1xy)));
-      _mm_store_sd(b1 + 2, _mm_sub_sd(_mm_load_sd(b1 + 2), _mm_mul_sd(sb1, d1z)));
-    }
+    if (avx2_) c = solve_distance_quads(x, constraints_.data(), c, end);
+    for (; c + 1 < end; c += 2) solve_distance_pair(x, constraints_[c], constraints_[c + 1]);
 #endif
     for (; c < end; ++c) {
       const DistanceConstraint& cc = constraints_[c];
@@ -355,15 +406,20 @@ void Cloth::solve_distances() {
 
 bool Cloth::moved_beyond_skin() const {
   // Two particles have closed on each other since the search by at most the difference of
-  // their displacements, which is at most the diagonal of the displacements' bounding box,
-  // whatever moved them (a cloth moving as a whole does not count).
+  // their displacements, whatever moved them (a cloth moving as a whole does not count).
+  // That is at most the diagonal of the displacements' bounding box, and at most twice the
+  // farthest displacement from the box's centre, which is less when the cloth turned.
   Eigen::Vector3d lo = x_[0] - x_search_[0], hi = lo;
   for (std::size_t p = 1; p < count_; ++p) {
     const Eigen::Vector3d moved = x_[p] - x_search_[p];
     lo = lo.cwiseMin(moved);
     hi = hi.cwiseMax(moved);
   }
-  return (hi - lo).squaredNorm() > kSkin_m * kSkin_m;
+  if ((hi - lo).squaredNorm() <= kSkin_m * kSkin_m) return false;
+  const Eigen::Vector3d centre = 0.5 * (lo + hi);
+  double farthest2 = 0;
+  for (std::size_t p = 0; p < count_; ++p) farthest2 = std::max(farthest2, (x_[p] - x_search_[p] - centre).squaredNorm());
+  return 4 * farthest2 > kSkin_m * kSkin_m;
 }
 
 void Cloth::flag_near_other_layers() {
@@ -381,35 +437,45 @@ void Cloth::flag_near_other_layers() {
   const double reach2 = reach * reach;
   constexpr double kCompressed = 0.8;  // nearer than 80% of the rest distance
   build_hash(reach);
-  // Each pair once, from its lower index (the test is symmetric): half the distances.
+  // Each pair once: from p, the particles of its own cell after it and those of the 13
+  // neighbouring cells on one side (the other 13 see p from theirs). An entry of a bucket
+  // counts only if its cell is the one asked for, so cells sharing a bucket add nothing.
+  static constexpr int kOwnAndForward[14][3] = {{0, 0, 0},   {1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},
+                                                {-1, -1, 1}, {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},
+                                                {1, 0, 1},   {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
   std::fill(near_flag_.begin(), near_flag_.end(), std::uint8_t{0});
   std::size_t pairs = 0;
   bool overflow = false;
-  for (std::size_t pi = 0; pi < count_; ++pi) {
-    const auto p = static_cast<std::uint32_t>(pi);
-    next_query();
-    const Eigen::Vector3i cell = cell_[p];
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const std::uint32_t b = cell_hash(cell + Eigen::Vector3i(dx, dy, dz));
-          for (std::uint32_t k = bucket_start_[b]; k < bucket_start_[b + 1]; ++k) {
-            const std::uint32_t q = sorted_[k];
-            if (q <= p || particle_mark_[q] == query_) continue;
-            particle_mark_[q] = query_;
-            if (grid_distance(p, q) <= 1) continue;
-            const double d2 = (x_[q] - x_[p]).squaredNorm();
-            if (d2 >= reach2) continue;
-            if (pairs < pair_.size()) {
-              pair_[pairs++] = {p, q};
-            } else {
-              overflow = true;
-            }
-            const double di = column_[p] - column_[q], dj = row_[p] - row_[q];
-            const double compressed = kCompressed * spacing_m_ * std::sqrt(di * di + dj * dj) + kSkin_m;
-            if (d2 < compressed * compressed) near_flag_[p] = near_flag_[q] = 1;
-          }
+  // Particles in bucket order, so that those of one cell follow each other and share the
+  // look-up of its neighbouring cells.
+  std::array<Eigen::Vector3i, 14> cells;
+  std::array<std::uint32_t, 14> first{}, last{};  // each cell's bucket: sorted_[first .. last)
+  cells[0] = cell_[sorted_[0]] + Eigen::Vector3i::Ones();  // no particle's: look up the first
+  for (std::size_t k0 = 0; k0 < count_; ++k0) {
+    const std::uint32_t p = sorted_[k0];
+    if (cell_[p] != cells[0])
+      for (std::size_t o = 0; o < cells.size(); ++o) {
+        const auto& offset = kOwnAndForward[o];
+        cells[o] = cell_[p] + Eigen::Vector3i(offset[0], offset[1], offset[2]);
+        const std::uint32_t b = cell_hash(cells[o]);
+        first[o] = bucket_start_[b];
+        last[o] = bucket_start_[b + 1];
+      }
+    for (std::size_t o = 0; o < cells.size(); ++o)
+      for (std::uint32_t k = first[o]; k < last[o]; ++k) {
+        const std::uint32_t q = sorted_[k];
+        if (cell_[q] != cells[o] || (o == 0 && q <= p) || grid_distance(p, q) <= 1) continue;
+        const double d2 = (x_[q] - x_[p]).squaredNorm();
+        if (d2 >= reach2) continue;
+        if (pairs < pair_.size()) {
+          pair_[pairs++] = {std::min(p, q), std::max(p, q)};
+        } else {
+          overflow = true;
         }
+        const double di = column_[p] - column_[q], dj = row_[p] - row_[q];
+        const double compressed = kCompressed * spacing_m_ * std::sqrt(di * di + dj * dj) + kSkin_m;
+        if (d2 < compressed * compressed) near_flag_[p] = near_flag_[q] = 1;
+      }
   }
   // The near particles in index order, each with its partners as candidates.
   std::fill(partner_fill_.begin(), partner_fill_.end(), 0u);
@@ -433,6 +499,10 @@ void Cloth::flag_near_other_layers() {
     if (near_flag_[p]) candidate_q_[partner_fill_[p]++] = q;
     if (near_flag_[q]) candidate_q_[partner_fill_[q]++] = p;
   }
+  // Each particle's candidates in index order: the collisions' order then does not depend
+  // on the order the search met them in.
+  for (std::size_t li = 0; li < near_layer_count_; ++li)
+    std::sort(candidate_q_.begin() + candidate_start_[li], candidate_q_.begin() + candidate_start_[li + 1]);
   candidates_valid_ = !overflow;
 }
 

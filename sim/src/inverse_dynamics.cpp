@@ -59,8 +59,8 @@ InverseDynamics::InverseDynamics(const UrdfMultibody& mb, double gravity_m_s2)
 void InverseDynamics::update_kinematics(const SimTK::State& state) {
   const int nb = mb_.body_count();
   const std::vector<ActuatedJoint>& joints = mb_.joints();
-  const SimTK::Vector& q = state.getQ();
-  const SimTK::Vector& u = state.getU();
+  const double* const q = elements(state.getQ());
+  const double* const u = elements(state.getU());
   w_[0].setZero();
   p_[0].setZero();
   R_[0].setIdentity();
@@ -97,6 +97,9 @@ void InverseDynamics::calc(const SimTK::State& state, const SimTK::Vector& udot,
   update_kinematics(state);
   const int nb = mb_.body_count();
   const std::vector<ActuatedJoint>& joints = mb_.joints();
+  const double *const u = elements(state.getU()), *const udot_wanted = elements(udot);
+  const double* const applied_mobility = elements(applied);
+  double* const tau_out = elements(tau);
   // Ground accelerates upwards at g: that puts gravity on every body at once.
   alpha_[0].setZero();
   a_[0] = -gravity_;
@@ -107,8 +110,8 @@ void InverseDynamics::calc(const SimTK::State& state, const SimTK::Vector& udot,
     const auto parent = static_cast<std::size_t>(body.parent);
     const ActuatedJoint& joint = joints[static_cast<std::size_t>(body.joint)];
     axis_[i] = R_[i] * joint.axis_body;
-    const double qd = state.getU()[joint.u_index];
-    const double qdd = udot[joint.u_index];
+    const double qd = u[joint.u_index];
+    const double qdd = udot_wanted[joint.u_index];
     const Eigen::Vector3d r = p_[i] - p_[parent];
     const Eigen::Vector3d& wp = w_[parent];
     const Eigen::Vector3d base = a_[parent] + alpha_[parent].cross(r) + wp.cross(wp.cross(r));
@@ -134,7 +137,7 @@ void InverseDynamics::calc(const SimTK::State& state, const SimTK::Vector& udot,
     const Body& body = bodies_[i];
     const ActuatedJoint& joint = joints[static_cast<std::size_t>(body.joint)];
     const double need = joint.prismatic ? axis_[i].dot(force_[i]) : axis_[i].dot(moment_[i]);
-    tau[joint.u_index] = need - applied[joint.u_index];
+    tau_out[joint.u_index] = need - applied_mobility[joint.u_index];
     const auto parent = static_cast<std::size_t>(body.parent);
     if (parent == 0) continue;
     force_[parent] += force_[i];

@@ -129,7 +129,6 @@ SimDriver::SimDriver(std::shared_ptr<const hal::RobotModel> model, SimSettings s
   applied_mobility_.resize(nu);
   residual_.resize(nu);
   effort_.resize(nu);
-  udot_.resize(nu);
   effort_ = 0;
   const std::size_t nj = mb_.joints().size();
   q_ref_.assign(nj, 0.0);
@@ -664,22 +663,26 @@ bool SimDriver::control_locked() {
   // critically damped PD correction, by inverse dynamics with gravity and the URDF
   // damping; then the actuators' effort limits. (Our own Newton-Euler: Simbody's
   // calcResidualForceIgnoringConstraints allocates on every call.)
-  const SimTK::Vector& q = state_.getQ();
-  const SimTK::Vector& u = state_.getU();
+  const double* const q = elements(state_.getQ());
+  const double* const u = elements(state_.getU());
+  double* const udot_desired = elements(udot_desired_);
+  double* const applied_mobility = elements(applied_mobility_);
   for (std::size_t j = 0; j < joints.size(); ++j) {
     const ActuatedJoint& joint = joints[j];
     const double error = q_ref_[j] - q[joint.q_index];
     const double error_dot = qd_ref_[j] - u[joint.u_index];
-    udot_desired_[joint.u_index] = qdd_ref_[j] + kp_ * error + kd_ * error_dot;
-    applied_mobility_[joint.u_index] = -joint.damping * u[joint.u_index];
+    udot_desired[joint.u_index] = qdd_ref_[j] + kp_ * error + kd_ * error_dot;
+    applied_mobility[joint.u_index] = -joint.damping * u[joint.u_index];
     if (std::abs(u[joint.u_index]) > tuning_.rest_speed || std::abs(error) > tuning_.rest_error) moving = true;
   }
   inverse_dynamics_.calc(state_, udot_desired_, applied_mobility_, residual_);
   efforts_clamped_ = false;
+  const double* const residual = elements(residual_);
+  double* const effort = elements(effort_);
   for (const ActuatedJoint& joint : joints) {
     const double limit = joint.effort_limit > 0 ? joint.effort_limit : SimTK::Infinity;
-    effort_[joint.u_index] = std::clamp(residual_[joint.u_index], -limit, limit);
-    efforts_clamped_ = efforts_clamped_ || effort_[joint.u_index] != residual_[joint.u_index];
+    effort[joint.u_index] = std::clamp(residual[joint.u_index], -limit, limit);
+    efforts_clamped_ = efforts_clamped_ || effort[joint.u_index] != residual[joint.u_index];
   }
   mb_.efforts().setAllMobilityForces(state_, effort_);
 
@@ -696,20 +699,14 @@ void SimDriver::integrate() {
   // dynamics agrees with Simbody's to 1e-9). Simbody's forward dynamics is needed only when a
   // limit cut an effort; skipping it otherwise more than halves the cost of a step.
   const int nu = state_.getNU();
-  if (efforts_clamped_) {
-    mb_.system().realize(state_, SimTK::Stage::Acceleration);
-    const SimTK::Vector& udot = state_.getUDot();
-    for (int i = 0; i < nu; ++i) udot_[i] = udot[i];
-  } else {
-    for (int i = 0; i < nu; ++i) udot_[i] = udot_desired_[i];
-  }
-  SimTK::Vector& u = state_.updU();
-  for (int i = 0; i < nu; ++i) u[i] += step_s_ * udot_[i];
+  if (efforts_clamped_) mb_.system().realize(state_, SimTK::Stage::Acceleration);
+  const double* const udot = elements(efforts_clamped_ ? state_.getUDot() : udot_desired_);
+  double* const u = elements(state_.updU());
+  for (int i = 0; i < nu; ++i) u[i] += step_s_ * udot[i];
   // Pin and Slider mobilizers only (UrdfMultibody): N is the identity, qdot = u, and no
   // realization is needed for it.
-  const SimTK::Vector& u1 = state_.getU();
-  SimTK::Vector& q = state_.updQ();
-  for (int i = 0; i < nu; ++i) q[i] += step_s_ * u1[i];
+  double* const q = elements(state_.updQ());
+  for (int i = 0; i < nu; ++i) q[i] += step_s_ * u[i];
   state_.updTime() += step_s_;
 }
 
@@ -717,10 +714,12 @@ void SimDriver::write_snapshot_locked() {
   // Called with inverse_dynamics_'s kinematics updated for the state.
   snapshot_.time_s = state_.getTime();
   const std::vector<ActuatedJoint>& joints = mb_.joints();
+  const double *const q = elements(state_.getQ()), *const u = elements(state_.getU());
+  const double* const effort = elements(effort_);
   for (std::size_t j = 0; j < joints.size(); ++j) {
-    snapshot_.position[j] = state_.getQ()[joints[j].q_index];
-    snapshot_.velocity[j] = state_.getU()[joints[j].u_index];
-    snapshot_.effort[j] = effort_[joints[j].u_index];
+    snapshot_.position[j] = q[joints[j].q_index];
+    snapshot_.velocity[j] = u[joints[j].u_index];
+    snapshot_.effort[j] = effort[joints[j].u_index];
   }
   for (std::size_t l = 0; l < mb_.links().size(); ++l)
     snapshot_.link_pose[l] = inverse_dynamics_.body_pose(link_body_[l]) * body_from_link_[l];

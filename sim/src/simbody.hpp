@@ -11,6 +11,7 @@
 // this must be compiled with -UNDEBUG (sim/CMakeLists.txt does that).
 
 #include <concepts>
+#include <stdexcept>
 
 namespace SimTK {
 
@@ -29,3 +30,19 @@ inline bool operator==(const T& a, const T& b) {
 }  // namespace SimTK
 
 #include <Simbody.h>
+
+namespace nuno::sim {
+
+// A Simbody vector's elements in place. SimTK::Vector's operator[] is a library call per
+// element (about 2% of a pick-and-drop in the physics step); the state's q and u and the
+// vectors we allocate are contiguous, which the first call checks.
+inline const double* elements(const SimTK::Vector& v) {
+  if (!v.hasContiguousData()) throw std::logic_error("a Simbody vector is not contiguous");
+  return v.getContiguousScalarData();
+}
+inline double* elements(SimTK::Vector& v) {
+  if (!v.hasContiguousData()) throw std::logic_error("a Simbody vector is not contiguous");
+  return v.updContiguousScalarData();
+}
+
+}  // namespace nuno::sim

@@ -194,6 +194,22 @@ TEST(ClothTest, SameSeedGivesBitIdenticalPositions) {
   EXPECT_NE(0, std::memcmp(a.data(), c.data(), a.size() * sizeof(Eigen::Vector3d)));
 }
 
+// The distance sweep four constraints at a time (AVX2) against two (SSE2), through a
+// crumple: grasps, carries, drops and self-collision. Where the processor lacks AVX2 both
+// runs take the SSE2 sweep and the test only checks determinism.
+TEST(ClothTest, FourWideDistanceSweepIsBitIdenticalToTwoWide) {
+  auto crumpled = [](bool avx2) {
+    ClothSettings settings;
+    settings.avx2_distance_sweep = avx2;
+    Cloth cloth(settings);
+    cloth.crumple(3, 2);
+    return std::vector<Eigen::Vector3d>(cloth.positions().begin(), cloth.positions().end());
+  };
+  const auto four = crumpled(true), two = crumpled(false);
+  ASSERT_EQ(four.size(), two.size());
+  EXPECT_EQ(0, std::memcmp(four.data(), two.data(), four.size() * sizeof(Eigen::Vector3d)));
+}
+
 TEST(ClothTest, CrumpleLeavesACrumpledClothAtRestOnTheTable) {
   Cloth cloth;
   cloth.crumple(/*seed=*/1, /*n_actions=*/3);

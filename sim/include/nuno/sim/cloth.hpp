@@ -51,6 +51,9 @@ struct ClothSettings {
 
   Eigen::Vector3d gravity_mps2{0.0, 0.0, -9.81};
   int substeps = 20;            // per step(): each substep is one prediction and one constraint sweep
+  // Sweep four distance constraints at a time where the processor has AVX2 (else two, in
+  // SSE2): the results are bit-identical either way; false is there to compare the two.
+  bool avx2_distance_sweep = true;
   double damping_per_s = 1.0;   // velocity decays by this fraction per second
   double max_speed_mps = 5.0;   // a particle faster than this is slowed, which keeps a bad input from exploding
 
@@ -224,6 +227,7 @@ class Cloth {
   std::vector<std::uint32_t> colour_start_;      // colour k is constraints_[colour_start_[k] .. colour_start_[k + 1])
   double denominator_h_s_ = 0;  // substep the denominators are for; 0 = recompute (weights changed)
   double substep_h_s_ = 0;      // the current substep
+  bool avx2_ = false;           // settings_.avx2_distance_sweep and the processor has AVX2
   bool asleep_ = false;
   double slow_s_ = 0;  // how long every particle has been slower than sleep_speed_mps
   std::vector<std::array<std::uint32_t, 3>> triangles_;
