@@ -29,8 +29,9 @@ export OPENBLAS_NUM_THREADS=1 QT_QPA_PLATFORM=offscreen
 mkdir -p "$out"
 
 # Measured on a 2-core machine (docs/benchmarks.md, issue 5): teaching about 1 min, an
-# iteration of 300 samples 2-3 min on one scene and 40-110 s on two, the evaluation 2-4 min.
-per_iteration_s=$(( scenes > 1 ? 90 : 180 ))
+# iteration of 300 samples about 2 min on one scene and 51-70 s on two (2026-12-23), the
+# evaluation 2-4 min.
+per_iteration_s=$(( scenes > 1 ? 65 : 130 ))
 minutes=$(( 2 + iterations * per_iteration_s / 60 + 3 ))
 echo "main job: 5 demonstrations, GA-GAIL for $iterations iterations ($(( iterations * 300 )) samples), 9 evaluation trials,"
 echo "          $scenes simulated scenes: about $minutes minutes on two cores. Output in $out/; Ctrl-C stops, running this again continues."
