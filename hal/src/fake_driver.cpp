@@ -4,9 +4,11 @@
 #include "nuno/hal/fake_driver.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <thread>
 
 #include "nuno/hal/kinematics.hpp"
 #include "nuno/hal/registry.hpp"
@@ -17,9 +19,16 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// A fault to inject, for nuno-hal's own tests: reading the joint states hangs once.
+struct FakeFaults {
+  double stall_joint_states_at_s = 0;   // wall time after construction
+  double stall_joint_states_for_s = 0;  // 0: never
+};
+
 class FakeDriver final : public Driver {
  public:
-  explicit FakeDriver(std::shared_ptr<const RobotModel> model) : Driver(std::move(model)) {
+  explicit FakeDriver(std::shared_ptr<const RobotModel> model, FakeFaults faults = {})
+      : Driver(std::move(model)), faults_(faults) {
     const RobotModel& m = this->model();
     for (const auto& g : m.groups()) {
       GroupState state;
@@ -76,6 +85,10 @@ class FakeDriver final : public Driver {
   }
 
   Status do_read_joint_states(JointStateSample& out) override {
+    if (faults_.stall_joint_states_for_s > 0 && !stalled_ &&
+        std::chrono::duration<double>(Clock::now() - created_).count() >= faults_.stall_joint_states_at_s &&
+        !stalled_.exchange(true))
+      std::this_thread::sleep_for(std::chrono::duration<double>(faults_.stall_joint_states_for_s));
     std::lock_guard lock(mutex_);
     const double now = now_locked();
     advance_locked(now);
@@ -192,6 +205,9 @@ class FakeDriver final : public Driver {
 
   mutable std::mutex mutex_;
   const Clock::time_point epoch_ = Clock::now();  // robot time 0
+  const FakeFaults faults_;
+  const Clock::time_point created_ = Clock::now();
+  std::atomic<bool> stalled_{false};
   // Mutable: reading the state advances the ideal robot to the present.
   mutable std::vector<double> position_rad_;    // every model joint
   mutable std::vector<double> velocity_rad_s_;  // every model joint
@@ -202,13 +218,26 @@ class FakeDriver final : public Driver {
 }  // namespace
 
 std::unique_ptr<Driver> make_fake_driver(std::shared_ptr<const RobotModel> model, const DriverConfig& config) {
-  if (!config.entries.empty()) {
-    const auto& [key, entry] = config.entries.front();
-    throw DriverConfigError((entry.source.empty() ? std::string("driver config") : entry.source) +
-                            ": unknown setting '" + key +
-                            "' for driver fake; the fake driver takes no settings, remove it");
+  FakeFaults faults;
+  for (const auto& [key, entry] : config.entries) {
+    const std::string where = entry.source.empty() ? std::string("driver config") : entry.source;
+    double* value = key == "stall_joint_states_at_s"    ? &faults.stall_joint_states_at_s
+                    : key == "stall_joint_states_for_s" ? &faults.stall_joint_states_for_s
+                                                        : nullptr;
+    if (!value)
+      throw DriverConfigError(where + ": unknown setting '" + key +
+                              "' for driver fake; it takes only stall_joint_states_at_s and stall_joint_states_for_s "
+                              "(a hang to test nuno-hal with), remove it");
+    std::size_t used = 0;
+    try {
+      *value = std::stod(entry.value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != entry.value.size() || !(*value >= 0) || !(*value <= 3600))
+      throw DriverConfigError(where + ": " + key + " = '" + entry.value + "': give seconds from 0 to 3600");
   }
-  return std::make_unique<FakeDriver>(std::move(model));
+  return std::make_unique<FakeDriver>(std::move(model), faults);
 }
 
 }  // namespace nuno::hal

@@ -151,7 +151,7 @@ TEST_F(FakeDriverTest, IsSafeToCallFromManyThreads) {
   EXPECT_EQ(driver_->state(), LifecycleState::Active);
 }
 
-TEST(FakeDriverConfig, RefusesAnyKeyNamingItsSource) {
+TEST(FakeDriverConfig, RefusesAnUnknownKeyOrABadStallNamingItsSource) {
   const auto model = RobotModel::from_urdf_file(NUNO_URDF_PATH);
   DriverConfig config;
   config.entries.push_back({"rate_hz", {"100", "deploy/config/hal-fake.conf:7"}});
@@ -162,6 +162,16 @@ TEST(FakeDriverConfig, RefusesAnyKeyNamingItsSource) {
     EXPECT_THAT(e.what(), HasSubstr("deploy/config/hal-fake.conf:7"));
     EXPECT_THAT(e.what(), HasSubstr("'rate_hz'"));
   }
+  DriverConfig stall;
+  stall.entries.push_back({"stall_joint_states_for_s", {"soon", "hal.conf:9"}});
+  try {
+    make_fake_driver(model, stall);
+    FAIL();
+  } catch (const DriverConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("hal.conf:9: stall_joint_states_for_s = 'soon': give seconds from 0 to 3600"));
+  }
+  stall.entries.front().second.value = "0.5";
+  EXPECT_NO_THROW(make_fake_driver(model, stall));
 }
 
 TEST(DriverRegistry, HoldsFakeAndRefusesUnknownNames) {

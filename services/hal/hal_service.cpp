@@ -249,10 +249,22 @@ HalService::~HalService() { stop(); }
 
 void HalService::run() {
   if (running_.exchange(true)) return;
+  const auto allow = [](LoopBeat& loop, double rate_hz) {
+    loop.allowed_s = std::max(5.0, 10.0 / rate_hz);
+    loop.beat();  // from the start: a loop that never turns is caught too
+  };
+  allow(joint_states_beat_, settings_.joint_states_rate_hz);
   threads_.emplace_back([this] { joint_states_loop(); });
+  allow(status_beat_, 100);  // its 10 ms tick
   threads_.emplace_back([this] { status_loop(); });
-  if (!cameras_.empty()) threads_.emplace_back([this] { camera_loop(); });
-  if (writers_->cloth_state) threads_.emplace_back([this] { sim_state_loop(); });
+  if (!cameras_.empty()) {
+    allow(camera_beat_, settings_.camera_rate_hz);
+    threads_.emplace_back([this] { camera_loop(); });
+  }
+  if (writers_->cloth_state) {
+    allow(sim_state_beat_, settings_.sim_state_rate_hz);
+    threads_.emplace_back([this] { sim_state_loop(); });
+  }
   if (dynamic_cast<hal::SimulationControl*>(driver_.get())) threads_.emplace_back([this] { scene_reset_loop(); });
 }
 
@@ -276,6 +288,25 @@ void HalService::stop() {
 }
 
 // --- publishing loops ----------------------------------------------------------------
+
+void HalService::LoopBeat::beat() {
+  last_ns.store(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count(),
+                std::memory_order_relaxed);
+}
+
+std::string HalService::health_problem() const {
+  if (!running_) return "";
+  const std::int64_t now_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+  for (const LoopBeat* loop : {&joint_states_beat_, &status_beat_, &camera_beat_, &sim_state_beat_}) {
+    const std::int64_t last = loop->last_ns.load(std::memory_order_relaxed);
+    if (last == 0) continue;  // not run by this driver
+    if (const double silent_s = 1e-9 * static_cast<double>(now_ns - last); silent_s > loop->allowed_s)
+      return fmt::format("the {} loop has not turned for {:.1f} s (allowed {:.1f} s): a driver call that does not return?",
+                         loop->name, silent_s, loop->allowed_s);
+  }
+  return "";
+}
 
 void HalService::joint_states_loop() {
   // As ros2_control's controller manager: a SCHED_FIFO thread keeps the period steady while
@@ -304,6 +335,7 @@ void HalService::joint_states_loop() {
   double last_stamp_s = -1e300;
   auto next = Clock::now();
   while (running_) {
+    joint_states_beat_.beat();
     if (follow_driver) {
       // Half a physics step of slack: a state due at the period boundary counts as due.
       if (!driver_->wait_for_state_after(last_stamp_s + period_s * 0.999, 2 * period_s)) {
@@ -349,6 +381,7 @@ void HalService::camera_loop() {
       std::chrono::duration<double>(1.0 / settings_.camera_rate_hz));
   auto next = Clock::now();
   while (running_) {
+    camera_beat_.beat();
     next += period;
     if (!sleep_while_running_until(next)) break;
     if (Clock::now() - next > 3 * period) next = Clock::now();
@@ -391,6 +424,7 @@ void HalService::status_loop() {
   std::string last_fault;
   auto last_lifecycle = driver_->state();
   while (running_) {
+    status_beat_.beat();
     std::this_thread::sleep_for(10ms);
     // A driver's own fault (lost link, servos off) changes its state without a command:
     // said at once on hal/state and in the log, not at the next 1 Hz report.
@@ -498,6 +532,7 @@ void HalService::sim_state_loop() {
   nuno_msgs::msg::ClothState msg;
   auto next = Clock::now();
   while (running_) {
+    sim_state_beat_.beat();
     next += period;
     if (!sleep_while_running_until(next)) break;
     if (Clock::now() - next > 3 * period) next = Clock::now();

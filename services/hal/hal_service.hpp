@@ -58,6 +58,10 @@ class HalService {
   void run();
   /// Stops the threads and shuts the driver down. Idempotent.
   void stop();
+  /// "" while every publishing loop keeps turning, else which one stopped and for how long:
+  /// a driver call that never returns (a deadlock, a hung link) shows here, and
+  /// run_service_main then withholds the watchdog's pings, so that systemd restarts nuno-hal.
+  std::string health_problem() const;
 
  private:
   struct GroupChannel;
@@ -97,6 +101,15 @@ class HalService {
   std::unique_ptr<Writers> writers_;
   struct Readers;
   std::unique_ptr<Readers> readers_;
+
+  // Each publishing loop's last turn, for health_problem().
+  struct LoopBeat {
+    const char* name;
+    double allowed_s = 5;                   // silent longer than this (and 10 periods): unhealthy
+    std::atomic<std::int64_t> last_ns{0};  // steady clock; 0 while the loop is not running
+    void beat();
+  };
+  LoopBeat joint_states_beat_{"joint_states"}, status_beat_{"status"}, camera_beat_{"camera"}, sim_state_beat_{"sim_state"};
 
   std::atomic<bool> running_{false};
   std::vector<std::thread> threads_;

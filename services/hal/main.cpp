@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   return nuno::common::run_service_main(
       argc, argv, service,
       [](nuno::common::ConfigFile& file, const std::string& config_path, bool check_only,
-         nuno::common::ShutdownSignal&) -> std::function<void()> {
+         nuno::common::ShutdownSignal&) -> nuno::common::Serving {
         nuno::hal::DriverRegistry registry;
         nuno::sim::register_sim_driver(registry);
 #ifdef NUNO_HAVE_NEXTAGE_ROS1
@@ -48,6 +48,6 @@ int main(int argc, char** argv) {
         auto hal = std::make_shared<nuno::services::HalService>(settings, std::move(driver));
         hal->run();
         nuno::common::logger("svc.hal")->info("ready");
-        return [hal] { hal->stop(); };
+        return {[hal] { hal->stop(); }, [hal] { return hal->health_problem(); }};
       });
 }

@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   return nuno::common::run_service_main(
       argc, argv, service,
       [](nuno::common::ConfigFile& file, const std::string& config_path, bool check_only,
-         nuno::common::ShutdownSignal&) -> std::function<void()> {
+         nuno::common::ShutdownSignal&) -> nuno::common::Serving {
         auto log = nuno::common::logger("svc.perception");
         const auto settings = nuno::services::parse_perception_settings(file);
         const auto& d = settings.detector;
@@ -46,12 +46,12 @@ int main(int argc, char** argv) {
         perception->run();
         log->info("ready: publishing {} and {}", nuno::common::topics::grasp_candidates(settings.robot),
                   nuno::common::topics::fold_lines(settings.robot));
-        return [perception, log] {
+        return nuno::common::Serving{[perception, log] {
           perception->stop();
           const auto stats = perception->stats();
           log->info("images received {} processed {} dropped {} malformed {} without camera {} with the newest pose {}",
                     stats.received, stats.processed, stats.dropped, stats.malformed, stats.no_camera,
                     stats.pose_fallbacks);
-        };
+        }};
       });
 }

@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
   return nuno::common::run_service_main(
       argc, argv, service,
       [](nuno::common::ConfigFile& file, const std::string& config_path, bool check_only,
-         nuno::common::ShutdownSignal& shutdown) -> std::function<void()> {
+         nuno::common::ShutdownSignal& shutdown) -> nuno::common::Serving {
         auto log = nuno::common::logger("svc.skills");
         const auto s = nuno::services::parse_skills_settings(file);
         const auto& p = s.planner;
@@ -49,6 +49,6 @@ int main(int argc, char** argv) {
         }
         skills->run();
         log->info("ready");
-        return [skills] { skills->stop(); };
+        return nuno::common::Serving{[skills] { skills->stop(); }};
       });
 }

@@ -521,6 +521,25 @@ TEST_F(HalServiceTest, AFloodOfBadTrajectoriesIsAnsweredCountedAndLoggedOnce) {
   EXPECT_TRUE(client_->move("rarm", {"RARM_JOINT0"}, {-0.1}, 1.0, 10s).ok) << "nuno-hal stopped serving";
 }
 
+// A publishing loop that stops turning — a driver call that does not return: the fake driver
+// hangs one joint-state read for 8 s from 1 s after start — makes nuno-hal say it is
+// unhealthy (so that under systemd or `nuno up` the withheld watchdog pings restart it), and
+// healthy again once the loop turns; it then stops cleanly.
+TEST(HalServiceHealth, AStalledJointStatesLoopIsUnhealthyUntilItTurnsAgain) {
+  const auto config = testing::write_temp_file(
+      "hal-stall.conf",
+      "[hal]\nrobot = nextage\ndriver = fake\njoint_states_rate_hz = 200\n"
+      "[fake]\nstall_joint_states_at_s = 1\nstall_joint_states_for_s = 8\n");
+  testing::ChildProcess hal(kHalBinary, {"--config", config.string()},
+                            {{"ROS_DOMAIN_ID", std::to_string(testing::test_domain(24))}});
+  const auto said = [&](const std::string& line) { return hal.stderr_text().find(line) != std::string::npos; };
+  ASSERT_TRUE(eventually([&] { return said("unhealthy: the joint_states loop has not turned for"); }, 15s))
+      << hal.stderr_text();
+  EXPECT_FALSE(said("healthy again")) << "the read still hangs";
+  ASSERT_TRUE(eventually([&] { return said("healthy again"); }, 15s)) << hal.stderr_text();
+  EXPECT_EQ(hal.stop(), 0) << hal.stderr_text();
+}
+
 TEST(HalServiceConfig, ExitsWithAClearErrorOnAnUnknownKey) {
   const auto config = testing::write_temp_file("bad.conf", "[hal]\ndriver = sim\njoint_state_rate = 5\n");
   const auto result = testing::run(kHalBinary, {"--config", config.string()}, {}, 30s);

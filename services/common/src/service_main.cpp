@@ -26,8 +26,8 @@ int run_service_main(int argc, char** argv, const ServiceMain& service, const St
   auto log = logger(service.log_component);
   try {
     auto file = ConfigFile::load(config_path);
-    const std::function<void()> stop = start(file, config_path, check_only, shutdown);
-    if (!stop) return 0;
+    const Serving serving = start(file, config_path, check_only, shutdown);
+    if (!serving.stop) return 0;
     // Readiness and liveness for systemd (Type=notify, WatchdogSec=) and for `nuno up`, which
     // speaks the same protocol; without $NOTIFY_SOCKET these calls do nothing.
     sd_notify(0, "READY=1\nSTATUS=serving");
@@ -38,7 +38,21 @@ int run_service_main(int argc, char** argv, const ServiceMain& service, const St
                                           std::chrono::milliseconds(std::max<std::uint64_t>(watchdog_us / 3000, 1)))
                                : std::chrono::milliseconds(500);
     std::uint64_t refused = 0;
+    std::string problem;  // the last one said, "" while healthy
     while (!shutdown.wait(wake)) {
+      const std::string now_problem = serving.problem ? serving.problem() : std::string();
+      if (now_problem != problem) {
+        if (now_problem.empty()) {
+          log->info("healthy again");
+          sd_notify(0, "STATUS=serving");
+        } else {
+          log->error("unhealthy: {} (no watchdog ping while it lasts: a unit with WatchdogSec= is restarted)",
+                     now_problem);
+          sd_notifyf(0, "STATUS=unhealthy: %s", now_problem.c_str());
+        }
+        problem = now_problem;
+      }
+      if (!problem.empty()) continue;
       if (watchdog) sd_notify(0, "WATCHDOG=1");
       if (const auto now_refused = Rejections::of_process().total(); now_refused != refused) {
         refused = now_refused;
@@ -47,7 +61,7 @@ int run_service_main(int argc, char** argv, const ServiceMain& service, const St
     }
     sd_notify(0, "STOPPING=1");
     log->info("shutting down");
-    stop();
+    serving.stop();
     return 0;
   } catch (const std::exception& e) {
     sd_notifyf(0, "STATUS=failed: %s", e.what());

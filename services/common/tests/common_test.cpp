@@ -1,7 +1,10 @@
 // What every service shares: the message checks common::Reader runs before any callback, the
 // rate-limited count of refused messages, and the INI config parser's errors.
 
+#include <atomic>
 #include <chrono>
+#include <fstream>
+#include <functional>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -20,6 +23,7 @@
 #include "nuno/common/dds.hpp"
 #include "nuno/common/message_checks.hpp"
 #include "nuno/common/rejections.hpp"
+#include "nuno/common/service_main.hpp"
 #include "nuno/common/service_notify.hpp"
 #include "nuno/common/signals.hpp"
 
@@ -183,47 +187,107 @@ TEST(ConfigTest, ErrorsNameTheFileTheLineAndTheKey) {
   EXPECT_NE(config_error("[hall]\n").find("unknown section [hall]"), std::string::npos);
 }
 
-// ProgressWatchdog against a notify socket of the test's own (as nuno up's supervisor makes):
-// WATCHDOG=1 while beats come, none once they stop.
-TEST(ProgressWatchdogTest, PingsWhileProgressIsMadeAndStopsWhenItIsNot) {
-  const std::string path = "/tmp/nuno-watchdog-test-" + std::to_string(getpid());
-  const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  ASSERT_GE(fd, 0);
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  std::snprintf(address.sun_path, sizeof address.sun_path, "%s", path.c_str());
-  unlink(path.c_str());
-  ASSERT_EQ(bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address), 0);
-  timeval wait{0, 100000};
-  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait);
-  setenv("NOTIFY_SOCKET", path.c_str(), 1);
-  setenv("WATCHDOG_USEC", "600000", 1);  // pings every 200 ms, while the last beat is under 300 ms old
-  unsetenv("WATCHDOG_PID");
-  const auto pings_within = [&](std::chrono::milliseconds span, bool beating, ProgressWatchdog& watchdog) {
-    int pings = 0;
-    char buffer[256];
-    for (auto end = std::chrono::steady_clock::now() + span; std::chrono::steady_clock::now() < end;) {
-      if (beating) watchdog.beat();
-      const ssize_t n = recv(fd, buffer, sizeof buffer - 1, 0);
-      if (n > 0) pings += std::string(buffer, static_cast<std::size_t>(n)) == "WATCHDOG=1";
-    }
-    return pings;
-  };
-  {
-    ProgressWatchdog watchdog;
-    EXPECT_GE(pings_within(std::chrono::milliseconds(1500), true, watchdog), 3);
-    pings_within(std::chrono::milliseconds(1000), false, watchdog);  // the last beat goes stale
-    EXPECT_EQ(pings_within(std::chrono::milliseconds(1000), false, watchdog), 0);
-    EXPECT_GE(pings_within(std::chrono::milliseconds(1000), true, watchdog), 1) << "pings again with progress";
+// A notify socket of the test's own, as nuno up's supervisor makes: $NOTIFY_SOCKET and
+// $WATCHDOG_USEC (600 ms: pings every 200 ms) set while it lives.
+class NotifySocket {
+ public:
+  NotifySocket() : path_("/tmp/nuno-notify-test-" + std::to_string(getpid())) {
+    fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    std::snprintf(address.sun_path, sizeof address.sun_path, "%s", path_.c_str());
+    unlink(path_.c_str());
+    bound_ = fd_ >= 0 && bind(fd_, reinterpret_cast<const sockaddr*>(&address), sizeof address) == 0;
+    timeval wait{0, 100000};
+    setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait);
+    setenv("NOTIFY_SOCKET", path_.c_str(), 1);
+    setenv("WATCHDOG_USEC", "600000", 1);
+    unsetenv("WATCHDOG_PID");
   }
-  unsetenv("NOTIFY_SOCKET");
-  unsetenv("WATCHDOG_USEC");
+  ~NotifySocket() {
+    unsetenv("NOTIFY_SOCKET");
+    unsetenv("WATCHDOG_USEC");
+    if (fd_ >= 0) close(fd_);
+    unlink(path_.c_str());
+  }
+  bool bound() const { return bound_; }
+  // What arrived within `span`: the number of WATCHDOG=1 pings, and every message, one a line.
+  // `each_turn` runs between receives (at least every 100 ms).
+  std::pair<int, std::string> listen(std::chrono::milliseconds span, const std::function<void()>& each_turn = {}) {
+    std::pair<int, std::string> heard{0, ""};
+    char buffer[512];
+    for (auto end = std::chrono::steady_clock::now() + span; std::chrono::steady_clock::now() < end;) {
+      if (each_turn) each_turn();
+      const ssize_t n = recv(fd_, buffer, sizeof buffer - 1, 0);
+      if (n <= 0) continue;
+      const std::string message(buffer, static_cast<std::size_t>(n));
+      heard.first += message == "WATCHDOG=1";
+      heard.second += message + "\n";
+    }
+    return heard;
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  bool bound_ = false;
+};
+
+// ProgressWatchdog: WATCHDOG=1 while beats come, none once they stop.
+TEST(ProgressWatchdogTest, PingsWhileProgressIsMadeAndStopsWhenItIsNot) {
+  {
+    NotifySocket notify;
+    ASSERT_TRUE(notify.bound());
+    ProgressWatchdog watchdog;
+    const auto beat = [&] { watchdog.beat(); };
+    EXPECT_GE(notify.listen(std::chrono::milliseconds(1500), beat).first, 3);
+    notify.listen(std::chrono::milliseconds(1000));  // the last beat goes stale
+    EXPECT_EQ(notify.listen(std::chrono::milliseconds(1000)).first, 0);
+    EXPECT_GE(notify.listen(std::chrono::milliseconds(1000), beat).first, 1) << "pings again with progress";
+  }
   {
     ProgressWatchdog without;  // no WatchdogSec=: nothing, and no thread
     without.beat();
   }
-  close(fd);
-  unlink(path.c_str());
+}
+
+// run_service_main: READY=1, then WATCHDOG=1 while the service says it is healthy; none, and
+// STATUS=unhealthy with the reason, while it says it is not; pings again once it recovers;
+// SIGTERM stops it with exit 0.
+TEST(ServiceMainTest, WithholdsTheWatchdogWhileTheServiceIsUnhealthy) {
+  const std::string config = "/tmp/nuno-service-main-test-" + std::to_string(getpid()) + ".conf";
+  std::ofstream(config) << "# nothing to configure\n";
+  NotifySocket notify;
+  ASSERT_TRUE(notify.bound());
+  std::atomic<bool> healthy{true}, stopped{false};
+  int exit_code = -1;
+  std::thread service([&] {
+    std::string arg0 = "test-service", arg1 = "--config";
+    char* argv[] = {arg0.data(), arg1.data(), const_cast<char*>(config.c_str()), nullptr};
+    exit_code = run_service_main(3, argv, {"svc.test", "a test service", "unused.conf"},
+                                 [&](ConfigFile&, const std::string&, bool, ShutdownSignal&) -> Serving {
+                                   return {[&] { stopped = true; },
+                                           [&] { return healthy ? std::string() : std::string("the test loop stopped"); }};
+                                 });
+  });
+  const auto healthy_start = notify.listen(std::chrono::milliseconds(1500));
+  EXPECT_NE(healthy_start.second.find("READY=1"), std::string::npos) << healthy_start.second;
+  EXPECT_GE(healthy_start.first, 3) << healthy_start.second;
+  healthy = false;
+  const auto turning = notify.listen(std::chrono::milliseconds(700));  // a ping already on its way may still come
+  const auto unhealthy = notify.listen(std::chrono::milliseconds(1500));
+  EXPECT_NE((turning.second + unhealthy.second).find("STATUS=unhealthy: the test loop stopped"), std::string::npos)
+      << turning.second << unhealthy.second;
+  EXPECT_EQ(unhealthy.first, 0) << unhealthy.second;
+  healthy = true;
+  const auto recovered = notify.listen(std::chrono::milliseconds(1500));
+  EXPECT_GE(recovered.first, 3) << recovered.second;
+  EXPECT_NE(recovered.second.find("STATUS=serving"), std::string::npos) << recovered.second;
+  kill(getpid(), SIGTERM);  // the service's thread blocks it; the test's takes it, for the service to see
+  service.join();
+  EXPECT_EQ(exit_code, 0);
+  EXPECT_TRUE(stopped);
+  unlink(config.c_str());
 }
 
 TEST(StaticPeersTest, ReadsRosStaticPeersAsAddressesAndRefusesANameThatDoesNotResolve) {

@@ -2,12 +2,14 @@
 // What every nuno service's main() shares: the command line (-c/--config FILE,
 // --check-config), loading the config, serving until SIGINT/SIGTERM, and the exit codes
 // (0 clean, 1 a bad config or a failure to start, with the reason logged). Once started it
-// tells systemd (or `nuno up`) READY=1, then WATCHDOG=1 while its main loop runs, as a
-// Type=notify unit with WatchdogSec= expects (deploy/systemd/). A service supplies only what
-// it does between loading its config and being told to stop.
+// tells systemd (or `nuno up`) READY=1, then WATCHDOG=1 while its main loop runs and the
+// service says it is healthy, as a Type=notify unit with WatchdogSec= expects
+// (deploy/systemd/): a service whose own threads stopped turning is killed and restarted.
+// A service supplies only what it does between loading its config and being told to stop.
 
 #include <functional>
 #include <string>
+#include <utility>
 
 #include "nuno/common/config.hpp"
 #include "nuno/common/signals.hpp"
@@ -21,12 +23,23 @@ struct ServiceMain {
   std::string check_config_help = "check the config, print the effective settings, exit";
 };
 
+/// A started service: what stops it, and optionally what says it is unwell.
+struct Serving {
+  Serving() = default;
+  Serving(std::function<void()> stop_service, std::function<std::string()> health_problem = {})
+      : stop(std::move(stop_service)), problem(std::move(health_problem)) {}
+  std::function<void()> stop;  // empty: exit at once
+  // Called from the main loop (every ≤ 500 ms): "" while healthy, else what is wrong. While
+  // it is not "", no WATCHDOG=1 is sent and STATUS= says why.
+  std::function<std::string()> problem;
+};
+
 /// Called once the config file is loaded: parses and checks it (throwing with the fix),
 /// logs the effective settings, then, unless `check_only`, starts serving and returns what
-/// stops it. Returns an empty function to exit at once (check_only, or a shutdown signal
+/// stops it. Returns an empty Serving to exit at once (check_only, or a shutdown signal
 /// while still starting).
-using StartService = std::function<std::function<void()>(ConfigFile& file, const std::string& config_path,
-                                                         bool check_only, ShutdownSignal& shutdown)>;
+using StartService =
+    std::function<Serving(ConfigFile& file, const std::string& config_path, bool check_only, ShutdownSignal& shutdown)>;
 
 /// The whole main(): `return nuno::common::run_service_main(argc, argv, {...}, start);`
 int run_service_main(int argc, char** argv, const ServiceMain& service, const StartService& start);
