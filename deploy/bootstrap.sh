@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set up nuno on a Debian 12 machine and run it:
 #   deploy/bootstrap.sh main   install what is missing, build, run the main job on the simulation
-#                              (deploy/main-job.sh: teach, train GA-GAIL, evaluate; about 55 min)
+#                              (deploy/main-job.sh: teach, train GA-GAIL, evaluate; about 20 min)
 #   deploy/bootstrap.sh demo   install what is missing, build, run `nuno demo` on the simulation
 #   deploy/bootstrap.sh test   install what is missing, build, run every test (what CI runs)
 #   deploy/bootstrap.sh build  install what is missing and build

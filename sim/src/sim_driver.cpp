@@ -700,6 +700,7 @@ void SimDriver::integrate() {
   // limit cut an effort; skipping it otherwise more than halves the cost of a step.
   const int nu = state_.getNU();
   if (efforts_clamped_) mb_.system().realize(state_, SimTK::Stage::Acceleration);
+  // Read after updU() below: invalidating a stage keeps the cached udot's storage and values.
   const double* const udot = elements(efforts_clamped_ ? state_.getUDot() : udot_desired_);
   double* const u = elements(state_.updU());
   for (int i = 0; i < nu; ++i) u[i] += step_s_ * udot[i];
