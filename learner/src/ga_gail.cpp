@@ -391,12 +391,15 @@ struct GaGailTrainer::Impl {
     e.trajectory.evaluation_reward.push_back(env.evaluation_reward());
   }
 
-  // Applies step result `r` of action `a` to `e`; false when the episode has ended.
-  static bool record(Episode& e, const Environment& env, int a, const StepResult& r) {
+  // Applies step result `r` of action `a`, chosen by a policy of entropy `step_entropy`, to
+  // `e`; false when the episode has ended. An aborted step is not stored, nor its entropy
+  // (the mean entropy is per stored step).
+  static bool record(Episode& e, const Environment& env, int a, double step_entropy, const StepResult& r) {
     if (r.aborted) {  // the episode ends at its last good state, cut like a time limit
       e.abort_reason = r.abort_reason;
       return false;
     }
+    e.entropy += step_entropy;
     Trajectory& t = e.trajectory;
     t.terminal = r.terminal;
     t.actions.push_back(a);
@@ -441,9 +444,8 @@ struct GaGailTrainer::Impl {
         for (std::size_t i = 0; i < n; ++i) {
           if (ended[i]) continue;
           const auto pi_s = std::span<const float>(pi).subspan(row++ * n_actions, n_actions);
-          episodes[i].entropy += entropy_of(pi_s);
           const int a = sample(pi_s, rng);
-          ended[i] = !record(episodes[i], *envs[i], a, envs[i]->step(a));
+          ended[i] = !record(episodes[i], *envs[i], a, entropy_of(pi_s), envs[i]->step(a));
         }
       }
       for (Episode& e : episodes) out.push_back(std::move(e));
@@ -481,9 +483,8 @@ struct GaGailTrainer::Impl {
               std::lock_guard lock(policy_mutex);
               generator->policy({&state, 1}, pi);
             }
-            episode.entropy += entropy_of(pi);
             const int a = sample(pi, actions);
-            if (!record(episode, env, a, env.step(a))) break;
+            if (!record(episode, env, a, entropy_of(pi), env.step(a))) break;
           }
         }
       } catch (...) {

@@ -187,6 +187,10 @@ TEST_F(GaGailTest, AnAbortedStepEndsOnlyItsEpisodeAndIsReported) {
   // Steps 0-4 of the first, none of the third (nothing is stored for it), 12 of the others.
   EXPECT_EQ(log.memory_transitions, 5 + 2 * kSteps);
   EXPECT_EQ(log.environment_steps, 5 + 2 * kSteps);
+  // The mean entropy is per stored step: the aborted steps' policies are not in it (they
+  // were, and an untrained, near-uniform policy then logged more than ln(actions)).
+  EXPECT_GT(log.mean_policy_entropy, 0.0);
+  EXPECT_LE(log.mean_policy_entropy, std::log(static_cast<double>(env.action_count())) + 1e-9);
   EXPECT_EQ(trainer.run_iteration().iteration, 2);  // and the trainer goes on
 
   AbortingCorridor recording({3, 0});
