@@ -353,8 +353,8 @@ inline void solve_distance_pair(Eigen::Vector3d* x, const Constraint& c0, const 
 }
 
 // Four constraints of one colour: the differences and updates in pairs as above, the
-// square roots and divisions (whose unit bounds the sweep: 1.6 ns per constraint in SSE2
-// registers here, 0.8 in AVX2's) four at once. The same operations per constraint, so
+// square roots and divisions (whose unit bounds the sweep, and takes four lanes about as
+// fast as two here) four at once. The same operations per constraint, so
 // bit-identical too. Its caller checks that the processor has AVX2.
 template <class Constraint>
 __attribute__((target("avx2"))) std::size_t solve_distance_quads(Eigen::Vector3d* x, const Constraint* constraints,

@@ -147,3 +147,33 @@ TEST(GarmentTest, AFoldLeftOutIsNotTheGoal) {
 
 }  // namespace
 }  // namespace nuno::sim
+
+namespace nuno::sim {
+namespace {
+
+// Not in CI (about a minute): how often two grips per line fold a garment into its goal over
+// 42 layouts, shirt and shorts, yaw -0.15..0.15 rad, centre +-2 cm along x; the spread
+// docs/benchmarks.md gives for solver changes ("Pick-and-drop under 150 ms"). Run with
+//   build/bin/nuno_sim_tests --gtest_also_run_disabled_tests --gtest_filter='*FoldsOverManyLayouts*'
+TEST(GarmentTest, DISABLED_FoldsOverManyLayouts) {
+  int layouts = 0, folded = 0;
+  double iou_sum = 0, iou_min = 1;
+  for (const Garment g : {Garment::Shirt, Garment::Shorts})
+    for (const double yaw : {-0.15, -0.1, -0.05, 0.0, 0.05, 0.1, 0.15})
+      for (const double dx : {-0.02, 0.0, 0.02}) {
+        const GarmentLayout layout{GarmentLayout{}.center_xy_m + Eigen::Vector2d(dx, 0), yaw};
+        Cloth cloth = laid_garment(g, layout);
+        for (const auto& fold : garment_folds(g)) fold_with_two_grips(cloth, table_line(cloth, fold, layout));
+        const FoldTruth truth = fold_truth(cloth, g, layout);
+        ++layouts;
+        folded += truth.folded;
+        iou_sum += truth.goal_silhouette_iou;
+        iou_min = std::min(iou_min, truth.goal_silhouette_iou);
+      }
+  std::printf("%d layouts: %d folded, goal silhouette IoU mean %.3f, min %.3f\n", layouts, folded, iou_sum / layouts,
+              iou_min);
+  EXPECT_GT(folded, layouts / 2);
+}
+
+}  // namespace
+}  // namespace nuno::sim
