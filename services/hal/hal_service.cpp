@@ -250,7 +250,7 @@ HalService::~HalService() { stop(); }
 void HalService::run() {
   if (running_.exchange(true)) return;
   const auto allow = [](LoopBeat& loop, double rate_hz) {
-    loop.allowed_s = std::max(5.0, 10.0 / rate_hz);
+    loop.allowed = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(std::max(5.0, 10.0 / rate_hz)));
     loop.beat();  // from the start: a loop that never turns is caught too
   };
   allow(joint_states_beat_, settings_.joint_states_rate_hz);
@@ -289,22 +289,11 @@ void HalService::stop() {
 
 // --- publishing loops ----------------------------------------------------------------
 
-void HalService::LoopBeat::beat() {
-  last_ns.store(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count(),
-                std::memory_order_relaxed);
-}
-
 std::string HalService::health_problem() const {
   if (!running_) return "";
-  const std::int64_t now_ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
-  for (const LoopBeat* loop : {&joint_states_beat_, &status_beat_, &camera_beat_, &sim_state_beat_}) {
-    const std::int64_t last = loop->last_ns.load(std::memory_order_relaxed);
-    if (last == 0) continue;  // not run by this driver
-    if (const double silent_s = 1e-9 * static_cast<double>(now_ns - last); silent_s > loop->allowed_s)
-      return fmt::format("the {} loop has not turned for {:.1f} s (allowed {:.1f} s): a driver call that does not return?",
-                         loop->name, silent_s, loop->allowed_s);
-  }
+  for (const LoopBeat* loop : {&joint_states_beat_, &status_beat_, &camera_beat_, &sim_state_beat_})
+    if (std::string overdue = loop->heartbeat.overdue(); !overdue.empty())
+      return overdue + ": a driver call that does not return?";
   return "";
 }
 

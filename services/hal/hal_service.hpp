@@ -3,6 +3,7 @@
 // other component sees the robot through the topics it publishes (docs/topics.md).
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <condition_variable>
@@ -21,6 +22,7 @@
 
 #include "nuno/common/config.hpp"
 #include "nuno/common/dds.hpp"
+#include "nuno/common/heartbeat.hpp"
 #include "nuno/hal/driver.hpp"
 #include "nuno/hal/registry.hpp"
 #include "nuno/hal/simulation_control.hpp"
@@ -102,14 +104,15 @@ class HalService {
   struct Readers;
   std::unique_ptr<Readers> readers_;
 
-  // Each publishing loop's last turn, for health_problem().
+  // Each publishing loop beats once a turn and may be quiet for max(5 s, 10 periods);
+  // health_problem() names the first one quiet for longer.
   struct LoopBeat {
-    const char* name;
-    double allowed_s = 5;                   // silent longer than this (and 10 periods): unhealthy
-    std::atomic<std::int64_t> last_ns{0};  // steady clock; 0 while the loop is not running
-    void beat();
+    common::Heartbeat heartbeat;
+    std::chrono::steady_clock::duration allowed{};
+    void beat() { heartbeat.beat(allowed); }
   };
-  LoopBeat joint_states_beat_{"joint_states"}, status_beat_{"status"}, camera_beat_{"camera"}, sim_state_beat_{"sim_state"};
+  LoopBeat joint_states_beat_{common::Heartbeat{"joint_states loop"}}, status_beat_{common::Heartbeat{"status loop"}},
+      camera_beat_{common::Heartbeat{"camera loop"}}, sim_state_beat_{common::Heartbeat{"sim_state loop"}};
 
   std::atomic<bool> running_{false};
   std::vector<std::thread> threads_;

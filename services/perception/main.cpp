@@ -52,6 +52,6 @@ int main(int argc, char** argv) {
           log->info("images received {} processed {} dropped {} malformed {} without camera {} with the newest pose {}",
                     stats.received, stats.processed, stats.dropped, stats.malformed, stats.no_camera,
                     stats.pose_fallbacks);
-        }};
+        }, [perception] { return perception->health_problem(); }};
       });
 }

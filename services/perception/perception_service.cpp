@@ -31,6 +31,9 @@ namespace {
 constexpr auto kPoseWait = std::chrono::milliseconds(50);
 constexpr auto kStatsPeriod = std::chrono::seconds(30);
 constexpr auto kWarningPeriod = std::chrono::seconds(5);
+// The worker turns at least every 500 ms and an image takes it tens of milliseconds: quiet
+// for this long (beyond a max_rate_hz wait), it is stuck.
+constexpr auto kWorkerQuiet = std::chrono::seconds(5);
 
 /// `key` as exactly N comma-separated numbers in [min, max], or `fallback` when absent.
 template <std::size_t N>
@@ -166,6 +169,13 @@ void PerceptionService::stop() {
   }
   changed_.notify_all();
   if (worker_.joinable()) worker_.join();
+  worker_beat_.rest();
+}
+
+std::string PerceptionService::health_problem() const {
+  if (std::string overdue = worker_beat_.overdue(); !overdue.empty())
+    return overdue + ": stuck on one image (a detector call that does not return?)";
+  return "";
 }
 
 PerceptionStats PerceptionService::stats() const {
@@ -274,6 +284,7 @@ void PerceptionService::worker_loop() {
                               : Clock::duration::zero();
 
   while (true) {
+    worker_beat_.beat(kWorkerQuiet + min_period);
     std::unique_lock lock(mutex_);
     changed_.wait_for(lock, std::chrono::milliseconds(500), [&] { return has_pending_ || !running_; });
     if (!running_) break;

@@ -20,6 +20,7 @@
 
 #include "nuno/common/config.hpp"
 #include "nuno/common/dds.hpp"
+#include "nuno/common/heartbeat.hpp"
 #include "nuno/perception/fold_lines.hpp"
 #include "nuno/perception/grasp_detector.hpp"
 
@@ -62,6 +63,8 @@ class PerceptionService {
   void stop();
 
   PerceptionStats stats() const;
+  /// "" while the worker turns; else what is wrong (for the watchdog: service_main.hpp).
+  std::string health_problem() const;
 
  private:
   struct Frame {
@@ -106,6 +109,7 @@ class PerceptionService {
   PerceptionStats stats_;
 
   std::atomic<bool> running_{false};
+  common::Heartbeat worker_beat_{"image worker"};
   std::thread worker_;
 };
 

@@ -49,6 +49,6 @@ int main(int argc, char** argv) {
         }
         skills->run();
         log->info("ready");
-        return nuno::common::Serving{[skills] { skills->stop(); }};
+        return nuno::common::Serving{[skills] { skills->stop(); }, [skills] { return skills->health_problem(); }};
       });
 }

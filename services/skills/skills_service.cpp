@@ -37,6 +37,10 @@ static_assert(static_cast<int>(skills::ArmChoice::Auto) == SR::ARM_AUTO &&
                   static_cast<int>(skills::ArmChoice::Right) == SR::ARM_RIGHT,
               "ArmChoice values are the SkillRequest ARM_* values");
 
+// Beyond each bounded wait, what the worker may spend between two (planning takes
+// milliseconds): quiet for longer, it is stuck in a call that does not return.
+constexpr auto kWorkerQuiet = std::chrono::seconds(5);
+
 const char* kShuttingDownNotStarted = "nuno-skills is shutting down; request not started; the robot did not move";
 
 }  // namespace
@@ -151,6 +155,7 @@ void SkillsService::stop() {
   requests_reader_.reset();
   wake_.notify_all();
   if (worker_.joinable()) worker_.join();
+  worker_beat_.rest();
   // Every request gets its one result, also those that never started.
   std::deque<nuno_msgs::msg::SkillRequest> waiting;
   {
@@ -217,6 +222,7 @@ void SkillsService::publish(nuno_msgs::msg::SkillResult& result) {
 void SkillsService::worker_loop() {
   auto log = common::logger("svc.skills");
   while (running_) {
+    worker_beat_.beat(kWorkerQuiet);
     nuno_msgs::msg::SkillRequest request;
     {
       std::unique_lock lock(mutex_);
@@ -240,6 +246,18 @@ void SkillsService::worker_loop() {
     busy_ = false;
     running_id_ = 0;
   }
+}
+
+milliseconds SkillsService::step_timeout(const skills::PlanStep& step) const {
+  return to_ms(2 * step.duration_s + settings_.step_timeout_margin_s);
+}
+
+void SkillsService::expect_within(milliseconds wait) { worker_beat_.beat(wait + kWorkerQuiet); }
+
+std::string SkillsService::health_problem() const {
+  if (std::string overdue = worker_beat_.overdue(); !overdue.empty())
+    return overdue + ": a wait on nuno-hal or nuno-perception that does not end?";
+  return "";
 }
 
 std::optional<std::vector<double>> SkillsService::joint_positions() const {
@@ -357,6 +375,7 @@ SkillsService::Outcome SkillsService::execute(const std::vector<skills::PlanPhas
     if (const auto state = client_->gripper_state(hand); state && state->state() == GS::OPEN) continue;
     const double motion_s = model_->gripper(hand) ? model_->gripper(hand)->motion_time_s : 0.0;
     const milliseconds timeout = to_ms(2 * motion_s + settings_.step_timeout_margin_s);
+    expect_within(timeout);
     const cli::CommandResult done = client_->gripper(hand, false, timeout);
     outcome.moved = true;
     log->info("{} was not open before the plan: opened it first ({})", hand, done.outcome);
@@ -373,7 +392,7 @@ SkillsService::Outcome SkillsService::execute(const std::vector<skills::PlanPhas
   // but the first.
   const auto run_step = [&](const skills::PlanPhase::ArmStep& s) {
     const skills::PlanStep& step = s.step;
-    const milliseconds timeout = to_ms(2 * step.duration_s + settings_.step_timeout_margin_s);
+    const milliseconds timeout = step_timeout(step);
     if (step.kind == skills::PlanStep::Kind::Trajectory) {
       trajectory_msgs::msg::JointTrajectory msg;
       msg.joint_names(step.trajectory.joint_names);
@@ -393,6 +412,9 @@ SkillsService::Outcome SkillsService::execute(const std::vector<skills::PlanPhas
       outcome.reason = "nuno-skills is shutting down; stopped before '" + phase.name + "'";
       return outcome;
     }
+    milliseconds longest{0};
+    for (const auto& s : phase.steps) longest = std::max(longest, step_timeout(s.step));
+    expect_within(longest);
     const auto step_wall = Clock::now();
     const double step_robot_s = robot_now_s().value_or(0.0);
     std::vector<std::future<std::pair<cli::CommandResult, milliseconds>>> others;
@@ -436,6 +458,7 @@ SkillsService::Outcome SkillsService::execute(const std::vector<skills::PlanPhas
   // Polled every 10 ms: the settle wait is 50 ms of wall time at the fast clock's rest speed
   // and a second on the real robot, so a finer poll buys nothing.
   const auto deadline = Clock::now() + to_ms(settings_.settle_s + settings_.step_timeout_margin_s);
+  expect_within(to_ms(settings_.settle_s + settings_.step_timeout_margin_s));
   while (robot_now_s().value_or(*end_s) < *end_s + settings_.settle_s) {
     if (Clock::now() > deadline) {
       outcome.reason = "the robot clock did not advance " + fmt(settings_.settle_s, "%.2f") +
@@ -477,6 +500,7 @@ std::string SkillsService::stop_arm(const std::string& group, const std::vector<
   point.time_from_start(common::to_duration_msg(duration_s));
   hold.points().push_back(std::move(point));
   const milliseconds timeout = to_ms(2 * duration_s + settings_.step_timeout_margin_s);
+  expect_within(timeout);
   const cli::CommandResult held = client_->execute(group, hold, timeout);
   common::logger("svc.skills")->warn("stopping {} after a step timeout: {} {}", group, held.outcome, held.reason);
   if (held.ok) return "stopped " + group + " where it was";
@@ -502,6 +526,7 @@ SkillsService::Outcome SkillsService::random_pick_place(const nuno_msgs::msg::Sk
     // The newest candidates from an image taken after the previous action ended.
     std::optional<nuno_msgs::msg::GraspCandidates> candidates;
     {
+      expect_within(to_ms(settings_.candidates_timeout_s));
       std::unique_lock lock(mutex_);
       const bool fresh = wake_.wait_for(lock, to_ms(settings_.candidates_timeout_s), [&] {
         return !running_ || (candidates_ && common::to_seconds(candidates_->header().stamp()) > after_s);

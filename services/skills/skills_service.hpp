@@ -5,6 +5,7 @@
 // cli::RobotClient), so it cannot tell the simulation from the real robot.
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -21,6 +22,7 @@
 
 #include "nuno/common/config.hpp"
 #include "nuno/common/dds.hpp"
+#include "nuno/common/heartbeat.hpp"
 #include "nuno/common/signals.hpp"
 #include "nuno/skills/fold_planner.hpp"
 #include "nuno/skills/pick_place_planner.hpp"
@@ -69,6 +71,9 @@ class SkillsService {
   /// Stops the worker after the step it is in (a motion in progress finishes on the robot)
   /// and answers every request still waiting as not started. Idempotent.
   void stop();
+  /// "" while the worker turns or waits within its bounds; else what is wrong (for the
+  /// watchdog: service_main.hpp).
+  std::string health_problem() const;
 
  private:
   struct Outcome;
@@ -87,6 +92,10 @@ class SkillsService {
   /// returns what became of the arm, for the failure reason. `step_end_rad` is where the
   /// interrupted step was going (group order): the arm cannot have gone past it.
   std::string stop_arm(const std::string& group, const std::vector<double>& step_end_rad);
+  /// How long one step may take before it is a TIMEOUT: twice its plan, plus the margin.
+  std::chrono::milliseconds step_timeout(const skills::PlanStep& step) const;
+  /// The worker is about to wait up to `wait`: it beats, allowed that wait and a little more.
+  void expect_within(std::chrono::milliseconds wait);
   std::optional<std::vector<double>> joint_positions() const;
   std::optional<double> robot_now_s() const;
   void publish(nuno_msgs::msg::SkillResult& result);
@@ -113,6 +122,7 @@ class SkillsService {
   std::optional<nuno_msgs::msg::GraspCandidates> candidates_;
 
   std::atomic<bool> running_{false};
+  common::Heartbeat worker_beat_{"request worker"};
   std::thread worker_;
   // Readers last: their callbacks use everything above.
   std::unique_ptr<common::Reader<nuno_msgs::msg::GraspCandidates, nuno_msgs::msg::GraspCandidatesPubSubType>>

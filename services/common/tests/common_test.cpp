@@ -21,6 +21,7 @@
 
 #include "nuno/common/config.hpp"
 #include "nuno/common/dds.hpp"
+#include "nuno/common/heartbeat.hpp"
 #include "nuno/common/message_checks.hpp"
 #include "nuno/common/rejections.hpp"
 #include "nuno/common/service_main.hpp"
@@ -254,6 +255,25 @@ TEST(ProgressWatchdogTest, PingsWhileProgressIsMadeAndStopsWhenItIsNot) {
 // run_service_main: READY=1, then WATCHDOG=1 while the service says it is healthy; none, and
 // STATUS=unhealthy with the reason, while it says it is not; pings again once it recovers;
 // SIGTERM stops it with exit 0.
+TEST(HeartbeatTest, IsOverdueOnlyAfterItsAllowedQuietAndNotWhileResting) {
+  using namespace std::chrono_literals;
+  Heartbeat worker("image worker");
+  EXPECT_EQ(worker.overdue(), "") << "never beaten: not watched";
+  worker.beat(10min);
+  EXPECT_EQ(worker.overdue(), "");
+  worker.beat(20ms);
+  std::this_thread::sleep_for(60ms);
+  const std::string overdue = worker.overdue();
+  EXPECT_EQ(overdue.rfind("the image worker has not turned for ", 0), 0u) << overdue;
+  EXPECT_NE(overdue.find("(allowed 0.0 s)"), std::string::npos) << overdue;
+  worker.beat(10min);
+  EXPECT_EQ(worker.overdue(), "") << "a beat ends it";
+  worker.beat(20ms);
+  worker.rest();
+  std::this_thread::sleep_for(60ms);
+  EXPECT_EQ(worker.overdue(), "") << "resting: not watched";
+}
+
 TEST(ServiceMainTest, WithholdsTheWatchdogWhileTheServiceIsUnhealthy) {
   const std::string config = "/tmp/nuno-service-main-test-" + std::to_string(getpid()) + ".conf";
   std::ofstream(config) << "# nothing to configure\n";
