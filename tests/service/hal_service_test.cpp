@@ -537,6 +537,13 @@ TEST(HalServiceHealth, AStalledJointStatesLoopIsUnhealthyUntilItTurnsAgain) {
       << hal.stderr_text();
   EXPECT_FALSE(said("healthy again")) << "the read still hangs";
   ASSERT_TRUE(eventually([&] { return said("healthy again"); }, 15s)) << hal.stderr_text();
+  // Unhealthy for about 3 s, checked every 500 ms with a text that counts the seconds: said
+  // once (then every 5 s), not at every check.
+  const std::string text = hal.stderr_text();
+  std::size_t unhealthy_lines = 0;
+  for (auto at = text.find("unhealthy: "); at != std::string::npos; at = text.find("unhealthy: ", at + 1))
+    ++unhealthy_lines;
+  EXPECT_EQ(unhealthy_lines, 1u) << text;
   EXPECT_EQ(hal.stop(), 0) << hal.stderr_text();
 }
 

@@ -2,7 +2,8 @@
 // build tree's units, `nuno status`, kill -9 of each service in turn (restarted, the others
 // keep running, the stack answers again), `nuno down`. Then a profile of one's own with a
 // learner.conf, `nuno up PROFILE --with learner`: kill -9 of the learner mid-run, which is
-// restarted and continues the run from its last checkpoint to the end.
+// restarted and continues the run from its last checkpoint to the end. Last, a nuno-hal whose
+// driver call hangs, restarted by the watchdog.
 
 #include <chrono>
 #include <csignal>
@@ -187,6 +188,37 @@ TEST_F(UpTest, TheLearnerUnitResumesItsRunAfterKillMinus9AndFinishesIt) {
   for (const auto& u : state().units) {
     if (u.unit != learner) {
       EXPECT_EQ(u.restarts, 0) << u.unit;
+    }
+  }
+  EXPECT_EQ(nuno({"down"}).exit_code, 0);
+}
+
+TEST_F(UpTest, TheWatchdogRestartsAServiceWhoseDriverCallHangs) {
+  // nuno-hal with the fake driver, whose joint-state read hangs for good 1 s after start: the
+  // service says it is unhealthy, withholds its watchdog pings, and `nuno up` kills and
+  // restarts it per the unit's WatchdogSec= and Restart=; the others keep running.
+  const fs::path profile = run_dir_ / "hang";
+  fs::create_directories(profile);
+  std::ofstream(profile / "hal.conf") << "[hal]\nrobot = nextage\ndriver = fake\njoint_states_rate_hz = 200\n"
+                                         "[fake]\nstall_joint_states_at_s = 1\nstall_joint_states_for_s = 600\n";
+  const fs::path configs = fs::path(NUNO_DEPLOY_DIR) / "config";
+  fs::create_symlink(configs / "perception.conf", profile / "perception.conf");
+  fs::create_symlink(configs / "skills.conf", profile / "skills.conf");
+  const auto up = nuno({"up", profile.string()});
+  ASSERT_EQ(up.exit_code, 0) << up.out << up.err;
+  const std::string hal = "nuno-hal@nextage.service";
+  const int pid = unit(hal).pid;
+  const auto others = state().units;
+  const auto again = wait_active(hal, 1);  // unhealthy after 6 s, killed about 10 s later
+  ASSERT_TRUE(again) << hal << " not restarted:\n" << nuno({"status", "--no-topics"}).out;
+  EXPECT_NE(again->pid, pid);
+  std::ifstream log_file(again->log);
+  const std::string log((std::istreambuf_iterator<char>(log_file)), std::istreambuf_iterator<char>());
+  EXPECT_NE(log.find("unhealthy: the joint_states loop has not turned for"), std::string::npos) << log;
+  EXPECT_NE(log.find("watchdog: no WATCHDOG=1 within WatchdogSec=; killed by SIGABRT"), std::string::npos) << log;
+  for (const auto& other : others) {
+    if (other.unit != hal) {
+      EXPECT_EQ(unit(other.unit).pid, other.pid) << other.unit << " was restarted too";
     }
   }
   EXPECT_EQ(nuno({"down"}).exit_code, 0);

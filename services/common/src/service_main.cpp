@@ -39,15 +39,22 @@ int run_service_main(int argc, char** argv, const ServiceMain& service, const St
                                : std::chrono::milliseconds(500);
     std::uint64_t refused = 0;
     std::string problem;  // the last one said, "" while healthy
+    // Said in the log when it starts and every 5 s while it lasts (its text counts seconds);
+    // STATUS= follows every change.
+    auto problem_logged = std::chrono::steady_clock::time_point{};
     while (!shutdown.wait(wake)) {
       const std::string now_problem = serving.problem ? serving.problem() : std::string();
       if (now_problem != problem) {
+        const auto now = std::chrono::steady_clock::now();
         if (now_problem.empty()) {
           log->info("healthy again");
           sd_notify(0, "STATUS=serving");
         } else {
-          log->error("unhealthy: {} (no watchdog ping while it lasts: a unit with WatchdogSec= is restarted)",
-                     now_problem);
+          if (problem.empty() || now - problem_logged >= std::chrono::seconds(5)) {
+            log->error("unhealthy: {} (no watchdog ping while it lasts: a unit with WatchdogSec= is restarted)",
+                       now_problem);
+            problem_logged = now;
+          }
           sd_notifyf(0, "STATUS=unhealthy: %s", now_problem.c_str());
         }
         problem = now_problem;
