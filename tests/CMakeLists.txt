@@ -47,6 +47,11 @@ nuno_service_test(up_test service/up_test.cpp)
 target_link_libraries(up_test PRIVATE nuno_supervisor)
 add_dependencies(up_test nuno-hal nuno-perception nuno-skills nuno-learner nuno)
 target_compile_definitions(up_test PRIVATE NUNO_DEPLOY_DIR="${CMAKE_SOURCE_DIR}/deploy")
+if(NUNO_NEXTAGE_ROS1)
+  # `nuno up robot` against the robot emulator (a case of its own, skipped without it).
+  target_compile_definitions(up_test PRIVATE NUNO_HAVE_NEXTAGE_ROS1=1)
+  add_dependencies(up_test nuno-nextage-emulator)
+endif()
 
 if(NUNO_NEXTAGE_ROS1)
   # The driver swap with the robot emulator standing in for the robot (docs/nextage-ros1.md).

@@ -2,14 +2,16 @@
 // build tree's units, `nuno status`, kill -9 of each service in turn (restarted, the others
 // keep running, the stack answers again), `nuno down`. Then a profile of one's own with a
 // learner.conf, `nuno up PROFILE --with learner`: kill -9 of the learner mid-run, which is
-// restarted and continues the run from its last checkpoint to the end. Last, a nuno-hal whose
-// driver call hangs, restarted by the watchdog.
+// restarted and continues the run from its last checkpoint to the end. Then a nuno-hal whose
+// driver call hangs, restarted by the watchdog; last, `nuno up robot` against the robot
+// emulator.
 
 #include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -43,10 +45,13 @@ class UpTest : public ::testing::Test {
     fs::remove_all(run_dir_);
   }
   static testing::RunResult nuno(const std::vector<std::string>& args, std::chrono::milliseconds timeout = 120s) {
-    return testing::run(kNuno, args,
-                        {{"ROS_DOMAIN_ID", std::to_string(testing::test_domain(17))},
-                         {"NUNO_RUN_DIR", run_dir_.string()}},
-                        timeout);
+    return testing::run(kNuno, args, env(), timeout);
+  }
+  static std::map<std::string, std::string> env() {
+    auto vars = extra_env_;
+    vars["ROS_DOMAIN_ID"] = std::to_string(testing::test_domain(17));
+    vars["NUNO_RUN_DIR"] = run_dir_.string();
+    return vars;
   }
   static cli::StackState state() {
     cli::StackState s;
@@ -81,6 +86,7 @@ class UpTest : public ::testing::Test {
   }
 
   static inline fs::path run_dir_;
+  static inline std::map<std::string, std::string> extra_env_;  // ROS_MASTER_URI for the robot profile
 };
 
 TEST_F(UpTest, TheSimProfileComesUpAndHealsAfterKillMinus9OfEachService) {
@@ -222,6 +228,44 @@ TEST_F(UpTest, TheWatchdogRestartsAServiceWhoseDriverCallHangs) {
     }
   }
   EXPECT_EQ(nuno({"down"}).exit_code, 0);
+}
+
+TEST_F(UpTest, TheRobotProfileComesUpAgainstTheRobotEmulatorAndHealsAfterKillMinus9OfNunoHal) {
+#ifndef NUNO_HAVE_NEXTAGE_ROS1
+  GTEST_SKIP() << "built with -DNUNO_NEXTAGE_ROS1=OFF: no nextage-ros1 driver, no emulator";
+#endif
+  // `nuno up robot` as on the robot PC, the NEXTAGE's ROS master in ROS_MASTER_URI; the
+  // emulator (over the simulated robot and cloth) stands in for the robot.
+  const std::string port = std::to_string(testing::free_loopback_port());
+  extra_env_ = {{"ROS_MASTER_URI", "http://127.0.0.1:" + port},
+                {"ROS_LOG_DIR", (run_dir_ / "ros-log").string()}};
+  auto robot_env = env();
+  testing::ChildProcess master("/usr/bin/rosmaster", {"--core", "-p", port}, robot_env);
+  testing::ChildProcess robot(NUNO_BIN_DIR "/nuno-nextage-emulator", {"--robot", "sim", "--camera-rate-hz", "10"},
+                              robot_env);
+  for (int i = 0; i < 600 && robot.stdout_text().find("serving") == std::string::npos; ++i) std::this_thread::sleep_for(100ms);
+  ASSERT_NE(robot.stdout_text().find("serving"), std::string::npos) << robot.stdout_text() << robot.stderr_text();
+
+  const auto up = nuno({"up", "robot"});
+  ASSERT_EQ(up.exit_code, 0) << up.out << up.err;
+  const std::string hal = "nuno-hal@nextage.service";
+  const auto robot_state = [&](const std::string& after) {
+    const auto state = nuno({"robot", "state", "--timeout", "10"});
+    EXPECT_EQ(state.exit_code, 0) << after << "\n" << state.out << state.err;
+    EXPECT_NE(state.out.find("driver: nextage-ros1 (active)"), std::string::npos) << after << "\n" << state.out;
+  };
+  robot_state("after nuno up robot");
+  const auto reset = nuno({"skill", "reset", "--count", "1", "--timeout", "60"});
+  EXPECT_NE(reset.out.find("reset: SUCCEEDED"), std::string::npos) << reset.out << reset.err;
+
+  const int pid = unit(hal).pid;
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  const auto again = wait_active(hal, 1);
+  ASSERT_TRUE(again) << hal << " not restarted:\n" << nuno({"status", "--no-topics"}).out;
+  robot_state("after kill -9 of nuno-hal");
+  EXPECT_EQ(nuno({"down"}).exit_code, 0);
+  extra_env_.clear();
 }
 
 }  // namespace
