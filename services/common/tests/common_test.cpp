@@ -252,9 +252,7 @@ TEST(ProgressWatchdogTest, PingsWhileProgressIsMadeAndStopsWhenItIsNot) {
   }
 }
 
-// run_service_main: READY=1, then WATCHDOG=1 while the service says it is healthy; none, and
-// STATUS=unhealthy with the reason, while it says it is not; pings again once it recovers;
-// SIGTERM stops it with exit 0.
+// A worker that beats is watched until its allowed quiet has passed; one that rests is not.
 TEST(HeartbeatTest, IsOverdueOnlyAfterItsAllowedQuietAndNotWhileResting) {
   using namespace std::chrono_literals;
   Heartbeat worker("image worker");
@@ -274,6 +272,9 @@ TEST(HeartbeatTest, IsOverdueOnlyAfterItsAllowedQuietAndNotWhileResting) {
   EXPECT_EQ(worker.overdue(), "") << "resting: not watched";
 }
 
+// run_service_main: READY=1, then WATCHDOG=1 while the service says it is healthy; none, and
+// STATUS=unhealthy with the reason, while it says it is not; pings again once it recovers;
+// SIGTERM stops it with exit 0.
 TEST(ServiceMainTest, WithholdsTheWatchdogWhileTheServiceIsUnhealthy) {
   const std::string config = "/tmp/nuno-service-main-test-" + std::to_string(getpid()) + ".conf";
   std::ofstream(config) << "# nothing to configure\n";
