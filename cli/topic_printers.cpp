@@ -30,6 +30,10 @@
 #include "geometry_msgs/msg/Vector3PubSubTypes.h"
 #include "nuno_msgs/msg/GripperCommand.h"
 #include "nuno_msgs/msg/GripperCommandPubSubTypes.h"
+#include "diagnostic_msgs/msg/DiagnosticArray.h"
+#include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "diagnostic_msgs/msg/DiagnosticStatusPubSubTypes.h"
+#include "diagnostic_msgs/msg/KeyValuePubSubTypes.h"
 #include "nuno_msgs/msg/GripperState.h"
 #include "nuno_msgs/msg/GripperStatePubSubTypes.h"
 #include "nuno_msgs/msg/HalCommand.h"
@@ -413,6 +417,22 @@ void print(Yaml& y, const nuno_msgs::msg::HalState& m) {
   y.field("emergency_stop", m.emergency_stop());
   y.field("fault", m.fault());
 }
+void print(Yaml& y, const diagnostic_msgs::msg::KeyValue& m) {
+  y.field("key", m.key());
+  y.field("value", m.value());
+}
+void print(Yaml& y, const diagnostic_msgs::msg::DiagnosticStatus& m) {
+  namespace c = diagnostic_msgs::msg::DiagnosticStatus_Constants;
+  y.field("level", m.level(), name_of(m.level(), {{c::OK, "OK"}, {c::WARN, "WARN"}, {c::ERROR, "ERROR"}, {c::STALE, "STALE"}}));
+  y.field("name", m.name());
+  y.field("message", m.message());
+  y.field("hardware_id", m.hardware_id());
+  y.list_of_maps("values", m.values(), "diagnostic_msgs/msg/KeyValue", [&](const auto& kv) { print(y, kv); });
+}
+void print(Yaml& y, const diagnostic_msgs::msg::DiagnosticArray& m) {
+  y.map("header", [&] { print(y, m.header()); });
+  y.list_of_maps("status", m.status(), "diagnostic_msgs/msg/DiagnosticStatus", [&](const auto& st) { print(y, st); });
+}
 void print(Yaml& y, const nuno_msgs::msg::HalCommand& m) {
   namespace c = nuno_msgs::msg::HalCommand_Constants;
   y.map("header", [&] { print(y, m.header()); });
@@ -589,6 +609,9 @@ const std::map<std::string, Decoder>& decoders() {
       entry<sensor_msgs::msg::CameraInfo, sensor_msgs::msg::CameraInfoPubSubType>(),
       entry<trajectory_msgs::msg::JointTrajectoryPoint, trajectory_msgs::msg::JointTrajectoryPointPubSubType>(),
       entry<trajectory_msgs::msg::JointTrajectory, trajectory_msgs::msg::JointTrajectoryPubSubType>(),
+      entry<diagnostic_msgs::msg::KeyValue, diagnostic_msgs::msg::KeyValuePubSubType>(),
+      entry<diagnostic_msgs::msg::DiagnosticStatus, diagnostic_msgs::msg::DiagnosticStatusPubSubType>(),
+      entry<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType>(),
       entry<nuno_msgs::msg::TrajectoryStatus, nuno_msgs::msg::TrajectoryStatusPubSubType>(),
       entry<nuno_msgs::msg::GripperCommand, nuno_msgs::msg::GripperCommandPubSubType>(),
       entry<nuno_msgs::msg::GripperState, nuno_msgs::msg::GripperStatePubSubType>(),

@@ -3,6 +3,7 @@
 add_library(nuno_common STATIC
   src/config.cpp
   src/dds.cpp
+  src/diagnostics.cpp
   src/logging.cpp
   src/message_checks.cpp
   src/rejections.cpp

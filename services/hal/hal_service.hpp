@@ -64,6 +64,8 @@ class HalService {
   /// a driver call that never returns (a deadlock, a hung link) shows here, and
   /// run_service_main then withholds the watchdog's pings, so that systemd restarts nuno-hal.
   std::string health_problem() const;
+  /// Its participant (run_service_main publishes rt/diagnostics from it).
+  common::DdsNode& node() { return *node_; }
 
  private:
   struct GroupChannel;

@@ -48,6 +48,9 @@ int main(int argc, char** argv) {
         auto hal = std::make_shared<nuno::services::HalService>(settings, std::move(driver));
         hal->run();
         nuno::common::logger("svc.hal")->info("ready");
-        return {[hal] { hal->stop(); }, [hal] { return hal->health_problem(); }};
+        nuno::common::Serving serving{[hal] { hal->stop(); }, [hal] { return hal->health_problem(); }};
+        serving.node = &hal->node();
+        serving.robot = settings.robot;
+        return serving;
       });
 }

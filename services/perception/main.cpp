@@ -46,12 +46,15 @@ int main(int argc, char** argv) {
         perception->run();
         log->info("ready: publishing {} and {}", nuno::common::topics::grasp_candidates(settings.robot),
                   nuno::common::topics::fold_lines(settings.robot));
-        return nuno::common::Serving{[perception, log] {
+        nuno::common::Serving serving{[perception, log] {
           perception->stop();
           const auto stats = perception->stats();
           log->info("images received {} processed {} dropped {} malformed {} without camera {} with the newest pose {}",
                     stats.received, stats.processed, stats.dropped, stats.malformed, stats.no_camera,
                     stats.pose_fallbacks);
         }, [perception] { return perception->health_problem(); }};
+        serving.node = &perception->node();
+        serving.robot = settings.robot;
+        return serving;
       });
 }

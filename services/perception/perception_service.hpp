@@ -65,6 +65,8 @@ class PerceptionService {
   PerceptionStats stats() const;
   /// "" while the worker turns; else what is wrong (for the watchdog: service_main.hpp).
   std::string health_problem() const;
+  /// Its participant (run_service_main publishes rt/diagnostics from it).
+  common::DdsNode& node() { return *node_; }
 
  private:
   struct Frame {

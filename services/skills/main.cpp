@@ -49,6 +49,9 @@ int main(int argc, char** argv) {
         }
         skills->run();
         log->info("ready");
-        return nuno::common::Serving{[skills] { skills->stop(); }, [skills] { return skills->health_problem(); }};
+        nuno::common::Serving serving{[skills] { skills->stop(); }, [skills] { return skills->health_problem(); }};
+        serving.node = &skills->node();
+        serving.robot = s.robot;
+        return serving;
       });
 }

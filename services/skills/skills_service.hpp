@@ -74,6 +74,8 @@ class SkillsService {
   /// "" while the worker turns or waits within its bounds; else what is wrong (for the
   /// watchdog: service_main.hpp).
   std::string health_problem() const;
+  /// Its participant (run_service_main publishes rt/diagnostics from it).
+  common::DdsNode& node() { return *node_; }
 
  private:
   struct Outcome;

@@ -96,6 +96,13 @@ int main(int argc, char** argv) {
     line.drops(std::vector<nuno_msgs::msg::GraspPoint>(2));
   }
   write<nuno_msgs::msg::FoldLines, nuno_msgs::msg::FoldLinesPubSubType>(dir, 19, "FoldLines-six", folds);
+  diagnostic_msgs::msg::DiagnosticArray diagnostics;
+  diagnostics.status(std::vector<diagnostic_msgs::msg::DiagnosticStatus>(1));
+  diagnostics.status()[0].name("nuno-hal");
+  diagnostics.status()[0].hardware_id("nextage");
+  diagnostics.status()[0].values(std::vector<diagnostic_msgs::msg::KeyValue>(2));
+  write<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType>(
+      dir, 20, "DiagnosticArray-one", diagnostics);
   std::printf("wrote the message corpus to %s\n", dir.c_str());
   return 0;
 }

@@ -2,6 +2,7 @@
 // The message types the fuzzers feed, in one list: an input's first byte picks one (modulo the
 // count), the rest is its CDR payload with the 4-byte encapsulation header, as on the wire.
 
+#include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
 #include "nuno_msgs/msg/ClothStatePubSubTypes.h"
 #include "nuno_msgs/msg/FoldLinesPubSubTypes.h"
@@ -44,6 +45,7 @@
   X(16, nuno_msgs::msg, TrajectoryStatus)   \
   X(17, nuno_msgs::msg, LearnerStatus)     \
   X(18, std_msgs::msg, Bool)               \
-  X(19, nuno_msgs::msg, FoldLines)
+  X(19, nuno_msgs::msg, FoldLines)         \
+  X(20, diagnostic_msgs::msg, DiagnosticArray)
 
-inline constexpr unsigned kFuzzMessageTypeCount = 20;
+inline constexpr unsigned kFuzzMessageTypeCount = 21;

@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "child_process.hpp"
+#include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "geometry_msgs/msg/PoseStampedPubSubTypes.h"
 #include "rosgraph_msgs/msg/ClockPubSubTypes.h"
 #include "sensor_msgs/msg/CameraInfoPubSubTypes.h"
@@ -502,6 +503,29 @@ TEST_F(HalServiceTest, IgnoresUnknownLifecycleAndSimCommandsAndKeepsServing) {
   // refusal on these topics just before, and then this one is counted without a line.
   EXPECT_NE(hal_->stderr_text().find("refused a message on rt/nextage/hal/command: "), std::string::npos)
       << hal_->stderr_text();
+  // Counted, per topic, on rt/diagnostics (ROS 2's /diagnostics) within its 1 s period.
+  std::mutex mutex;
+  std::map<std::string, std::string> values;
+  std::string name, hardware_id;
+  common::Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType> diagnostics(
+      *node_, "rt/diagnostics", "command", [&](const diagnostic_msgs::msg::DiagnosticArray& msg) {
+        std::lock_guard lock(mutex);
+        for (const auto& status : msg.status()) {
+          name = status.name();
+          hardware_id = status.hardware_id();
+          for (const auto& kv : status.values()) values[kv.key()] = kv.value();
+        }
+      });
+  const auto count = [&](const std::string& key) {
+    std::lock_guard lock(mutex);
+    return values.count(key) ? std::stoull(values[key]) : 0ull;
+  };
+  EXPECT_TRUE(eventually([&] { return count("refused on rt/nextage/hal/command") >= 1; }, 5s));
+  EXPECT_GE(count("refused on rt/nextage/sim/control"), 1u);
+  EXPECT_GE(count("refused messages"), 2u);
+  std::lock_guard lock(mutex);
+  EXPECT_EQ(name, "nuno-hal");
+  EXPECT_EQ(hardware_id, "nextage");
 }
 
 TEST_F(HalServiceTest, AFloodOfBadTrajectoriesIsAnsweredCountedAndLoggedOnce) {

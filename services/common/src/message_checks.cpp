@@ -319,4 +319,25 @@ std::string check_message(const nuno_msgs::msg::LearnerStatus& msg) {
   return p.first;
 }
 
+std::string check_message(const diagnostic_msgs::msg::DiagnosticArray& msg) {
+  namespace DS = diagnostic_msgs::msg::DiagnosticStatus_Constants;
+  Problems p;
+  header(p, msg.header());
+  p.add(msg.status().size() > L::kMaxDiagnostics,
+        "status holds " + n(msg.status().size()) + " entries (at most " + n(L::kMaxDiagnostics) + ")");
+  for (std::size_t i = 0; i < msg.status().size() && !p.bad(); ++i) {
+    const auto& status = msg.status()[i];
+    const std::string field = "status[" + n(i) + "]";
+    one_of(p, field + ".level", status.level(), {DS::OK, DS::WARN, DS::ERROR, DS::STALE});
+    for (const std::string* s : {&status.name(), &status.message(), &status.hardware_id()}) text(p, field + " text", *s);
+    p.add(status.values().size() > L::kMaxDiagnostics,
+          field + ".values holds " + n(status.values().size()) + " entries (at most " + n(L::kMaxDiagnostics) + ")");
+    for (const auto& kv : status.values()) {
+      text(p, field + ".values key", kv.key());
+      text(p, field + ".values value", kv.value());
+    }
+  }
+  return p.first;
+}
+
 }  // namespace nuno::common

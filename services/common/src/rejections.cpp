@@ -54,4 +54,11 @@ std::string Rejections::summary() const {
          ": " + last_reason_;
 }
 
+std::map<std::string, std::uint64_t> Rejections::per_topic() const {
+  std::lock_guard lock(mutex_);
+  std::map<std::string, std::uint64_t> counts;
+  for (const auto& [topic, t] : topics_) counts[topic] = t.count;
+  return counts;
+}
+
 }  // namespace nuno::common

@@ -4,9 +4,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
+#include <optional>
 
 #include <systemd/sd-daemon.h>
 
+#include "nuno/common/diagnostics.hpp"
 #include "nuno/common/logging.hpp"
 #include "nuno/common/paths.hpp"
 #include "nuno/common/rejections.hpp"
@@ -37,6 +40,8 @@ int run_service_main(int argc, char** argv, const ServiceMain& service, const St
     const auto wake = watchdog ? std::min(std::chrono::milliseconds(500),
                                           std::chrono::milliseconds(std::max<std::uint64_t>(watchdog_us / 3000, 1)))
                                : std::chrono::milliseconds(500);
+    std::optional<DiagnosticsPublisher> diagnostics;  // after `serving`: gone before its node
+    if (serving.node) diagnostics.emplace(*serving.node, std::filesystem::path(argv[0]).filename().string(), serving.robot);
     std::uint64_t refused = 0;
     std::string problem;  // the last one said, "" while healthy
     // Said in the log when it starts and every 5 s while it lasts (its text counts seconds);
@@ -59,6 +64,7 @@ int run_service_main(int argc, char** argv, const ServiceMain& service, const St
         }
         problem = now_problem;
       }
+      if (diagnostics) diagnostics->update(problem);
       if (!problem.empty()) continue;
       if (watchdog) sd_notify(0, "WATCHDOG=1");
       if (const auto now_refused = Rejections::of_process().total(); now_refused != refused) {

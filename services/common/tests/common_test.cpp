@@ -136,6 +136,17 @@ TEST(MessageChecksTest, UnknownEnumValuesAndSequenceLengthsAreNamed) {
   EXPECT_NE(check_message(info).find("focal lengths"), std::string::npos);
 }
 
+TEST(MessageChecksTest, ADiagnosticArrayNeedsKnownLevelsAndBoundedLists) {
+  diagnostic_msgs::msg::DiagnosticArray msg;
+  msg.status(std::vector<diagnostic_msgs::msg::DiagnosticStatus>(2));
+  EXPECT_EQ(check_message(msg), "");
+  msg.status()[1].level(7);
+  EXPECT_EQ(check_message(msg).rfind("status[1].level is 7, not one of the known values", 0), 0u) << check_message(msg);
+  msg.status()[1].level(diagnostic_msgs::msg::DiagnosticStatus_Constants::STALE);
+  msg.status()[0].values(std::vector<diagnostic_msgs::msg::KeyValue>(MessageLimits::kMaxDiagnostics + 1));
+  EXPECT_NE(check_message(msg).find("status[0].values holds 1025 entries"), std::string::npos) << check_message(msg);
+}
+
 TEST(MessageChecksTest, RequestsWithAnAnswerAreLeftToTheirService) {
   // nuno-skills answers a NaN point or an unknown arm with a SkillResult; the HAL answers a
   // trajectory with mismatched arrays on trajectory_status (hal::validate_trajectory).

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "builtin_interfaces/msg/Time.h"
+#include "diagnostic_msgs/msg/DiagnosticArray.h"
 #include "geometry_msgs/msg/PoseStamped.h"
 #include "nuno_msgs/msg/ClothState.h"
 #include "nuno_msgs/msg/FoldLines.h"
@@ -48,6 +49,7 @@ struct MessageLimits {
   static constexpr std::size_t kMaxImageSide_px = 16384;
   static constexpr std::size_t kMaxPoints = 1024;             // grasp candidates or drop points
   static constexpr std::size_t kMaxParticles = 200 * 200;     // as ClothSettings' largest cloth
+  static constexpr std::size_t kMaxDiagnostics = 1024;        // statuses in a DiagnosticArray, values in a status
 };
 
 /// "" when `msg` may be used; otherwise what is wrong, naming the field and the fix.
@@ -71,6 +73,7 @@ std::string check_message(const nuno_msgs::msg::SkillRequest& msg);
 std::string check_message(const nuno_msgs::msg::SkillResult& msg);
 std::string check_message(const nuno_msgs::msg::TrajectoryStatus& msg);
 std::string check_message(const nuno_msgs::msg::LearnerStatus& msg);
+std::string check_message(const diagnostic_msgs::msg::DiagnosticArray& msg);
 
 /// Bytes per pixel of a sensor_msgs/Image encoding nuno knows (rgb8, bgr8, rgba8, bgra8, mono8,
 /// mono16, 8UC1, 8UC3, 16UC1, 32FC1); 0 for any other.

@@ -4,7 +4,8 @@
 // so a flood of bad messages never floods the log or slows the service. common::Reader
 // reports what check_message() refuses; services report what they refuse themselves (a
 // trajectory outside the limits, a gripper command while inactive). run_service_main puts
-// the summary in the service's sd_notify STATUS=, which `nuno status` and systemctl show.
+// the summary in the service's sd_notify STATUS=, which `nuno status` and systemctl show, and
+// the counts on rt/diagnostics (diagnostics.hpp).
 
 #include <chrono>
 #include <cstdint>
@@ -25,6 +26,8 @@ class Rejections {
   std::uint64_t on(const std::string& topic) const;
   /// "12 messages refused, the last on rt/x: reason"; "" while none.
   std::string summary() const;
+  /// Each topic with a refusal, and how many, by topic name.
+  std::map<std::string, std::uint64_t> per_topic() const;
 
  private:
   struct Topic {

@@ -5,6 +5,7 @@
 // tells systemd (or `nuno up`) READY=1, then WATCHDOG=1 while its main loop runs and the
 // service says it is healthy, as a Type=notify unit with WatchdogSec= expects
 // (deploy/systemd/): a service whose own threads stopped turning is killed and restarted.
+// The same health, and the messages refused, go out on rt/diagnostics once a second.
 // A service supplies only what it does between loading its config and being told to stop.
 
 #include <functional>
@@ -12,6 +13,7 @@
 #include <utility>
 
 #include "nuno/common/config.hpp"
+#include "nuno/common/dds.hpp"
 #include "nuno/common/signals.hpp"
 
 namespace nuno::common {
@@ -32,6 +34,10 @@ struct Serving {
   // Called from the main loop (every ≤ 500 ms): "" while healthy, else what is wrong. While
   // it is not "", no WATCHDOG=1 is sent and STATUS= says why.
   std::function<std::string()> problem;
+  // The service's participant and robot: its health and refused-message counts go out on
+  // rt/diagnostics from it (diagnostics.hpp). nullptr: not published.
+  DdsNode* node = nullptr;
+  std::string robot;
 };
 
 /// Called once the config file is loaded: parses and checks it (throwing with the fix),

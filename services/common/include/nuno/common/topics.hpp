@@ -51,5 +51,8 @@ inline std::string sim_cloth_state(const std::string& robot) { return ns(robot) 
 inline std::string clock() { return "rt/clock"; }
 // The learner's progress (one learner per domain: not under a robot's namespace).
 inline std::string learner_status() { return "rt/nuno/learner/status"; }
+// Every service's health and refused-message counts, as ROS 2's /diagnostics (each status's
+// hardware_id names its robot).
+inline std::string diagnostics() { return "rt/diagnostics"; }
 
 }  // namespace nuno::common::topics
