@@ -363,6 +363,12 @@ int Supervisor::run() {
     env.erase("NOTIFY_SOCKET");
     env.erase("WATCHDOG_USEC");
     env.erase("WATCHDOG_PID");
+    env.erase("STATE_DIRECTORY");
+    if (!s.unit->state_directory.empty()) {  // as systemd does under /var/lib, here under the run folder
+      const fs::path dir = plan_.state_dir / "lib" / s.unit->state_directory;
+      fs::create_directories(dir);
+      env["STATE_DIRECTORY"] = dir.string();
+    }
     for (const auto& [key, value] : env) s.environment.push_back(key + "=" + value);
     s.argv = expand_command(*s.unit, env);
 

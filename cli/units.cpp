@@ -298,9 +298,17 @@ ServiceUnit load_service_unit(const fs::path& unit_dir, const std::string& name)
         const int priority = positive_int(a);
         if (priority > 99) fail(a, "a real-time priority is 0 to 99");
         unit.limit_rtprio = priority;
+      } else if (a.key == "StateDirectory") {
+        const auto words = split_words(a, a.value);
+        if (words.size() != 1) fail(a, "nuno up takes one folder in StateDirectory= (e.g. nuno/%i)");
+        const std::filesystem::path dir(words[0]);
+        if (dir.is_absolute() || words[0].find("..") != std::string::npos)
+          fail(a, "'" + words[0] + "': StateDirectory= is a relative folder without '..' (e.g. nuno/%i)");
+        unit.state_directory = words[0];
       } else if (kIgnoredServiceKeys.count(a.key) == 0)
         fail(a, "nuno up does not honour this [Service] key (it knows Type, Environment, ExecStart, Restart, "
-                "RestartSec, RestartPreventExitStatus, TimeoutStartSec, TimeoutStopSec, TimeoutSec, WatchdogSec, LimitRTPRIO)");
+                "RestartSec, RestartPreventExitStatus, TimeoutStartSec, TimeoutStopSec, TimeoutSec, WatchdogSec, "
+                "LimitRTPRIO, StateDirectory)");
     } else if (a.section != "Install") {  // [Install] matters to systemctl enable only
       throw UnitError(a.where + ": [" + a.section + "] is not a section of a service unit ([Unit], [Service], [Install])");
     }

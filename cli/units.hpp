@@ -39,6 +39,9 @@ struct ServiceUnit {
   double timeout_stop_s = 90;
   double watchdog_s = 0;  // 0: no watchdog
   int limit_rtprio = -1;  // LimitRTPRIO=, the highest SCHED_FIFO priority allowed; -1: inherited
+  /// StateDirectory=, relative: kept across restarts in /var/lib/<it> under systemd, in the
+  /// run folder's lib/<it> under nuno up; its path is given as $STATE_DIRECTORY. "": none.
+  std::string state_directory;
   double start_limit_interval_s = 10;  // at most start_limit_burst starts in this window
   int start_limit_burst = 5;
 };

@@ -4,7 +4,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 
 #include <pthread.h>
 #include <sched.h>
@@ -186,10 +189,23 @@ HalService::HalService(const HalSettings& settings, std::unique_ptr<hal::Driver>
     }
   }
 
+  // An emergency stop engaged before a restart is still engaged: the process that sent it
+  // may be gone, and with it the latched sample.
+  if (const char* dirs = std::getenv("STATE_DIRECTORY"); dirs && *dirs) {
+    const std::string first(dirs, std::strcspn(dirs, ":"));  // systemd lists one per StateDirectory=
+    emergency_stop_file_ = std::filesystem::path(first) / "emergency_stop";
+    if (std::filesystem::exists(emergency_stop_file_)) {
+      emergency_stop_ = true;
+      log->warn("EMERGENCY STOP still engaged from before this start ({}): the driver stays inactive and commands "
+                "are refused until it is released (nuno robot estop --release) and the driver activated",
+                emergency_stop_file_.string());
+    }
+  }
+
   // Bring the driver up before accepting commands, as ros2_control does at start.
   if (auto status = driver_->configure(); !status.ok)
     throw std::runtime_error("driver '" + driver_->name() + "' failed to configure: " + status.reason);
-  if (settings_.activate_at_start) {
+  if (settings_.activate_at_start && !emergency_stop_) {
     if (auto status = driver_->activate(); !status.ok)
       throw std::runtime_error("driver '" + driver_->name() + "' failed to activate: " + status.reason);
   }
@@ -680,6 +696,7 @@ void HalService::on_emergency_stop(bool engaged) {
   auto log = common::logger("svc.hal");
   std::lock_guard lifecycle(lifecycle_mutex_);
   const bool was = emergency_stop_.exchange(engaged);
+  remember_emergency_stop(engaged);
   if (engaged) {
     // Deactivating aborts every trajectory and holds every group where it is, at once.
     if (driver_->state() == hal::LifecycleState::Active) {
@@ -693,6 +710,23 @@ void HalService::on_emergency_stop(bool engaged) {
               hal::to_string(driver_->state()));
   }
   publish_hal_state();
+}
+
+void HalService::remember_emergency_stop(bool engaged) {
+  if (emergency_stop_file_.empty()) return;
+  std::error_code error;
+  if (engaged) {
+    if (std::filesystem::exists(emergency_stop_file_, error)) return;
+    const auto partial = emergency_stop_file_.string() + ".partial";
+    std::ofstream(partial) << "engaged on " << topics::emergency_stop(settings_.robot) << "\n";
+    std::filesystem::rename(partial, emergency_stop_file_, error);
+  } else {
+    std::filesystem::remove(emergency_stop_file_, error);
+  }
+  if (error)
+    common::logger("svc.hal")->error("could not {} {}: {} (a restart will not know of the emergency stop; fix: "
+                                     "the unit's StateDirectory= must be writable)",
+                                     engaged ? "write" : "remove", emergency_stop_file_.string(), error.message());
 }
 
 void HalService::on_sim_control(const nuno_msgs::msg::SimControl& msg) {

@@ -87,6 +87,7 @@ class HalService {
   void on_gripper_command(HandChannel& hand, const nuno_msgs::msg::GripperCommand& msg);
   void on_hal_command(const nuno_msgs::msg::HalCommand& msg);
   void on_emergency_stop(bool engaged);
+  void remember_emergency_stop(bool engaged);
   void on_sim_control(const nuno_msgs::msg::SimControl& msg);
   void publish_trajectory_status(GroupChannel& group, const builtin_interfaces::msg::Time& stamp,
                                  std::uint8_t status, const std::string& reason, double progress);
@@ -123,6 +124,9 @@ class HalService {
   // Engaged by rt/<robot>/emergency_stop; lifecycle_mutex_ orders it against HalCommands, so
   // that an activation never slips in after a stop.
   std::atomic<bool> emergency_stop_{false};
+  // $STATE_DIRECTORY/emergency_stop exists while it is engaged, so that it outlives a restart
+  // (empty without a StateDirectory=: not kept).
+  std::filesystem::path emergency_stop_file_;
   std::mutex lifecycle_mutex_;
   std::mutex scene_mutex_;  // guards the scene_ members below that are not atomic
   std::condition_variable scene_wake_;

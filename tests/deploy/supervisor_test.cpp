@@ -53,6 +53,7 @@ TEST(UnitFileTest, ReadsOurHalUnitAsAnInstance) {
   EXPECT_EQ(unit.restart, cli::ServiceUnit::Restart::kOnFailure);
   EXPECT_DOUBLE_EQ(unit.watchdog_s, 10);
   EXPECT_DOUBLE_EQ(unit.restart_s, 1);
+  EXPECT_EQ(unit.state_directory, "nuno/nextage");
   EXPECT_EQ(unit.description, "nuno HAL of robot nextage (driver on DDS topics)");
   ASSERT_EQ(unit.environment.size(), 1u);
   EXPECT_EQ(unit.environment[0].first, "NUNO_CONFIG_DIR");
@@ -97,6 +98,10 @@ TEST(UnitFileTest, ABadUnitNamesTheFileLineAndKey) {
   EXPECT_NE(error_of(dir, "i.service").find("i.service:3: RestartPreventExitStatus=: 'SIGKILL' is not an exit code"),
             std::string::npos)
       << error_of(dir, "i.service");
+  write(dir / "j.service", "[Service]\nExecStart=/bin/true\nStateDirectory=../etc\n");
+  EXPECT_NE(error_of(dir, "j.service").find("j.service:3: StateDirectory=: '../etc': StateDirectory= is a relative"),
+            std::string::npos)
+      << error_of(dir, "j.service");
   write(dir / "h.service", "[Servcie]\nExecStart=/bin/true\n");
   EXPECT_NE(error_of(dir, "h.service").find("h.service:2: [Servcie] is not a section"), std::string::npos);
   EXPECT_NE(error_of(dir, "x@y.service").find("no such unit"), std::string::npos);

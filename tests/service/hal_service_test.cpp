@@ -6,12 +6,15 @@
 #include <cmath>
 #include <csignal>
 #include <limits>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <mutex>
 #include <thread>
 
 #include <gtest/gtest.h>
+
+#include <unistd.h>
 
 #include "child_process.hpp"
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
@@ -569,6 +572,41 @@ TEST(HalServiceHealth, AStalledJointStatesLoopIsUnhealthyUntilItTurnsAgain) {
     ++unhealthy_lines;
   EXPECT_EQ(unhealthy_lines, 1u) << text;
   EXPECT_EQ(hal.stop(), 0) << hal.stderr_text();
+}
+
+// An emergency stop outlives a restart of nuno-hal (systemd's or nuno up's StateDirectory=):
+// engaged with `nuno robot estop`, whose process — and latched sample — is gone by then, it is
+// still engaged after the restart, the driver inactive, until `nuno robot estop --release`.
+TEST(HalServiceEmergencyStop, OutlivesARestartUntilReleased) {
+  const auto state_dir = std::filesystem::temp_directory_path() / ("nuno-estop-test-" + std::to_string(getpid()));
+  std::filesystem::remove_all(state_dir);
+  std::filesystem::create_directories(state_dir);
+  const auto config = testing::write_temp_file("hal-estop.conf", "[hal]\nrobot = nextage\ndriver = fake\n");
+  const std::map<std::string, std::string> env{{"ROS_DOMAIN_ID", std::to_string(testing::test_domain(25))},
+                                               {"STATE_DIRECTORY", state_dir.string()}};
+  const auto nuno = [&](const std::vector<std::string>& args) { return testing::run(kNuno, args, env, 60s); };
+  const auto file = state_dir / "emergency_stop";
+  {
+    testing::ChildProcess hal(kHalBinary, {"--config", config.string()}, env);
+    const auto engaged = nuno({"robot", "estop", "--timeout", "20"});
+    ASSERT_EQ(engaged.exit_code, 0) << engaged.out << engaged.err << hal.stderr_text();
+    EXPECT_TRUE(std::filesystem::exists(file));
+    EXPECT_EQ(hal.stop(), 0) << hal.stderr_text();
+  }
+  testing::ChildProcess hal(kHalBinary, {"--config", config.string()}, env);
+  const auto after = nuno({"robot", "state", "--timeout", "20"});
+  EXPECT_NE(after.out.find("(inactive)"), std::string::npos) << after.out << after.err;
+  EXPECT_NE(after.out.find("EMERGENCY STOP ENGAGED"), std::string::npos) << after.out << after.err;
+  EXPECT_NE(hal.stderr_text().find("EMERGENCY STOP still engaged from before this start"), std::string::npos)
+      << hal.stderr_text();
+  const auto refused = nuno({"robot", "activate", "--timeout", "20"});
+  EXPECT_NE(refused.exit_code, 0) << refused.out << refused.err;
+  const auto released = nuno({"robot", "estop", "--release", "--timeout", "20"});
+  EXPECT_EQ(released.exit_code, 0) << released.out << released.err;
+  EXPECT_FALSE(std::filesystem::exists(file));
+  EXPECT_EQ(nuno({"robot", "activate", "--timeout", "20"}).exit_code, 0);
+  EXPECT_EQ(hal.stop(), 0) << hal.stderr_text();
+  std::filesystem::remove_all(state_dir);
 }
 
 TEST(HalServiceConfig, ExitsWithAClearErrorOnAnUnknownKey) {
