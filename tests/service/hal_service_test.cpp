@@ -214,7 +214,10 @@ TEST_F(HalServiceTest, ReportsAReplacedTrajectoryAsPreempted) {
   eventually([&] { return final_status_of(1.0) >= 0 && final_status_of(2.0) >= 0; }, 10s);
   EXPECT_EQ(final_status_of(1.0), nuno_msgs::msg::TrajectoryStatus_Constants::PREEMPTED);
   EXPECT_EQ(final_status_of(2.0), nuno_msgs::msg::TrajectoryStatus_Constants::SUCCEEDED);
-  EXPECT_NEAR(position_of("LARM_JOINT0"), 0.2, 0.02);
+  // The newest joint_states sample may predate SUCCEEDED (best effort, and on a loaded machine
+  // the fast clock runs far ahead of it): where the arm ends is what counts.
+  EXPECT_TRUE(eventually([&] { return std::fabs(position_of("LARM_JOINT0") - 0.2) < 0.02; }, 2s))
+      << "LARM_JOINT0 at " << position_of("LARM_JOINT0");
 }
 
 TEST_F(HalServiceTest, ClosesAndOpensAGripper) {
