@@ -39,7 +39,7 @@ struct SharedProgress {
   const char* step_name = "pick-and-drop";  // what a step is: "pick-and-drop" or "fold"
   bool announced = false;
   std::int64_t steps_taken = 0;
-  std::uint32_t full_episodes = 0;  // of the running iteration, all T steps done
+  std::uint32_t ended_episodes = 0;  // of the running iteration: all T steps done, or aborted
 };
 
 /// The task environment of one scene, also counting how its episodes end (success is the
@@ -120,16 +120,17 @@ class ScoredEnvironment final : public learner::Environment {
     learner::StepResult r = env_.step(action);
     std::lock_guard lock(shared_.mutex);
     auto& s = shared_.board.status();
+    bool ended = r.aborted;
     if (!r.aborted) {
       reached_ = reached_ || env_.is_goal();
       ++shared_.steps_taken;
-      // The iteration's last step: the networks' updates come next.
-      if (++episode_steps_ == steps_per_episode_ && ++shared_.full_episodes == s.episodes_per_iteration())
-        s.state("updating");
+      ended = ++episode_steps_ == steps_per_episode_;
       s.samples(s.samples() + 1);
     } else {
       s.message(r.abort_reason);
     }
+    // The iteration's last episode has ended: the networks' updates come next.
+    if (ended && ++shared_.ended_episodes == s.episodes_per_iteration()) s.state("updating");
     shared_.board.publish(shared_.steps_taken);
     return r;
   }
@@ -375,7 +376,7 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
     while (trainer->iteration() < iterations) {
       shared.watchdog.beat();
       board.status().state("collecting");
-      shared.full_episodes = 0;
+      shared.ended_episodes = 0;
       board.status().message("");  // an earlier iteration's abort reason is in its own line of the log
       board.status().episode(0);
       board.publish(shared.steps_taken);
