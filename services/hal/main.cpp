@@ -14,10 +14,13 @@
 
 int main(int argc, char** argv) {
   const nuno::common::ServiceMain service{
-      "svc.hal",
-      "nuno-hal: serves a NEXTAGE driver (simulation or real robot) on DDS topics.\n"
-      "Topics: docs/topics.md. Config keys: docs/configuration.md.",
-      "config/hal-sim.conf", "check the config and the URDF, print the effective settings, exit"};
+      .log_component = "svc.hal",
+      .description =
+          "nuno-hal: serves a NEXTAGE driver (simulation or real robot) on DDS topics.\n"
+          "Topics: docs/topics.md. Config keys: docs/configuration.md.",
+      .default_config = "config/hal-sim.conf",
+      .check_config_help = "check the config and the URDF, print the effective settings, exit",
+      .config_section = "hal"};
   return nuno::common::run_service_main(
       argc, argv, service,
       [](nuno::common::ConfigFile& file, const std::string& config_path, bool check_only,

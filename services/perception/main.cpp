@@ -19,12 +19,14 @@ std::string join(const auto& values) {
 
 int main(int argc, char** argv) {
   const nuno::common::ServiceMain service{
-      "svc.perception",
-      "nuno-perception: the paper's 10 pick candidates on the cloth's edge and the 2x3 drop points\n"
-      "(GraspCandidates), and a garment's 6 fold lines with their grasps (FoldLines), from the head\n"
-      "camera's image_raw, camera_info and pose.\n"
-      "Algorithm and config keys: docs/perception.md.",
-      "config/perception.conf"};
+      .log_component = "svc.perception",
+      .description =
+          "nuno-perception: the paper's 10 pick candidates on the cloth's edge and the 2x3 drop points\n"
+          "(GraspCandidates), and a garment's 6 fold lines with their grasps (FoldLines), from the head\n"
+          "camera's image_raw, camera_info and pose.\n"
+          "Algorithm and config keys: docs/perception.md.",
+      .default_config = "config/perception.conf",
+      .config_section = "perception"};
   return nuno::common::run_service_main(
       argc, argv, service,
       [](nuno::common::ConfigFile& file, const std::string& config_path, bool check_only,

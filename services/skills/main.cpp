@@ -11,10 +11,12 @@
 
 int main(int argc, char** argv) {
   const nuno::common::ServiceMain service{
-      "svc.skills",
-      "nuno-skills: turns SkillRequests (pick-and-place, random episode resets) into arm motions\n"
-      "executed by nuno-hal. Topics: docs/topics.md. Config keys and the motion: docs/skills.md.",
-      "config/skills.conf"};
+      .log_component = "svc.skills",
+      .description =
+          "nuno-skills: turns SkillRequests (pick-and-place, random episode resets) into arm motions\n"
+          "executed by nuno-hal. Topics: docs/topics.md. Config keys and the motion: docs/skills.md.",
+      .default_config = "config/skills.conf",
+      .config_section = "skills"};
   return nuno::common::run_service_main(
       argc, argv, service,
       [](nuno::common::ConfigFile& file, const std::string& config_path, bool check_only,

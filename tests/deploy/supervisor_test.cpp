@@ -59,9 +59,10 @@ TEST(UnitFileTest, ReadsOurHalUnitAsAnInstance) {
   EXPECT_EQ(unit.environment[0].first, "NUNO_CONFIG_DIR");
   EXPECT_EQ(fs::path(unit.environment[0].second).filename(), "nextage");
   const auto argv = cli::expand_command(unit, {{"NUNO_CONFIG_DIR", "/profiles/sim"}});
-  ASSERT_EQ(argv.size(), 3u);
+  ASSERT_EQ(argv.size(), 5u);
   EXPECT_EQ(argv[0], NUNO_BIN_DIR "/nuno-hal");
   EXPECT_EQ(argv[2], "/profiles/sim/hal.conf");
+  EXPECT_EQ(argv[4], "nextage") << "--robot %i";
 
   const auto target = cli::load_target_unit(NUNO_BUILD_UNIT_DIR, "nuno@nextage.target");
   EXPECT_EQ(target.wants, (std::vector<std::string>{"nuno-hal@nextage.service", "nuno-perception@nextage.service",

@@ -620,6 +620,19 @@ TEST(HalServiceConfig, ExitsWithAClearErrorOnAnUnknownKey) {
   EXPECT_NE(result.err.find(":3"), std::string::npos) << "the error should name the line: " << result.err;
 }
 
+TEST(HalServiceConfig, TheUnitsInstanceIsTheRobotAndAConfigNamingAnotherIsRefused) {
+  // nuno-hal@sim1 runs `nuno-hal --config .../hal.conf --robot sim1`.
+  const auto copied = testing::write_temp_file("copied.conf", "[hal]\nrobot = nextage\ndriver = fake\n");
+  const auto refused = testing::run(kHalBinary, {"--config", copied.string(), "--robot", "sim1", "--check-config"}, {}, 30s);
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_NE(refused.err.find(":2: key 'robot': 'nextage', but this service runs for robot 'sim1'"), std::string::npos)
+      << refused.err;
+  const auto unnamed = testing::write_temp_file("unnamed.conf", "[hal]\ndriver = fake\n");
+  const auto checked = testing::run(kHalBinary, {"--config", unnamed.string(), "--robot", "sim1", "--check-config"}, {}, 30s);
+  EXPECT_EQ(checked.exit_code, 0) << checked.err;
+  EXPECT_NE((checked.out + checked.err).find("robot=sim1"), std::string::npos) << checked.out << checked.err;
+}
+
 TEST(HalServiceConfig, ExitsWithAClearErrorOnABadValue) {
   const auto config = testing::write_temp_file("bad.conf", "[hal]\ndriver = sim\njoint_states_rate_hz = 5000\n");
   const auto result = testing::run(kHalBinary, {"--config", config.string()}, {}, 30s);

@@ -16,6 +16,24 @@
 
 namespace nuno::common {
 
+namespace {
+
+// A unit's instance is its robot: nuno-hal@sim1 serves rt/sim1/..., whatever a copied config
+// says, or it refuses to start.
+void set_instance_robot(ConfigSection& section, const std::string& robot) {
+  const auto& entries = section.entries();
+  const auto it = std::find_if(entries.begin(), entries.end(), [](const auto& e) { return e.key == "robot"; });
+  if (it == entries.end()) {
+    section.add({"robot", robot, "--robot"});
+  } else if (it->value != robot) {
+    throw ConfigError(it->source + ": key 'robot': '" + it->value + "', but this service runs for robot '" + robot +
+                      "' (--robot, the unit's instance): the two must be the same (fix: robot = " + robot +
+                      ", or leave the key out)");
+  }
+}
+
+}  // namespace
+
 int run_service_main(int argc, char** argv, const ServiceMain& service, const StartService& start) {
   ShutdownSignal shutdown;  // first: every thread started later inherits the blocked signals
 
@@ -24,11 +42,16 @@ int run_service_main(int argc, char** argv, const ServiceMain& service, const St
   bool check_only = false;
   app.add_option("-c,--config", config_path, "service config file (INI)")->capture_default_str();
   app.add_flag("--check-config", check_only, service.check_config_help);
+  std::string robot;
+  app.add_option("--robot", robot,
+                 "the robot instance (a unit's %i): the config's [" + service.config_section +
+                     "] robot = defaults to it and, if given, must be the same");
   CLI11_PARSE(app, argc, argv);
 
   auto log = logger(service.log_component);
   try {
     auto file = ConfigFile::load(config_path);
+    if (!robot.empty()) set_instance_robot(file.section(service.config_section), robot);
     const Serving serving = start(file, config_path, check_only, shutdown);
     if (!serving.stop) return 0;
     // Readiness and liveness for systemd (Type=notify, WatchdogSec=) and for `nuno up`, which

@@ -296,7 +296,9 @@ TEST(ServiceMainTest, WithholdsTheWatchdogWhileTheServiceIsUnhealthy) {
   std::thread service([&] {
     std::string arg0 = "test-service", arg1 = "--config";
     char* argv[] = {arg0.data(), arg1.data(), const_cast<char*>(config.c_str()), nullptr};
-    exit_code = run_service_main(3, argv, {"svc.test", "a test service", "unused.conf"},
+    exit_code = run_service_main(3, argv,
+                                 {.log_component = "svc.test", .description = "a test service",
+                                  .default_config = "unused.conf", .config_section = "test"},
                                  [&](ConfigFile&, const std::string&, bool, ShutdownSignal&) -> Serving {
                                    return {[&] { stopped = true; },
                                            [&] { return healthy ? std::string() : std::string("the test loop stopped"); }};

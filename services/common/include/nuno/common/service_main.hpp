@@ -23,6 +23,8 @@ struct ServiceMain {
   std::string description;     // the --help text
   std::string default_config;  // under the deploy folder, e.g. "config/hal-sim.conf"
   std::string check_config_help = "check the config, print the effective settings, exit";
+  // The config section whose `robot =` --robot NAME (the unit's %i) sets, or must equal.
+  std::string config_section;  // "hal"
 };
 
 /// A started service: what stops it, and optionally what says it is unwell.
