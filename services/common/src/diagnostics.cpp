@@ -46,7 +46,7 @@ void DiagnosticsPublisher::update(const std::string& problem) {
     status.message("unhealthy: " + problem);
   } else if (refused > d.refused_before) {
     status.level(DS::WARN);
-    status.message("serving; " + std::to_string(refused - d.refused_before) + " refused in the last second");
+    status.message("serving; " + std::to_string(refused - d.refused_before) + " messages refused since the last report");
   } else {
     status.level(DS::OK);
     status.message("serving");

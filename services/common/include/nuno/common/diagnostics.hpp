@@ -24,7 +24,7 @@ class DiagnosticsPublisher {
 
   /// Publishes when a second has passed since the last, or when `problem` ("" while healthy)
   /// changed from unhealthy to healthy or back. Level ERROR while unhealthy, WARN when
-  /// messages were refused since the last one, else OK; the values count the refusals.
+  /// messages were refused since the last report, else OK; the values count the refusals.
   void update(const std::string& problem);
 
  private:
