@@ -1,6 +1,6 @@
 #pragma once
 // What every nuno service's main() shares: the command line (-c/--config FILE,
-// --check-config), loading the config, serving until SIGINT/SIGTERM, and the exit codes
+// --check-config, --robot NAME), loading the config, serving until SIGINT/SIGTERM, and the exit codes
 // (0 clean, 1 a bad config or a failure to start, with the reason logged). Once started it
 // tells systemd (or `nuno up`) READY=1, then WATCHDOG=1 while its main loop runs and the
 // service says it is healthy, as a Type=notify unit with WatchdogSec= expects
