@@ -198,7 +198,9 @@ TEST_F(HalServiceTest, ReportsAReplacedTrajectoryAsPreempted) {
       });
   ASSERT_TRUE(eventually([&] { return writer.matched_readers() > 0 && reader.matched_writers() > 0; }));
   client_->sleep(100ms);
-  auto first = one_point({"LARM_JOINT0"}, {0.4}, 2.0);
+  // The first lasts a robot minute: the fast clock runs tens of times real time, and on a
+  // loaded machine a 2 s one could end before the second arrived (seen in CI: SUCCEEDED).
+  auto first = one_point({"LARM_JOINT0"}, {0.4}, 60.0);
   first.header().stamp(common::to_time_msg(1.0));
   auto second = one_point({"LARM_JOINT0"}, {0.2}, 2.0);
   second.header().stamp(common::to_time_msg(2.0));
