@@ -1,9 +1,12 @@
 #include "nuno/learner/discriminators.hpp"
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <torch/nn/functional/activation.h>
+#include <torch/nn/functional/padding.h>
 
 #include "nuno/learner/runtime.hpp"
 #include "torch_nets.hpp"
@@ -42,6 +45,32 @@ std::string describe_demonstration(int action_count) {
   return action_count > 0 ? "D_D(s,a) over " + std::to_string(action_count) + " actions" : std::string("D_D(s)");
 }
 
+// splitmix64's finaliser: a well-mixed 64-bit value of `x`.
+std::uint64_t mix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+// DiscriminatorSettings::input_shift_px: each image of `images` [n, 3, h, w] moved by up to
+// `px` pixels in x and y, the border repeated; the offsets of image i follow from `key` and i.
+torch::Tensor shifted(const torch::Tensor& images, int px, std::uint64_t key) {
+  namespace F = torch::nn::functional;
+  const auto padded = F::pad(images, F::PadFuncOptions({px, px, px, px}).mode(torch::kReplicate));
+  const int64_t h = images.size(2), w = images.size(3);
+  const auto span = static_cast<std::uint64_t>(2 * px + 1);
+  std::vector<torch::Tensor> out;
+  out.reserve(static_cast<std::size_t>(images.size(0)));
+  for (int64_t i = 0; i < images.size(0); ++i) {
+    const std::uint64_t r = mix(key ^ mix(static_cast<std::uint64_t>(i)));
+    out.push_back(padded[i]
+                      .narrow(1, static_cast<int64_t>(r % span), h)
+                      .narrow(2, static_cast<int64_t>((r >> 32) % span), w));
+  }
+  return torch::stack(out);
+}
+
 // Metadata added after version 1 checkpoints existed: absent means `absent`.
 int64_t read_int_or(torch::serialize::InputArchive& archive, const std::string& key, int64_t absent) {
   torch::Tensor t;
@@ -64,6 +93,11 @@ struct Discriminators::Impl {
                                   std::to_string(s.demonstration_action_count) +
                                   " but demonstration is false; D_D(s,a) needs D_D: set demonstration = true or "
                                   "demonstration_action_count = 0");
+    }
+    if (s.input_shift_px < 0 || s.input_shift_px > DiscriminatorSettings::kMaxInputShift_px) {
+      throw std::invalid_argument("Discriminators: DiscriminatorSettings::input_shift_px is " +
+                                  std::to_string(s.input_shift_px) + "; use 0 (the paper: no shift) to " +
+                                  std::to_string(DiscriminatorSettings::kMaxInputShift_px) + " pixels");
     }
     s.optimiser.validate();
     seed_torch(s.random_seed);
@@ -131,6 +165,7 @@ struct Discriminators::Impl {
   std::unique_ptr<detail::GravesRmsProp> optimiser;
   std::vector<std::uint8_t> staging;
   std::vector<int64_t> action_staging;  // gather indices for D_D(s,a)
+  int64_t updates = 0;  // update() calls so far (checkpointed): the input shifts' counter
 };
 
 Discriminators::Discriminators(const DiscriminatorSettings& settings) : impl_(std::make_unique<Impl>(settings)) {}
@@ -197,11 +232,20 @@ DiscriminatorStep Discriminators::update(const DiscriminatorBatch& batch) {
   const auto n_gen_d = static_cast<int64_t>(generated_d.size());
   const auto n_demo = static_cast<int64_t>(demonstration.size());
   const auto n_goal = static_cast<int64_t>(goal.size());
+  // The minibatches as network input, shifted when the settings ask for it (a key per call).
+  std::uint64_t inputs = 0;
+  const auto input = [&](std::initializer_list<ObservationRefs> groups) {
+    auto x = detail::to_input(groups, m.staging);
+    if (m.settings.input_shift_px == 0) return x;
+    const std::uint64_t key = mix(m.settings.random_seed) ^ mix(static_cast<std::uint64_t>(m.updates) * 4 + inputs++);
+    return shifted(x, m.settings.input_shift_px, key);
+  };
+  ++m.updates;
   m.optimiser->zero_grad();
   torch::Tensor gen_d, demo_d, gen_g, goal_g;  // logits
   if (m.shared() && pairs) {
     // One pass of the shared conv layers over [generated s | demonstration | generated s' | goal].
-    const auto features = m.conv_d->forward(detail::to_input({generated_d, demonstration, generated, goal}, m.staging));
+    const auto features = m.conv_d->forward(input({generated_d, demonstration, generated, goal}));
     const auto logit_d = m.demonstration_logits(features.narrow(0, 0, n_gen_d + n_demo), actions);
     gen_d = logit_d.narrow(0, 0, n_gen_d);
     demo_d = logit_d.narrow(0, n_gen_d, n_demo);
@@ -210,7 +254,7 @@ DiscriminatorStep Discriminators::update(const DiscriminatorBatch& batch) {
     goal_g = logit_g.narrow(0, n_gen, n_goal);
   } else if (m.shared()) {
     // One pass of the shared conv layers over [generated | demonstration | goal].
-    const auto features = m.conv_d->forward(detail::to_input({generated, demonstration, goal}, m.staging));
+    const auto features = m.conv_d->forward(input({generated, demonstration, goal}));
     const auto f_gen = features.narrow(0, 0, n_gen);
     const auto logit_d = m.head_d->forward(features.narrow(0, 0, n_gen + n_demo)).squeeze(1);
     gen_d = logit_d.narrow(0, 0, n_gen);
@@ -220,13 +264,12 @@ DiscriminatorStep Discriminators::update(const DiscriminatorBatch& batch) {
     goal_g = logit_g.narrow(0, n_gen, n_goal);
   } else {
     if (use_d) {
-      const auto input = detail::to_input({generated_d, demonstration}, m.staging);
-      const auto logit = m.demonstration_logits(m.conv_d->forward(input), actions);
+      const auto logit = m.demonstration_logits(m.conv_d->forward(input({generated_d, demonstration})), actions);
       gen_d = logit.narrow(0, 0, n_gen_d);
       demo_d = logit.narrow(0, n_gen_d, n_demo);
     }
     if (use_g) {
-      const auto logit = m.head_g->forward(m.conv_g->forward(detail::to_input({generated, goal}, m.staging))).squeeze(1);
+      const auto logit = m.head_g->forward(m.conv_g->forward(input({generated, goal}))).squeeze(1);
       gen_g = logit.narrow(0, 0, n_gen);
       goal_g = logit.narrow(0, n_gen, n_goal);
     }
@@ -342,6 +385,7 @@ void Discriminators::save(const std::filesystem::path& path) const {
   detail::write_int(a, "nuno.goal", m.settings.goal);
   detail::write_int(a, "nuno.shared_conv", m.shared());
   detail::write_int(a, "nuno.demonstration_actions", m.action_count());
+  detail::write_int(a, "nuno.updates", m.updates);
   m.archive_modules(a);
   m.optimiser->save(a, "rmsprop");
   detail::save_archive(a, path.string(), "Discriminators::save");
@@ -374,6 +418,7 @@ void Discriminators::load(const std::filesystem::path& path) {
   try {
     m.restore_modules(a);
     m.optimiser->load(a, "rmsprop");
+    m.updates = read_int_or(a, "nuno.updates", 0);  // checkpoints from before it: 0
   } catch (const c10::Error& e) {
     throw std::runtime_error(what + ": checkpoint is incomplete or from another network shape (" +
                              e.what_without_backtrace() + ")");

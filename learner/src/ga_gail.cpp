@@ -140,6 +140,11 @@ void GaGailSettings::validate() const {
     throw std::invalid_argument("GA-GAIL setting dqn_exploration_epsilon = " + std::to_string(dqn_exploration_epsilon) +
                                 ": must be in [0, 1]");
   }
+  if (discriminator_input_shift_px < 0 || discriminator_input_shift_px > DiscriminatorSettings::kMaxInputShift_px) {
+    throw std::invalid_argument("GA-GAIL setting discriminator_input_shift_px = " +
+                                std::to_string(discriminator_input_shift_px) + ": must be in [0, " +
+                                std::to_string(DiscriminatorSettings::kMaxInputShift_px) + "] (0: the paper, no shift)");
+  }
   discriminator_optimiser.validate();
   generator_optimiser.validate();
   if (method == Method::kGaGailFixedDg) {
@@ -253,13 +258,15 @@ struct GaGailTrainer::Impl {
           .goal = uses_goal_discriminator(m) && m != Method::kGaGailFixedDg,
           .shared_conv = true,
           .optimiser = settings.discriminator_optimiser,
-          .random_seed = settings.random_seed * 2 + 2});
+          .random_seed = settings.random_seed * 2 + 2,
+          .input_shift_px = settings.discriminator_input_shift_px});
     }
     if (m == Method::kGaGailFixedDg) {
       fixed_goal = std::make_unique<Discriminators>(DiscriminatorSettings{.demonstration = false,
                                                                           .goal = true,
                                                                           .optimiser = settings.discriminator_optimiser,
-                                                                          .random_seed = settings.random_seed * 2 + 3});
+                                                                          .random_seed = settings.random_seed * 2 + 3,
+                                                                          .input_shift_px = settings.discriminator_input_shift_px});
     }
   }
 

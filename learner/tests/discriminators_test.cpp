@@ -1,10 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -379,6 +381,80 @@ TEST_F(DiscriminatorsTest, ActionAwareCheckpointRestoresOutputsAndRefusesAnother
   state_only.save(state_only_path);
   const std::string e = message_of([&] { b.load(state_only_path); });
   EXPECT_TRUE(contains(e, "checkpoint's D_D is D_D(s) but these discriminators' is D_D(s,a) over 3 actions")) << e;
+}
+
+// `image` moved by (dx, dy) pixels, the border repeated (as DiscriminatorSettings::input_shift_px shifts).
+Observation moved(const Observation& image, int dx, int dy) {
+  Observation out;
+  for (int row = 0; row < kObservationHeight_px; ++row) {
+    for (int col = 0; col < kObservationWidth_px; ++col) {
+      const int from_row = std::clamp(row - dy, 0, kObservationHeight_px - 1);
+      const int from_col = std::clamp(col - dx, 0, kObservationWidth_px - 1);
+      for (int c = 0; c < kObservationChannels; ++c) {
+        out[(static_cast<std::size_t>(row) * kObservationWidth_px + col) * kObservationChannels + c] =
+            image[(static_cast<std::size_t>(from_row) * kObservationWidth_px + from_col) * kObservationChannels + c];
+      }
+    }
+  }
+  return out;
+}
+
+TEST_F(DiscriminatorsTest, InputShiftsKeepAGoalDiscriminatorFromTellingGoalFramesFromCopiesTwoPixelsOff) {
+  // What the shifts are for: a few goal frames, and generated states that are those frames
+  // 2 px off. D_G learns to tell them apart by pixel positions alone unless its inputs are
+  // shifted by more than that (then the two sets overlap and it stays near chance).
+  const std::vector<Observation> goals(blue.begin(), blue.begin() + 8);
+  std::vector<Observation> copies;
+  for (const auto& g : goals) copies.push_back(moved(g, 2, 2));
+  const auto accuracy_after_training = [&](int shift_px) {
+    Discriminators d({.demonstration = false,
+                      .goal = true,
+                      .optimiser = {.learning_rate = 0.001},
+                      .random_seed = 12,
+                      .input_shift_px = shift_px});
+    for (int step = 0; step < 300; ++step) d.update(refs(copies, step, 8), {}, refs(goals, step + 3, 8));
+    std::vector<float> on_goals(8), on_copies(8);
+    d.logits(refs(goals, 0, 8), {}, on_goals);
+    d.logits(refs(copies, 0, 8), {}, on_copies);
+    return (share_positive(on_goals, true) + share_positive(on_copies, false)) / 2;
+  };
+  const double unshifted = accuracy_after_training(0), shifted = accuracy_after_training(4);
+  std::cout << "[ info ] D_G accuracy, goal frames against copies 2 px off: " << unshifted << " unshifted, "
+            << shifted << " with shifts of up to 4 px\n";
+  EXPECT_GE(unshifted, 0.9);
+  EXPECT_LE(shifted, 0.75);
+}
+
+TEST_F(DiscriminatorsTest, InputShiftsFollowTheSeedAndACheckpointCarriesThemOn) {
+  const auto trained = [&](int shift_px, int updates) {
+    auto d = std::make_unique<Discriminators>(DiscriminatorSettings{.random_seed = 7, .input_shift_px = shift_px});
+    for (int i = 0; i < updates; ++i) d->update(refs(green, i * 8, 8), refs(red, i * 8, 8), refs(blue, i * 8, 8));
+    return d;
+  };
+  const auto probe = refs(blue, 100, 8);
+  const auto logits_of = [&](const Discriminators& d) {
+    std::vector<float> x(8), x_g(8);
+    d.logits(probe, x, x_g);
+    x.insert(x.end(), x_g.begin(), x_g.end());
+    return x;
+  };
+  EXPECT_EQ(logits_of(*trained(4, 4)), logits_of(*trained(4, 4)));  // seeded
+  EXPECT_NE(logits_of(*trained(4, 4)), logits_of(*trained(0, 4)));  // shifted
+  // Resumed after 3 updates (as a trainer resumes: the run's seed, the checkpoint), the 4th
+  // update shifts as in the unbroken run.
+  const auto path = temp_path("shifted.pt");
+  trained(4, 3)->save(path);
+  Discriminators resumed({.random_seed = 7, .input_shift_px = 4});
+  resumed.load(path);
+  resumed.update(refs(green, 24, 8), refs(red, 24, 8), refs(blue, 24, 8));
+  EXPECT_EQ(logits_of(resumed), logits_of(*trained(4, 4)));
+}
+
+TEST_F(DiscriminatorsTest, RefuseAnInputShiftOutsideZeroToTwentyPixels) {
+  for (int px : {-1, 21}) {
+    const std::string e = invalid_argument_of([&] { Discriminators({.input_shift_px = px}); });
+    EXPECT_TRUE(contains(e, "input_shift_px is " + std::to_string(px))) << e;
+  }
 }
 
 }  // namespace

@@ -26,6 +26,7 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
 constexpr const char* kNuno = NUNO_BIN_DIR "/nuno";
+constexpr const char* kLearner = NUNO_BIN_DIR "/nuno-learner";
 
 std::vector<std::string> lines_of(const fs::path& file) {
   std::ifstream in(file);
@@ -149,9 +150,16 @@ TEST_F(TrainTest, TrainsOnTwoScenesAtOnceAndTestsFromFlatGreenUp) {
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
   r = nuno({"dataset", "label", demos, "--episode", "0", "--frame", "1"});
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  // With the discriminators' input shifts (not the paper's) on: run.txt keeps them, a resume without is refused.
   r = nuno({"train", "--demos", demos, "--episodes", "2", "--steps", "2", "--threads", "1", "--iterations", "1",
-            "--scenes", "2", "--test-trials", "1", "--out", run});
+            "--scenes", "2", "--test-trials", "1", "--discriminator-input-shift", "4", "--out", run});
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs() << second.logs();
+  const auto settings = lines_of(fs::path(run) / "run.txt");
+  EXPECT_NE(std::find(settings.begin(), settings.end(), "discriminator_input_shift_px = 4"), settings.end());
+  const auto unshifted = nuno({"train", "--demos", demos, "--episodes", "2", "--steps", "2", "--iterations", "2",
+                               "--resume", "--out", run});
+  EXPECT_EQ(unshifted.exit_code, 2);
+  EXPECT_NE(unshifted.err.find("--seed and --discriminator-input-shift"), std::string::npos) << unshifted.err;
   EXPECT_NE(r.err.find("2 scenes at once, domains " + std::to_string(robot_->domain())), std::string::npos) << r.err;
   const auto rows = lines_of(fs::path(run) / "metrics.csv");
   ASSERT_EQ(rows.size(), 2u);
@@ -162,6 +170,19 @@ TEST_F(TrainTest, TrainsOnTwoScenesAtOnceAndTestsFromFlatGreenUp) {
   ASSERT_EQ(tests.size(), 2u);
   EXPECT_EQ(tests[1].rfind("1,1,", 0), 0u) << tests[1];  // iteration 1, trial 1
   EXPECT_NE(r.err.find("test trial 1/1 from flat green-up"), std::string::npos) << r.err;
+  // The paper's figure from the test trials; a run without them is refused with the fix.
+  const std::string png = (dir_ / "tests.png").string();
+  auto plot = testing::run(kLearner, {"plot", run, "--test-only", "--out", png});
+  EXPECT_EQ(plot.exit_code, 0) << plot.err;
+  EXPECT_GT(fs::exists(png) ? fs::file_size(png) : 0, 1000u);
+  const fs::path untested = dir_ / "untested";
+  fs::create_directories(untested);
+  std::ofstream(untested / "run.txt") << "task = handkerchief\ndemos = " << demos << "\nmethod = ga-gail\nM = 2\nT = 2\nseed = 1\n";
+  std::ofstream(untested / "metrics.csv") << "iteration,success_rate,mean_final_red_share_of_cloth\n1,0.5,0.6\n";
+  plot = testing::run(kLearner, {"plot", run, untested.string(), "--test-only", "--out", png});
+  EXPECT_NE(plot.exit_code, 0);
+  EXPECT_NE(plot.err.find(untested.string() + " has no test trials (fix: train it with --test-trials"), std::string::npos)
+      << plot.err;
   // The second robot did its episode: its reset and at least one pick-and-drop.
   const std::string served = second.logs();
   std::size_t requests = 0;

@@ -52,8 +52,12 @@ struct RunSpec {
   int episodes = 10;   // M (the paper's, every task)
   int steps = 30;      // T: nuno train sets its task's when not given
   unsigned long long seed = 1;
+  /// Not the paper's (0): the discriminators' minibatch images shifted at random by up to this
+  /// many pixels (learner::GaGailSettings::discriminator_input_shift_px).
+  int discriminator_input_shift_px = 0;
 
-  /// run.txt's text ("key = value" lines).
+  /// run.txt's text ("key = value" lines; the shift only when set, so that runs from before
+  /// it still resume).
   std::string describe() const;
   /// Reads RUN/run.txt; throws std::runtime_error naming the file and the fix.
   static RunSpec read(const std::filesystem::path& run);
@@ -209,7 +213,10 @@ Trial run_trial(TaskRobot& robot, std::uint64_t seed, const learner::Generator& 
 /// Draws the success rate against samples (iteration x M x T, the paper's axis) of the
 /// runs' metrics.csv into `png`, one band per method over its runs, with the first run's
 /// demonstrations' own success rate as a reference line; a single run also gets its final
-/// measure (TaskParameters::measure). The runs must be of one task. Throws std::runtime_error naming a missing or malformed file.
-void plot_runs(const std::vector<std::filesystem::path>& runs, const std::filesystem::path& png);
+/// measure (TaskParameters::measure). `test_only`: only the curves of the test trials
+/// (--test-trials), one band per method: the paper's figure. The runs must be of one task.
+/// Throws std::runtime_error naming a missing or malformed file, or with `test_only` a run
+/// without test trials.
+void plot_runs(const std::vector<std::filesystem::path>& runs, const std::filesystem::path& png, bool test_only = false);
 
 }  // namespace nuno::learner_app

@@ -4,7 +4,7 @@
 //   nuno-learner train --config learner.conf        (nuno-learner@.service: resumes by itself)
 //   nuno-learner eval RUN --init random,flat-green,crumpled --trials 5
 //   nuno-learner explain RUN --image FRAME.png [--action N] [--network generator]
-//   nuno-learner plot RUN... --out PNG
+//   nuno-learner plot RUN... --out PNG [--test-only]
 
 #include <cstdio>
 
@@ -63,6 +63,11 @@ int main(int argc, char** argv) {
       "--steps", spec.steps, "T, actions per episode (default: the task's, handkerchief 30, shirt 3, shorts 2)");
   settings.push_back(steps_option->check(CLI::PositiveNumber));
   settings.push_back(train->add_option("--seed", spec.seed, "networks, sampling and the episodes' resets")->capture_default_str());
+  settings.push_back(train->add_option("--discriminator-input-shift", spec.discriminator_input_shift_px,
+                                       "not the paper's (0): shift each discriminator minibatch image at random by up "
+                                       "to this many pixels, against a D_G that memorises its few goal frames")
+                         ->check(CLI::Range(0, learner::DiscriminatorSettings::kMaxInputShift_px))
+                         ->capture_default_str());
   settings.push_back(train->add_option("--test-trials", options.test_trials,
                     "after every iteration, trials of T steps from flat green-up (folding: the garment laid out "
                     "straight) with the policy as it is (the paper's learning curves: 3; the simulation lays the cloth "
@@ -129,6 +134,9 @@ int main(int argc, char** argv) {
   auto* plot = app.add_subcommand("plot", "success rate against samples of one or more runs (a band per method)");
   plot->add_option("runs", runs, "run folders")->required();
   plot->add_option("--out", png, "the PNG to write")->required();
+  bool test_only = false;
+  plot->add_flag("--test-only", test_only,
+                 "only the test trials' curves (runs trained with --test-trials), a band per method: the paper's figure");
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -137,9 +145,11 @@ int main(int argc, char** argv) {
         options = learner_app::read_train_config(config, spec, connection);
         if (check_config) {
           std::printf("[train]\ntask = %s\ndemos = %s\nmethod = %s\niterations = %d\nout = %s\nepisodes = %d\n"
-                      "steps = %d\nseed = %llu\ntest_trials = %d\nscenes = %d\nthreads = %d\n",
+                      "steps = %d\nseed = %llu\ntest_trials = %d\nscenes = %d\nthreads = %d\n"
+                      "discriminator_input_shift_px = %d\n",
                       spec.task.c_str(), spec.demos.c_str(), spec.method.c_str(), options.iterations, options.out.c_str(),
-                      spec.episodes, spec.steps, spec.seed, options.test_trials, connection.scenes, connection.threads);
+                      spec.episodes, spec.steps, spec.seed, options.test_trials, connection.scenes, connection.threads,
+                      spec.discriminator_input_shift_px);
           return 0;
         }
       } else {
@@ -154,7 +164,7 @@ int main(int argc, char** argv) {
     if (*eval) return learner_app::eval_command(run, eval_options, connection, shutdown);
     if (*explain) return learner_app::explain_command(run, explain_options, connection);
     std::vector<std::filesystem::path> folders(runs.begin(), runs.end());
-    learner_app::plot_runs(folders, png);
+    learner_app::plot_runs(folders, png, test_only);
     std::fprintf(stderr, "wrote %s\n", png.c_str());
     return 0;
   } catch (const learner_app::SettingsError& e) {

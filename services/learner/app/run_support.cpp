@@ -25,6 +25,7 @@ std::string RunSpec::describe() const {
   std::ostringstream out;
   out << "task = " << task << "\ndemos = " << fs::absolute(demos).string() << "\nmethod = " << method
       << "\nM = " << episodes << "\nT = " << steps << "\nseed = " << seed << "\n";
+  if (discriminator_input_shift_px > 0) out << "discriminator_input_shift_px = " << discriminator_input_shift_px << "\n";
   return out.str();
 }
 
@@ -50,6 +51,7 @@ RunSpec RunSpec::read(const fs::path& run) {
     spec.episodes = std::stoi(get("M"));
     spec.steps = std::stoi(get("T"));
     spec.seed = std::stoull(get("seed"));
+    if (values.count("discriminator_input_shift_px")) spec.discriminator_input_shift_px = std::stoi(values["discriminator_input_shift_px"]);
   } catch (const std::invalid_argument&) {
     throw std::runtime_error(file.string() + " holds a value that is not a number (fix: it was not written by nuno train)");
   }
@@ -100,6 +102,8 @@ TrainOptions read_train_config(const fs::path& file, RunSpec& spec, Connection& 
   spec.episodes = static_cast<int>(train.take_int("episodes", spec.episodes, 1, 1000));
   spec.steps = static_cast<int>(train.take_int("steps", task.steps, 1, 1000));
   spec.seed = static_cast<unsigned long long>(train.take_int("seed", static_cast<std::int64_t>(spec.seed), 0, INT64_MAX));
+  spec.discriminator_input_shift_px = static_cast<int>(train.take_int(
+      "discriminator_input_shift_px", spec.discriminator_input_shift_px, 0, learner::DiscriminatorSettings::kMaxInputShift_px));
   TrainOptions options;
   options.service = true;
   options.out = path_of("out", "the run folder; a restart continues the run in it");
@@ -144,6 +148,7 @@ std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, std::v
   settings.discriminator_epochs = task.discriminator_epochs;
   settings.generator_epochs = task.generator_epochs;
   settings.random_seed = spec.seed;
+  settings.discriminator_input_shift_px = spec.discriminator_input_shift_px;
   settings.validate();
   return std::make_unique<learner::GaGailTrainer>(std::move(envs), std::move(demos), std::move(goals), settings);
 }
@@ -266,7 +271,7 @@ RunMetrics read_run_metrics(const fs::path& run, int samples_per_iteration, cons
 
 }  // namespace
 
-void plot_runs(const std::vector<fs::path>& runs, const fs::path& png) {
+void plot_runs(const std::vector<fs::path>& runs, const fs::path& png, bool test_only) {
   if (runs.empty()) throw std::invalid_argument("plot_runs: no runs");
   std::vector<learner::CurveSeries> series;
   std::map<std::string, std::size_t> series_of_method, test_series_of_method;
@@ -280,22 +285,29 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png) {
                                first_task + " one (fix: plot the runs of one task together)");
     const std::string method = learner::method_name(learner::parse_method(spec.method));
     last = read_run_metrics(run, spec.episodes * spec.steps, task_parameters(spec.task));
-    if (!series_of_method.count(method)) {
+    if (test_only && !last.has_test()) {
+      throw std::runtime_error(run.string() + " has no test trials (fix: train it with --test-trials 3, or plot "
+                                              "without --test-only)");
+    }
+    if (!test_only && !series_of_method.count(method)) {
       series_of_method[method] = series.size();
       series.push_back({.label = method + " success rate", .runs = {}});
     }
-    auto& points = series[series_of_method[method]].runs.emplace_back();
-    for (std::size_t i = 0; i < last.samples.size(); ++i) points.emplace_back(last.samples[i], last.success[i]);
+    if (!test_only) {
+      auto& points = series[series_of_method[method]].runs.emplace_back();
+      for (std::size_t i = 0; i < last.samples.size(); ++i) points.emplace_back(last.samples[i], last.success[i]);
+    }
     if (last.has_test()) {  // the paper's curves: test trials from the task's test_init after every iteration
       if (!test_series_of_method.count(method)) {
         test_series_of_method[method] = series.size();
-        series.push_back({.label = method + " test from " + task_parameters(spec.task).test_init_text, .runs = {}});
+        series.push_back({.label = test_only ? method : method + " test from " + task_parameters(spec.task).test_init_text,
+                          .runs = {}});
       }
       auto& tests = series[test_series_of_method[method]].runs.emplace_back();
       for (std::size_t i = 0; i < last.samples.size(); ++i) tests.emplace_back(last.samples[i], last.test_success[i]);
     }
   }
-  if (runs.size() == 1) {
+  if (runs.size() == 1 && !test_only) {
     series.push_back({.label = std::string("final ") + task_parameters(first_task).measure, .runs = {{}}});
     auto& points = series.back().runs[0];
     for (std::size_t i = 0; i < last.samples.size(); ++i) points.emplace_back(last.samples[i], last.red_share[i]);
@@ -308,10 +320,12 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png) {
   const double demo = demonstration_success_rate(first_demos);
   char demo_label[64];
   std::snprintf(demo_label, sizeof demo_label, "demonstrations' own success %.0f %%", 100 * demo);
+  const auto& task = task_parameters(first_task);
   learner::plot_curves(series,
-                       {.title = first_task + ": success (" + task_parameters(first_task).success + ")",
+                       {.title = first_task + ": success (" + task.success + ")" +
+                                 (test_only ? std::string(", test trials from ") + task.test_init_text : ""),
                         .x_label = "samples",
-                        .y_label = "success rate",
+                        .y_label = test_only ? "test success rate" : "success rate",
                         .reference_lines = {{demo_label, demo}},
                         .y_min = 0,
                         .y_max = 1},

@@ -161,6 +161,8 @@ ExperimentConfig load_experiment_config(const std::filesystem::path& path) {
   s.dqfd.exploration_epsilon = ls.take_double("dqfd_exploration_epsilon", s.dqfd.exploration_epsilon, 0.0, 1.0);
   s.nac.temperature = ls.take_double("nac_temperature", s.nac.temperature, 1e-9, 1e9);
   read_optimiser(ls, "discriminator", s.discriminator_optimiser);
+  s.discriminator_input_shift_px = static_cast<int>(ls.take_int(
+      "discriminator_input_shift_px", s.discriminator_input_shift_px, 0, learner::DiscriminatorSettings::kMaxInputShift_px));
   read_optimiser(ls, "generator", s.generator_optimiser);
   ls.finish();
   for (auto method : config.methods) {

@@ -177,6 +177,8 @@ std::string RunSpec::describe() const {
       << "fixed_goal_random_states = " << s.fixed_goal_random_states << '\n'
       << "fixed_goal_epochs = " << s.fixed_goal_epochs << '\n';
   optimiser("discriminator", s.discriminator_optimiser);
+  // Only when set, so that the run.txt of runs from before the key still matches on --resume.
+  if (s.discriminator_input_shift_px > 0) out << "discriminator_input_shift_px = " << s.discriminator_input_shift_px << '\n';
   optimiser("generator", s.generator_optimiser);
   if (learner::uses_task_reward(s.method)) out << "demonstration_pretraining_updates = " << s.demonstration_pretraining_updates << '\n';
   if (s.method == learner::Method::kDqfd) {

@@ -36,7 +36,15 @@ struct DiscriminatorSettings {
   bool goal = true;           // D_G(s); false: GAIL (EDPN / DQN), w/o D_G
   bool shared_conv = true;    // D_D and D_G share the three conv layers (the paper's GA-GAIL)
   RmsPropSettings optimiser{};  // one RMSProp over all discriminator parameters (Algorithm 1 steps on J_D + J_G)
-  unsigned long long random_seed = 1;  // weight initialisation (seeds torch's global generator)
+  unsigned long long random_seed = 1;  // weight initialisation (seeds torch's global generator), input shifts
+  /// 0: the paper. > 0 (at most kMaxInputShift_px): a regulariser the paper does not use,
+  /// DrQ's random shift: update() moves each image of its minibatches by up to this many
+  /// pixels in x and y (the border repeated), so that a discriminator cannot tell a few goal
+  /// or demonstration frames from near-copies of them by exact pixel positions. Rewards and
+  /// logits see the images as they are. The shifts follow from random_seed and the update's
+  /// number, so a run resumed from a checkpoint shifts as an unbroken one would.
+  int input_shift_px = 0;
+  static constexpr int kMaxInputShift_px = 20;
 };
 
 /// Losses and batch accuracies of one discriminator step, measured on the batch before
@@ -68,7 +76,8 @@ class Discriminators {
  public:
   /// Builds the networks (initialised from settings.random_seed) and the optimiser.
   /// Throws std::invalid_argument for bad optimiser settings, when neither discriminator is
-  /// enabled, or for a negative demonstration_action_count or one > 0 without D_D.
+  /// enabled, for a negative demonstration_action_count or one > 0 without D_D, or for an
+  /// input_shift_px outside [0, kMaxInputShift_px].
   explicit Discriminators(const DiscriminatorSettings& settings);
   ~Discriminators();
   Discriminators(Discriminators&&) noexcept;

@@ -90,6 +90,9 @@ struct GaGailSettings {
   double discount = 0.99;            // gamma; the paper does not give it
   double dqn_exploration_epsilon = 0.1;  // the DQN baselines' epsilon-greedy rate; the paper does not give it
   RmsPropSettings discriminator_optimiser{};  // the paper's RMSProp table
+  /// 0: the paper. > 0: the discriminators' minibatches shifted at random by up to this many
+  /// pixels (DiscriminatorSettings::input_shift_px), a regulariser the paper does not use.
+  int discriminator_input_shift_px = 0;
   RmsPropSettings generator_optimiser{};      // the paper gives none; the same table
   /// The fixed D_G(s) variant: D_G is trained before the first iteration on the goal labels
   /// (label 1) against this many states of uniformly random episodes of T steps (label 0),
