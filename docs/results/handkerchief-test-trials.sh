@@ -5,8 +5,9 @@
 # deploy/main-job.sh starts them), then each method with --test-trials 3, then the scenes
 # stopped. Run from the checkout after `deploy/bootstrap.sh build`:
 #   bash docs/results/handkerchief-test-trials.sh DEMOS OUT [SEED] [DOMAIN]
-# e.g. DEMOS = the main job's nuno-main/demos; METHODS="gail-dqn" runs only those. A run that
-# stopped half-way is continued (--resume).
+# e.g. DEMOS = the main job's nuno-main/demos; METHODS="gail-dqn" runs only those;
+# TRAIN_ARGS="--discriminator-input-shift 4" is passed on to nuno train. A run that stopped
+# half-way is continued (--resume).
 set -u
 [ $# -ge 2 ] || { echo "usage: $0 DEMOS OUT [SEED (1)] [DOMAIN (80)]" >&2; exit 2; }
 demos=$1 out=$2 seed=${3:-1} domain=${4:-80}
@@ -31,6 +32,6 @@ for m in ${METHODS:-ga-gail gail-edpn ga-gail-dqn gail-dqn}; do
   run="$out/$m-$seed"
   echo "$m seed $seed: $(date +%T)"
   "$bin/nuno" train --demos "$demos" --method "$m" --scenes 2 --test-trials 3 --seed "$seed" --out "$run" \
-    $([ -d "$run" ] && echo --resume) > "$run.log" 2>&1
+    ${TRAIN_ARGS:-} $([ -d "$run" ] && echo --resume) > "$run.log" 2>&1
   echo "$m seed $seed: exit $? $(date +%T); $run/curve.png, $run/test.csv"
 done
