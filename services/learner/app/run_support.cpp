@@ -51,7 +51,8 @@ RunSpec RunSpec::read(const fs::path& run) {
     spec.episodes = std::stoi(get("M"));
     spec.steps = std::stoi(get("T"));
     spec.seed = std::stoull(get("seed"));
-    if (values.count("discriminator_input_shift_px")) spec.discriminator_input_shift_px = std::stoi(values["discriminator_input_shift_px"]);
+    if (const auto shift = values.find("discriminator_input_shift_px"); shift != values.end())
+      spec.discriminator_input_shift_px = std::stoi(shift->second);
   } catch (const std::invalid_argument&) {
     throw std::runtime_error(file.string() + " holds a value that is not a number (fix: it was not written by nuno train)");
   }
@@ -307,8 +308,9 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png, bool test
       for (std::size_t i = 0; i < last.samples.size(); ++i) tests.emplace_back(last.samples[i], last.test_success[i]);
     }
   }
+  const auto& task = task_parameters(first_task);
   if (runs.size() == 1 && !test_only) {
-    series.push_back({.label = std::string("final ") + task_parameters(first_task).measure, .runs = {{}}});
+    series.push_back({.label = std::string("final ") + task.measure, .runs = {{}}});
     auto& points = series.back().runs[0];
     for (std::size_t i = 0; i < last.samples.size(); ++i) points.emplace_back(last.samples[i], last.red_share[i]);
     if (!last.reached.empty()) {
@@ -320,7 +322,6 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png, bool test
   const double demo = demonstration_success_rate(first_demos);
   char demo_label[64];
   std::snprintf(demo_label, sizeof demo_label, "demonstrations' own success %.0f %%", 100 * demo);
-  const auto& task = task_parameters(first_task);
   learner::plot_curves(series,
                        {.title = first_task + ": success (" + task.success + ")" +
                                  (test_only ? std::string(", test trials from ") + task.test_init_text : ""),
