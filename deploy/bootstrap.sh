@@ -12,6 +12,19 @@ cd "$(dirname "$0")/.."
 build_dir=${NUNO_BUILD_DIR:-build}
 jobs=${NUNO_JOBS:-2}
 
+if [ "${1:-build}" = test ]; then
+  # The ROS 1 driver's tests start a rosmaster here, and ROS 1 nodes tell each other their
+  # host's name: without these names (a container or chroot with no /etc/hosts) those tests
+  # only time out, one by one.
+  for host in localhost "$(uname -n)"; do
+    getent hosts "$host" > /dev/null || {
+      echo "bootstrap: the host name '$host' does not resolve; the ROS 1 driver's tests need it" \
+           "(fix: add '127.0.0.1 localhost' and '127.0.1.1 $(uname -n)' to /etc/hosts)" >&2
+      exit 1
+    }
+  done
+fi
+
 # Debian 12 packages nuno builds and runs with (docs/architecture.md, "Dependencies").
 packages=(
   build-essential cmake pkg-config git
