@@ -278,14 +278,15 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png, bool test
   std::map<std::string, std::size_t> series_of_method, test_series_of_method;
   RunMetrics last;
   std::string first_demos, first_task;  // the reference line's dataset, and the runs' task
+  const TaskParameters* task = nullptr;  // first_task's, looked up once
   for (const auto& run : runs) {
     const RunSpec spec = RunSpec::read(run);
-    if (first_demos.empty()) first_demos = spec.demos, first_task = spec.task;
+    if (!task) first_demos = spec.demos, first_task = spec.task, task = &task_parameters(spec.task);
     if (spec.task != first_task)
       throw std::runtime_error(run.string() + " is a " + spec.task + " run, " + runs.front().string() + " a " +
                                first_task + " one (fix: plot the runs of one task together)");
     const std::string method = learner::method_name(learner::parse_method(spec.method));
-    last = read_run_metrics(run, spec.episodes * spec.steps, task_parameters(spec.task));
+    last = read_run_metrics(run, spec.episodes * spec.steps, *task);
     if (test_only && !last.has_test()) {
       throw std::runtime_error(run.string() + " has no test trials (fix: train it with --test-trials 3, or plot "
                                               "without --test-only)");
@@ -301,16 +302,15 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png, bool test
     if (last.has_test()) {  // the paper's curves: test trials from the task's test_init after every iteration
       if (!test_series_of_method.count(method)) {
         test_series_of_method[method] = series.size();
-        series.push_back({.label = test_only ? method : method + " test from " + task_parameters(spec.task).test_init_text,
+        series.push_back({.label = test_only ? method : method + " test from " + task->test_init_text,
                           .runs = {}});
       }
       auto& tests = series[test_series_of_method[method]].runs.emplace_back();
       for (std::size_t i = 0; i < last.samples.size(); ++i) tests.emplace_back(last.samples[i], last.test_success[i]);
     }
   }
-  const auto& task = task_parameters(first_task);
   if (runs.size() == 1 && !test_only) {
-    series.push_back({.label = std::string("final ") + task.measure, .runs = {{}}});
+    series.push_back({.label = std::string("final ") + task->measure, .runs = {{}}});
     auto& points = series.back().runs[0];
     for (std::size_t i = 0; i < last.samples.size(); ++i) points.emplace_back(last.samples[i], last.red_share[i]);
     if (!last.reached.empty()) {
@@ -323,8 +323,8 @@ void plot_runs(const std::vector<fs::path>& runs, const fs::path& png, bool test
   char demo_label[64];
   std::snprintf(demo_label, sizeof demo_label, "demonstrations' own success %.0f %%", 100 * demo);
   learner::plot_curves(series,
-                       {.title = first_task + ": success (" + task.success + ")" +
-                                 (test_only ? std::string(", test trials from ") + task.test_init_text : ""),
+                       {.title = first_task + ": success (" + task->success + ")" +
+                                 (test_only ? std::string(", test trials from ") + task->test_init_text : ""),
                         .x_label = "samples",
                         .y_label = test_only ? "test success rate" : "success rate",
                         .reference_lines = {{demo_label, demo}},
