@@ -14,9 +14,11 @@ jobs=${NUNO_JOBS:-2}
 
 if [ "${1:-build}" = test ]; then
   # The ROS 1 driver's tests start a rosmaster here, and ROS 1 nodes tell each other their
-  # host's name: without these names (a container or chroot with no /etc/hosts) those tests
-  # only time out, one by one.
-  for host in localhost "$(uname -n)"; do
+  # host's name (unless ROS_HOSTNAME or ROS_IP says otherwise): without these names (a
+  # container or chroot with no /etc/hosts) those tests only time out, one by one.
+  hosts=(localhost)
+  if [ -z "${ROS_HOSTNAME:-}${ROS_IP:-}" ]; then hosts+=("$(uname -n)"); fi
+  for host in "${hosts[@]}"; do
     getent hosts "$host" > /dev/null || {
       echo "bootstrap: the host name '$host' does not resolve; the ROS 1 driver's tests need it" \
            "(fix: add '127.0.0.1 localhost' and '127.0.1.1 $(uname -n)' to /etc/hosts)" >&2
