@@ -186,7 +186,7 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
   }
   const std::string title = config.base.task + ", " + (config.base.perfect_demonstrations ? "perfect" : "imperfect") +
                             " demonstrations: normalised score, mean +- std over " +
-                            std::to_string(config.seeds.size()) + " seeds";
+                            std::to_string(config.seeds.size()) + (config.seeds.size() == 1 ? " seed" : " seeds");
   const auto publish = [&] {
     plot_learning_curves(curves, config.methods, title, config.out / "curves.png");
     write_file(config.out / "summary.csv", summary_csv(config, curves, normalisation));
