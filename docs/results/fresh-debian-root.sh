@@ -13,7 +13,7 @@ if [ ! -d "$root/root/nuno" ]; then
   printf 'deb http://deb.debian.org/debian bookworm main\ndeb http://deb.debian.org/debian bookworm-updates main\ndeb http://deb.debian.org/debian-security bookworm-security main\n' > "$root/etc/apt/sources.list"
   git clone -q "$(cd "$(dirname "$0")/../.." && pwd)" "$root/root/nuno"
 fi
-[ "${HOSTS:-0}" = 1 ] && printf '127.0.0.1\tlocalhost\n127.0.1.1\t%s\n' "$(hostname)" > "$root/etc/hosts"
+[ "${HOSTS:-0}" = 1 ] && printf '127.0.0.1\tlocalhost\n127.0.1.1\t%s\n' "$(uname -n)" > "$root/etc/hosts"
 cp /etc/resolv.conf "$root/etc/resolv.conf"
 # / must be a mount point for `ip netns exec` (two_hosts_test): the root is bound onto itself.
 exec unshare --mount bash -c '
