@@ -69,7 +69,7 @@ struct SingleOptions {
   std::string csv, checkpoint;
   int iterations = 50, threads = 1, environments = 0, episodes = 0, steps = 0;
   unsigned long long seed = 1;
-  double imperfect_mistakes = -1, eta = 0, sigma = -1;
+  double imperfect_mistakes = -1, perfect_exploration = -1, eta = 0, sigma = -1;
   bool resume = false;
 };
 
@@ -87,6 +87,7 @@ int run_single(const SingleOptions& o) {
   spec.demonstrator = o.demonstrator == "rl" ? sim::tasks::Demonstrator::kRl : sim::tasks::Demonstrator::kScripted;
   spec.perfect_demonstrations = o.demonstrations == "perfect";
   spec.imperfect_mistakes = o.imperfect_mistakes;
+  spec.perfect_exploration = o.perfect_exploration;
   spec.goal_labels = learner::parse_goal_label_selection(o.goal_labels);
   spec.environments = o.environments;
   if (o.resume && o.checkpoint.empty()) throw std::invalid_argument("--resume needs --checkpoint DIR");
@@ -150,6 +151,9 @@ int main(int argc, char** argv) {
   single->add_option("--demonstrations", o.demonstrations, "imperfect or perfect")->check(CLI::IsMember({"imperfect", "perfect"}));
   single->add_option("--imperfect-mistakes", o.imperfect_mistakes,
                      "the scripted demonstrator's random-action rate for imperfect demonstrations (default: the task's)")
+      ->check(CLI::Range(0.0, 1.0));
+  single->add_option("--perfect-exploration", o.perfect_exploration,
+                     "the RL perfect demonstrator's epsilon while recording (default: greedy, 0)")
       ->check(CLI::Range(0.0, 1.0));
   single->add_option("--goal-labels", o.goal_labels, "all-goal-states, last-frames-of-best, one-best-goal-state");
   single->add_option("--iterations", o.iterations, "GA-GAIL iterations I")->check(CLI::PositiveNumber);

@@ -179,6 +179,8 @@ RlDemonstrator::RlDemonstrator(const std::function<std::unique_ptr<learner::Envi
                              "] (rates every " + std::to_string(s.snapshot_every) + " episodes: " + rates.str() +
                              "); fix: snapshot more often or widen the band");
   }
+  perfect_table_ = table;
+  action_count_ = actions;
   perfect_policy_ = std::make_unique<QTablePolicy>(table, actions, s.perfect_exploration);
   imperfect_policy_ = std::make_unique<QTablePolicy>(imperfect_table, actions, s.exploration);
   const DemonstratorSnapshot perfect = score(*tester, *perfect_policy_, key_, s, test_rng);
@@ -192,21 +194,31 @@ RlDemonstrator::RlDemonstrator(const std::function<std::unique_ptr<learner::Envi
   }
 }
 
-learner::RecordingPolicy RlDemonstrator::policy(bool perfect, std::uint64_t seed) const {
+learner::RecordingPolicy RlDemonstrator::policy(bool perfect, std::uint64_t seed, double perfect_exploration) const {
+  if (perfect_exploration > 1) {
+    throw std::invalid_argument("RlDemonstrator: perfect_exploration " + std::to_string(perfect_exploration) +
+                                " is outside [0, 1] (fix: an epsilon in [0, 1], or < 0 for the settings')");
+  }
   auto rng = std::make_shared<std::mt19937_64>(seed);
-  const QTablePolicy* p = perfect ? perfect_policy_.get() : imperfect_policy_.get();
-  return [p, rng, key = key_](const learner::Environment& env) { return p->action(env, key, *rng); };
+  // The perfect table at another epsilon: a policy of its own, kept alive by the closure.
+  const auto own = perfect && perfect_exploration >= 0
+                       ? std::make_shared<const QTablePolicy>(perfect_table_, action_count_, perfect_exploration)
+                       : nullptr;
+  const QTablePolicy* p = own ? own.get() : perfect ? perfect_policy_.get() : imperfect_policy_.get();
+  return [p, own, rng, key = key_](const learner::Environment& env) { return p->action(env, key, *rng); };
 }
 
-learner::Demonstrations RlDemonstrator::record(bool perfect, int count, int steps, std::uint64_t seed) const {
+learner::Demonstrations RlDemonstrator::record(bool perfect, int count, int steps, std::uint64_t seed,
+                                               double perfect_exploration) const {
   auto env = make_();
-  return learner::record_demonstrations(*env, policy(perfect, seed), count, steps, seed);
+  return learner::record_demonstrations(*env, policy(perfect, seed, perfect_exploration), count, steps, seed);
 }
 
-double RlDemonstrator::mean_return(bool perfect, int episodes, int steps, std::uint64_t seed) const {
+double RlDemonstrator::mean_return(bool perfect, int episodes, int steps, std::uint64_t seed,
+                                   double perfect_exploration) const {
   if (episodes < 1 || steps < 1) throw std::invalid_argument("RlDemonstrator::mean_return: episodes and steps must be >= 1");
   auto env = make_();
-  const auto act = policy(perfect, seed);
+  const auto act = policy(perfect, seed, perfect_exploration);
   std::mt19937_64 rng(seed);
   double total = 0;
   for (int e = 0; e < episodes; ++e) {

@@ -116,7 +116,8 @@ learner::Demonstrations RunSpec::demonstrations() const {
   // same set for every method of that seed.
   constexpr int kTries = 20;
   for (int k = 0; k < kTries; ++k) {
-    auto demos = rl_demonstrator(task).record(perfect_demonstrations, 5, 30, seed + 100 * static_cast<std::uint64_t>(k));
+    auto demos = rl_demonstrator(task).record(perfect_demonstrations, 5, 30, seed + 100 * static_cast<std::uint64_t>(k),
+                                              perfect_exploration);
     if (std::any_of(demos.trajectories.begin(), demos.trajectories.end(), reaches_goal)) return demos;
   }
   throw std::runtime_error("none of " + std::to_string(kTries) + " sets of 5 demonstrations of " + task +
@@ -136,6 +137,8 @@ std::string demonstrator_summary(const RunSpec& spec) {
       << " of " << s.episodes << " episodes (reaches the goal within " << s.test_steps << " steps in "
       << static_cast<int>(imperfect.success_rate * 100 + 0.5) << " % of tries), perfect = after " << s.episodes << " ("
       << static_cast<int>(d.perfect_success_rate() * 100 + 0.5) << " %)";
+  if (spec.perfect_demonstrations && spec.perfect_exploration >= 0)
+    out << ", recording perfect demonstrations at epsilon " << spec.perfect_exploration;
   return out.str();
 }
 
@@ -161,6 +164,9 @@ std::string RunSpec::describe() const {
       << "demonstrator = " << demonstrator_name(demonstrator) << '\n'
       << "demonstrations = " << (perfect_demonstrations ? "perfect" : "imperfect") << '\n';
   if (demonstrator == Demonstrator::kScripted) out << "demonstrator_mistakes = " << mistakes() << '\n';
+  // Only when set, so that the run.txt of runs from before the key still matches on --resume.
+  if (demonstrator == Demonstrator::kRl && perfect_demonstrations && perfect_exploration >= 0)
+    out << "perfect_exploration = " << perfect_exploration << '\n';
   out << "goal_labels = " << learner::goal_label_selection_name(goal_labels) << '\n'
       << "environments = " << environments << '\n'
       << "normalisation_episodes = " << normalisation_episodes << '\n'
@@ -203,7 +209,7 @@ Normalisation normalisation_for(const RunSpec& spec) {
   n.random_return = learner::random_policy_return(*env, episodes, steps, 7);
   n.demonstrator_return =
       spec.demonstrator == Demonstrator::kRl
-          ? rl_demonstrator(spec.task).mean_return(spec.perfect_demonstrations, episodes, steps, 7)
+          ? rl_demonstrator(spec.task).mean_return(spec.perfect_demonstrations, episodes, steps, 7, spec.perfect_exploration)
           : demonstrator_return(task, spec.mistakes(), episodes, steps, 7);
   if (!(n.demonstrator_return != n.random_return)) {
     throw std::invalid_argument("the demonstrator's return equals the random policy's (" +

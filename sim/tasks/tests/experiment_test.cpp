@@ -280,6 +280,22 @@ TEST(ExperimentConfig, ReadsTheDiscriminatorInputShiftAndWritesItToRunTxtOnlyWhe
   EXPECT_EQ(paper.run_spec(learner::Method::kGaGail, 1).describe().find("input_shift"), std::string::npos);
 }
 
+TEST(ExperimentConfig, ReadsThePerfectDemonstratorsExplorationAndWritesItToRunTxtOnlyWhenSet) {
+  const fs::path dir = scratch("perfect_exploration");
+  fs::create_directories(dir);
+  const std::string head = "[experiment]\ntask = pick-and-place\nmethods = ga-gail\nseeds = 1\nout = x\ndemonstrations = perfect\n";
+  std::ofstream(dir / "exploring.conf") << head << "perfect_exploration = 0.1\n";
+  std::ofstream(dir / "greedy.conf") << head;
+  const auto exploring = load_experiment_config(dir / "exploring.conf"), greedy = load_experiment_config(dir / "greedy.conf");
+  EXPECT_DOUBLE_EQ(exploring.base.perfect_exploration, 0.1);
+  EXPECT_LT(greedy.base.perfect_exploration, 0);  // absent: the demonstrator's own (greedy)
+  const RunSpec run = exploring.run_spec(learner::Method::kGaGail, 1);
+  EXPECT_NE(run.describe().find("perfect_exploration = 0.1\n"), std::string::npos) << run.describe();
+  EXPECT_EQ(greedy.run_spec(learner::Method::kGaGail, 1).describe().find("perfect_exploration"), std::string::npos);
+  EXPECT_EQ(run.demonstrations().trajectories[1].actions,
+            rl_demonstrator("pick-and-place").record(true, 5, 30, 1001, 0.1).trajectories[1].actions);
+}
+
 TEST(ExperimentConfig, BadLinesNameFileLineAndFix) {
   const std::string head = "[experiment]\ntask = twice-reaching\nmethods = ga-gail\nseeds = 1\nout = x\n";
   const std::string file = (scratch_root() / "config_error" / "bad.conf").string();
@@ -298,6 +314,7 @@ TEST(ExperimentConfig, BadLinesNameFileLineAndFix) {
       {"[experiment]\ntask = twice-reaching\nseeds = 1\nout = x\n", ":1:", "has no 'methods' (fix: add e.g."},
       {head + "demonstrations = perfekt\n", ":6:", "is not one of: imperfect, perfect"},
       {head + "demonstrator = human\n", ":6:", "is not one of: rl, scripted"},
+      {head + "perfect_exploration = 2\n", ":6:", "outside [0"},
       {head + "[learner]\nT = 8\nsigma = -1\n", ":8:", "outside [0"},
       {head + "[learner]\nE = 4\nT = 8\n", ":6:", "[learner]: GA-GAIL setting memory_transitions (E) = 4"},
       {head + "[learner]\ndiscriminator_input_shift_px = 30\n", ":7:", "outside [0, 20]"},

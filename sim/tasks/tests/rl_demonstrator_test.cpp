@@ -60,6 +60,29 @@ TEST(RlDemonstratorTest, IsDeterministicForASeed) {
   EXPECT_EQ(a.record(false, 5, 30, 3).trajectories[4].actions, b.record(false, 5, 30, 3).trajectories[4].actions);
 }
 
+// Greedy from a fixed initial state, the perfect demonstrator records one trajectory five
+// times; at an epsilon it explores as the paper's "exploring policies" do and still mostly
+// reaches the goal.
+TEST(RlDemonstratorTest, APerfectDemonstratorAtAnEpsilonRecordsDifferentTrajectories) {
+  const RlDemonstrator& d = rl_demonstrator("pick-and-place");
+  const auto distinct = [](const learner::Demonstrations& demos) {
+    std::vector<std::vector<int>> actions;
+    for (const auto& t : demos.trajectories) actions.push_back(t.actions);
+    std::sort(actions.begin(), actions.end());
+    return std::unique(actions.begin(), actions.end()) - actions.begin();
+  };
+  EXPECT_EQ(distinct(d.record(true, 5, 30, 1001)), 1);
+  const auto exploring = d.record(true, 5, 30, 1001, 0.1);
+  EXPECT_GT(distinct(exploring), 1);
+  EXPECT_GE(reaching_goal(exploring), 3);
+  EXPECT_EQ(d.record(true, 5, 30, 1001, 0.1).trajectories[2].actions, exploring.trajectories[2].actions);  // seeded
+  // An epsilon of exploration costs return, and stays above the imperfect demonstrator's.
+  const double greedy = d.mean_return(true, 20, 150, 7), explores = d.mean_return(true, 20, 150, 7, 0.1);
+  EXPECT_LT(explores, greedy);
+  EXPECT_GT(explores, d.mean_return(false, 20, 150, 7));
+  EXPECT_THROW(d.record(true, 5, 30, 1, 1.5), std::invalid_argument);
+}
+
 TEST(RlDemonstratorTest, BadSettingsNameTheField) {
   const PaperTask& task = paper_task("pick-and-place");
   QLearningSettings s;

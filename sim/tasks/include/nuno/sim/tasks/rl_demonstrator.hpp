@@ -98,15 +98,19 @@ class RlDemonstrator {
   double perfect_success_rate() const { return perfect_success_rate_; }
 
   /// A recording policy (learner::record_demonstrations) of the imperfect or the perfect
-  /// demonstrator, with its own random generator seeded with `seed`.
-  learner::RecordingPolicy policy(bool perfect, std::uint64_t seed) const;
+  /// demonstrator, with its own random generator seeded with `seed`. `perfect_exploration`
+  /// >= 0 replaces the perfect one's epsilon (settings().perfect_exploration, greedy): the
+  /// paper's demonstrations come from "exploring policies", and a greedy policy from a fixed
+  /// initial state records one trajectory five times.
+  learner::RecordingPolicy policy(bool perfect, std::uint64_t seed, double perfect_exploration = -1) const;
 
   /// `count` demonstrations of `steps` steps, environment and policy seeded from `seed`.
-  learner::Demonstrations record(bool perfect, int count, int steps, std::uint64_t seed) const;
+  learner::Demonstrations record(bool perfect, int count, int steps, std::uint64_t seed,
+                                 double perfect_exploration = -1) const;
 
   /// The demonstrator's mean evaluation return over `episodes` episodes of `steps` steps
   /// (the 1 of the paper's normalised curves when steps is the learner's T). Seeded.
-  double mean_return(bool perfect, int episodes, int steps, std::uint64_t seed) const;
+  double mean_return(bool perfect, int episodes, int steps, std::uint64_t seed, double perfect_exploration = -1) const;
 
  private:
   std::function<std::unique_ptr<learner::Environment>()> make_;
@@ -115,6 +119,8 @@ class RlDemonstrator {
   std::vector<DemonstratorSnapshot> snapshots_;
   std::size_t imperfect_ = 0;
   double perfect_success_rate_ = 0;
+  std::shared_ptr<const QTablePolicy::Table> perfect_table_;
+  int action_count_ = 0;
   std::unique_ptr<QTablePolicy> imperfect_policy_, perfect_policy_;
 };
 

@@ -72,6 +72,7 @@ struct RunSpec {
   Demonstrator demonstrator = Demonstrator::kRl;
   bool perfect_demonstrations = false;  // imperfect by default
   double imperfect_mistakes = -1;       // the scripted demonstrator's; < 0: the task's rate
+  double perfect_exploration = -1;      // the RL perfect demonstrator's epsilon; < 0: greedy (its settings')
   learner::GoalLabelSelection goal_labels = learner::GoalLabelSelection::kAllGoalStates;
   /// Task instances whose episodes run in lockstep (one policy batch per step); 0: M.
   int environments = 0;
