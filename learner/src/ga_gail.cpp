@@ -584,8 +584,10 @@ struct GaGailTrainer::Impl {
         j_g.add(s.goal_loss);
         acc_d.add(s.demonstration_accuracy);
         acc_dg.add(s.demonstration_generated_accuracy);
-        acc_g.add(s.goal_accuracy);
-        acc_gg.add(s.goal_generated_accuracy);
+        if (use_g) {  // else a fixed D_G's (below), or none: its zeros would halve the fixed one's
+          acc_g.add(s.goal_accuracy);
+          acc_gg.add(s.goal_generated_accuracy);
+        }
         if (fixed_goal) {  // not trained, but watched: how it scores this iteration's states
           const auto goal_batch = sample(goal_states);
           fixed_gen.resize(generated.size());

@@ -222,6 +222,18 @@ TEST_F(GaGailTest, EveryVariantRunsAnIterationWithTheDiscriminatorsItNames) {
   }
 }
 
+// The fixed D_G's accuracies are its own: the trained goal discriminator it stands in for has
+// none to add (logging both averaged the fixed one's with zeros: at most 0.5 on goals).
+TEST_F(GaGailTest, AFixedGoalDiscriminatorLogsItsOwnAccuracy) {
+  auto settings = tiny(Method::kGaGailFixedDg);
+  settings.fixed_goal_random_states = 48;
+  settings.fixed_goal_epochs = 20;  // pre-trained until it knows the goal labels
+  GaGailTrainer trainer(env, demos, goals, settings);
+  const auto log = trainer.run_iteration();
+  EXPECT_GT(log.goal_accuracy, 0.5);
+  EXPECT_EQ(log.goal_loss, 0.0);  // never trained by the iterations
+}
+
 TEST_F(GaGailTest, CheckpointContinuesExactlyAsWithoutStopping) {
   auto settings = tiny(Method::kGaGail, 5);
   settings.memory_transitions = 2 * 4 * kSteps;  // two iterations' episodes: the memory must travel too
