@@ -130,6 +130,9 @@ ExperimentConfig load_experiment_config(const std::filesystem::path& path) {
   spec.perfect_demonstrations = ex.take_choice("demonstrations", "imperfect", {"imperfect", "perfect"}) == "perfect";
   spec.imperfect_mistakes = ex.take_double("imperfect_mistakes", paper_task(task).imperfect_mistakes, 0.0, 1.0);
   spec.perfect_exploration = ex.take_double("perfect_exploration", -1, 0.0, 1.0);  // absent: greedy
+  if (spec.perfect_exploration >= 0 && !(spec.perfect_demonstrations && spec.demonstrator == Demonstrator::kRl))
+    fail(ex, "perfect_exploration", "applies to the rl demonstrator's perfect demonstrations only (fix: set "
+                                    "demonstrations = perfect and demonstrator = rl, or remove the line)");
   spec.goal_labels = learner::parse_goal_label_selection(
       ex.take_choice("goal_labels", "all-goal-states", {"all-goal-states", "last-frames-of-best", "one-best-goal-state"}));
   config.iterations = static_cast<int>(ex.take_int("iterations", 50, 1, 1000000));

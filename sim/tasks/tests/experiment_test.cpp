@@ -315,6 +315,7 @@ TEST(ExperimentConfig, BadLinesNameFileLineAndFix) {
       {head + "demonstrations = perfekt\n", ":6:", "is not one of: imperfect, perfect"},
       {head + "demonstrator = human\n", ":6:", "is not one of: rl, scripted"},
       {head + "perfect_exploration = 2\n", ":6:", "outside [0"},
+      {head + "perfect_exploration = 0.1\n", ":6:", "perfect demonstrations only (fix: set demonstrations = perfect"},
       {head + "[learner]\nT = 8\nsigma = -1\n", ":8:", "outside [0"},
       {head + "[learner]\nE = 4\nT = 8\n", ":6:", "[learner]: GA-GAIL setting memory_transitions (E) = 4"},
       {head + "[learner]\ndiscriminator_input_shift_px = 30\n", ":7:", "outside [0, 20]"},
