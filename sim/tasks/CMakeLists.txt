@@ -44,3 +44,9 @@ gtest_discover_tests(nuno_sim_experiment_tests DISCOVERY_TIMEOUT 60 PROPERTIES E
 add_test(NAME nuno_experiment_command_passes_arguments_through COMMAND $<TARGET_FILE:nuno> experiment run /nonexistent.conf)
 set_tests_properties(nuno_experiment_command_passes_arguments_through PROPERTIES
   PASS_REGULAR_EXPRESSION "nuno-experiment: /nonexistent.conf: no such experiment config \\(fix:")
+# A single run's --perfect-exploration without rl perfect demonstrations is refused with the fix,
+# as the experiment config's key is (ExperimentConfig.BadLinesNameFileLineAndFix).
+add_test(NAME nuno_experiment_single_refuses_perfect_exploration_without_perfect_demonstrations
+  COMMAND $<TARGET_FILE:nuno-experiment> single --task pick-and-place --perfect-exploration 0.1 --iterations 1)
+set_tests_properties(nuno_experiment_single_refuses_perfect_exploration_without_perfect_demonstrations PROPERTIES
+  PASS_REGULAR_EXPRESSION "perfect demonstrations only \\(fix: add --demonstrations perfect")

@@ -91,6 +91,9 @@ int run_single(const SingleOptions& o) {
   spec.goal_labels = learner::parse_goal_label_selection(o.goal_labels);
   spec.environments = o.environments;
   if (o.resume && o.checkpoint.empty()) throw std::invalid_argument("--resume needs --checkpoint DIR");
+  if (spec.perfect_exploration >= 0 && !(spec.perfect_demonstrations && spec.demonstrator == sim::tasks::Demonstrator::kRl))
+    throw std::invalid_argument("--perfect-exploration applies to the rl demonstrator's perfect demonstrations only "
+                                "(fix: add --demonstrations perfect, or drop it)");
 
   const auto normalisation = sim::tasks::normalisation_for(spec);
   sim::tasks::TaskRun run(spec, normalisation);
