@@ -1,5 +1,7 @@
 // plot_curves(): the paper's figure style with OpenCV drawing.
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -193,7 +195,8 @@ void plot_curves(const std::vector<CurveSeries>& series, const CurvePlot& plot, 
 
   std::vector<unsigned char> bytes;
   if (!cv::imencode(".png", img, bytes)) throw std::runtime_error("cannot encode " + png.string());
-  const std::filesystem::path partial = png.string() + ".partial";
+  // A partial file of this process's own: processes sharing an experiment's out folder each draw it.
+  const std::filesystem::path partial = png.string() + ".partial-" + std::to_string(::getpid());
   {
     std::ofstream out(partial, std::ios::binary | std::ios::trunc);
     out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));

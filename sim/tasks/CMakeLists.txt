@@ -50,3 +50,10 @@ add_test(NAME nuno_experiment_single_refuses_perfect_exploration_without_perfect
   COMMAND $<TARGET_FILE:nuno-experiment> single --task pick-and-place --perfect-exploration 0.1 --iterations 1)
 set_tests_properties(nuno_experiment_single_refuses_perfect_exploration_without_perfect_demonstrations PROPERTIES
   PASS_REGULAR_EXPRESSION "perfect demonstrations only \\(fix: add --demonstrations perfect")
+# run --methods names a share of the config's runs: a method outside it is refused, naming the
+# config's methods (TinyExperiment.AShareOutsideTheConfigIsRefusedNamingTheConfigsList).
+add_test(NAME nuno_experiment_run_refuses_a_method_outside_the_config
+  COMMAND $<TARGET_FILE:nuno-experiment> run ${CMAKE_SOURCE_DIR}/docs/results/pick-and-place-imperfect-160.conf
+          --methods nac)
+set_tests_properties(nuno_experiment_run_refuses_a_method_outside_the_config PROPERTIES
+  PASS_REGULAR_EXPRESSION "method nac is not among the methods of .*pick-and-place-imperfect-160.conf \\(ga-gail, gail-edpn, ga-gail-dqn, bc; fix:")

@@ -1,8 +1,10 @@
 // nuno-experiment: the paper's comparisons on its simulation tasks (`nuno experiment ...`
 // execs this program, so the nuno command itself does not link torch).
 //
-//   nuno-experiment run CONFIG [--resume]   methods x seeds from an INI config: per-run
-//                                           metrics.csv and checkpoint, curves.png, summary.csv
+//   nuno-experiment run CONFIG [--resume] [--methods M,..] [--seeds S,..]
+//                                           methods x seeds from an INI config (or a share of
+//                                           them): per-run metrics.csv and checkpoint,
+//                                           curves.png, summary.csv
 //   nuno-experiment single --task ... --method ... --seed ... [--csv F] [--checkpoint D [--resume]]
 //                                           one run from flags, a line per iteration
 //
@@ -16,6 +18,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -41,20 +45,32 @@ void on_signal(int signal) {
   [[maybe_unused]] const auto written = write(STDERR_FILENO, message, sizeof message - 1);
 }
 
-int run_config(const std::string& config_path, bool resume) {
-  const auto config = sim::tasks::load_experiment_config(config_path);
+struct RunOptions {
+  std::string config_path;
+  bool resume = false;
+  std::vector<std::string> methods;        // --methods: a share of the config's (empty: all)
+  std::vector<unsigned long long> seeds;   // --seeds
+};
+
+int run_config(const RunOptions& o) {
+  const auto config = sim::tasks::load_experiment_config(o.config_path);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   sim::tasks::ExperimentOptions options;
-  options.resume = resume;
+  options.resume = o.resume;
+  for (const auto& key : o.methods) options.methods.push_back(learner::parse_method(key));
+  options.seeds = o.seeds;
   options.progress = &std::cerr;
   options.progress_in_place = isatty(STDERR_FILENO) != 0;
   options.log = &std::cout;
   options.keep_going = [] { return !g_stop.load(); };
   const auto report = sim::tasks::run_experiment(config, options);
   if (g_stop) {
-    std::printf("stopped after %d iterations; continue with: nuno experiment run %s --resume\n", report.iterations_run,
-                config_path.c_str());
+    std::string share;
+    for (std::size_t i = 0; i < o.methods.size(); ++i) share += (i == 0 ? " --methods " : ",") + o.methods[i];
+    for (std::size_t i = 0; i < o.seeds.size(); ++i) share += (i == 0 ? " --seeds " : ",") + std::to_string(o.seeds[i]);
+    std::printf("stopped after %d iterations; continue with: nuno experiment run %s --resume%s\n", report.iterations_run,
+                o.config_path.c_str(), share.c_str());
     return 130;
   }
   std::printf("%d runs (%d finished before, %d resumed), %d iterations run; curves: %s, summary: %s\n", report.runs,
@@ -136,11 +152,16 @@ int main(int argc, char** argv) {
   CLI::App app{"nuno-experiment: GA-GAIL and its baselines on the paper's simulation tasks (docs/learner.md)"};
   app.require_subcommand(1);
 
-  std::string config_path;
-  bool resume_config = false;
+  RunOptions r;
   auto* run = app.add_subcommand("run", "run methods x seeds from an experiment config (INI), resumable");
-  run->add_option("CONFIG", config_path, "the config, e.g. deploy/config/experiments/twice-reaching.conf")->required();
-  run->add_flag("--resume", resume_config, "skip finished runs and continue partial ones from their checkpoints");
+  run->add_option("CONFIG", r.config_path, "the config, e.g. deploy/config/experiments/twice-reaching.conf")->required();
+  run->add_flag("--resume", r.resume, "skip finished runs and continue partial ones from their checkpoints");
+  run->add_option("--methods", r.methods,
+                  "run only these of the config's methods, comma-separated (default: all); e.g. one process per "
+                  "core on one out folder: curves.png and summary.csv still show every run of the config")
+      ->delimiter(',');
+  run->add_option("--seeds", r.seeds, "run only these of the config's seeds, comma-separated (default: all)")
+      ->delimiter(',');
 
   SingleOptions o;
   auto* single = app.add_subcommand("single", "one run from flags, a line per iteration");
@@ -174,7 +195,7 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (run->parsed()) return run_config(config_path, resume_config);
+    if (run->parsed()) return run_config(r);
     return run_single(o);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "nuno-experiment: %s\n", e.what());

@@ -1,5 +1,7 @@
 // run_experiment(): methods x seeds, each run resumable from its folder.
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -18,9 +20,10 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-// Replaces `path` whole with `text` (a .partial file, then a rename).
+// Replaces `path` whole with `text` (a partial file of this process's own, then a rename:
+// processes sharing an out folder each write the summary).
 void write_file(const fs::path& path, const std::string& text) {
-  const fs::path partial = path.string() + ".partial";
+  const fs::path partial = path.string() + ".partial-" + std::to_string(::getpid());
   {
     std::ofstream out(partial, std::ios::trunc | std::ios::binary);
     out << text;
@@ -101,8 +104,41 @@ struct PlannedRun {
   learner::Method method{};
   unsigned long long seed = 0;
   fs::path dir;
-  int done = 0;  // metrics rows at the start
+  int done = 0;       // metrics rows at the start
+  bool mine = true;   // in this call's share (ExperimentOptions::methods, seeds); else only read
 };
+
+template <typename T>
+bool contains(const std::vector<T>& v, const T& x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
+
+std::string method_list(const std::vector<learner::Method>& methods) {
+  std::string text;
+  for (auto m : methods) text += (text.empty() ? "" : ", ") + std::string(learner::method_key(m));
+  return text;
+}
+
+std::string seed_list(const std::vector<unsigned long long>& seeds) {
+  std::string text;
+  for (auto seed : seeds) text += (text.empty() ? "" : ", ") + std::to_string(seed);
+  return text;
+}
+
+// The share must be part of the config: a method or seed outside it would run where no
+// figure of the config looks.
+void check_share(const ExperimentConfig& config, const ExperimentOptions& options) {
+  for (auto m : options.methods)
+    if (!contains(config.methods, m))
+      throw std::invalid_argument(std::string("method ") + learner::method_key(m) + " is not among the methods of " +
+                                  config.source.string() + " (" + method_list(config.methods) +
+                                  "; fix: name one of these, or add it to the config)");
+  for (auto seed : options.seeds)
+    if (!contains(config.seeds, seed))
+      throw std::invalid_argument("seed " + std::to_string(seed) + " is not among the seeds of " +
+                                  config.source.string() + " (" + seed_list(config.seeds) +
+                                  "; fix: name one of these, or add it to the config)");
+}
 
 }  // namespace
 
@@ -145,18 +181,25 @@ RunCurve read_metrics(const fs::path& csv) {
 
 ExperimentReport run_experiment(const ExperimentConfig& config, const ExperimentOptions& options) {
   learner::set_compute_threads(config.threads, 1);
+  check_share(config, options);
   ExperimentReport report;
   std::vector<PlannedRun> plan;
-  for (auto seed : config.seeds)
-    for (auto method : config.methods) plan.push_back({method, seed, run_directory(config, method, seed), 0});
-  report.runs = static_cast<int>(plan.size());
+  for (auto seed : config.seeds) {
+    for (auto method : config.methods) {
+      const bool mine = (options.methods.empty() || contains(options.methods, method)) &&
+                        (options.seeds.empty() || contains(options.seeds, seed));
+      plan.push_back({method, seed, run_directory(config, method, seed), 0, mine});
+      report.runs += mine ? 1 : 0;
+    }
+  }
 
-  // Check the whole out folder before running anything.
+  // Check the whole out folder before running anything (the other processes' runs too: a
+  // run of other settings would be drawn beside these).
   std::vector<RunCurve> curves;
   for (auto& run : plan) {
     const fs::path spec_file = run.dir / "run.txt", metrics = run.dir / "metrics.csv";
     const bool exists = fs::exists(spec_file) || fs::exists(metrics);
-    if (exists && !options.resume)
+    if (exists && !options.resume && run.mine)
       throw std::runtime_error(run.dir.string() + " already holds a run (fix: add --resume to continue the experiment, "
                                                   "or set another out in " + config.source.string() + ")");
     if (fs::exists(spec_file)) {
@@ -188,17 +231,27 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
                             " demonstrations: normalised score, mean +- std over " +
                             std::to_string(config.seeds.size()) + (config.seeds.size() == 1 ? " seed" : " seeds");
   const auto publish = [&] {
+    for (std::size_t k = 0; k < plan.size(); ++k) {  // the other processes' runs, as far as they are
+      if (plan[k].mine || !fs::exists(plan[k].dir / "metrics.csv")) continue;
+      curves[k] = read_metrics(plan[k].dir / "metrics.csv");
+      curves[k].method = plan[k].method;
+      curves[k].seed = plan[k].seed;
+    }
     plot_learning_curves(curves, config.methods, title, config.out / "curves.png");
     write_file(config.out / "summary.csv", summary_csv(config, curves, normalisation));
   };
   publish();
 
   long remaining = 0;
-  for (const auto& run : plan) remaining += std::max(0, config.iterations - run.done);
+  for (const auto& run : plan)
+    if (run.mine) remaining += std::max(0, config.iterations - run.done);
   const auto started = Clock::now();
+  int number = 0;  // of this call's runs, for the log and the progress line
   for (std::size_t k = 0; k < plan.size(); ++k) {
     PlannedRun& planned = plan[k];
     RunCurve& curve = curves[k];
+    if (!planned.mine) continue;
+    ++number;
     if (planned.done >= config.iterations) {
       ++report.runs_skipped;
       continue;
@@ -232,7 +285,7 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
     }
     write_file(planned.dir / "run.txt", spec.describe());
     if (options.log) {
-      *options.log << "run " << k + 1 << '/' << plan.size() << ": " << learner::method_name(planned.method) << ", seed "
+      *options.log << "run " << number << '/' << report.runs << ": " << learner::method_name(planned.method) << ", seed "
                    << planned.seed << " (" << run.demonstrations_reaching_goal() << " of 5 demonstrations reach the goal, "
                    << run.goal_label_count() << " goal labels)"
                    << (run.iteration() > 0 ? ", from iteration " + std::to_string(run.iteration()) : std::string())
@@ -256,8 +309,8 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
         const double elapsed = std::chrono::duration<double>(Clock::now() - started).count();
         const double eta = elapsed / report.iterations_run * static_cast<double>(remaining);
         char text[256];
-        std::snprintf(text, sizeof text, "run %zu/%zu (%s, seed %llu): iteration %d/%d, score %.3f, elapsed %s, ETA %s",
-                      k + 1, plan.size(), learner::method_key(planned.method), planned.seed, it.log.iteration,
+        std::snprintf(text, sizeof text, "run %d/%d (%s, seed %llu): iteration %d/%d, score %.3f, elapsed %s, ETA %s",
+                      number, report.runs, learner::method_key(planned.method), planned.seed, it.log.iteration,
                       config.iterations, it.normalised_score, format_duration(elapsed).c_str(),
                       format_duration(eta).c_str());
         if (options.progress_in_place) *options.progress << "\r\033[K" << text << std::flush;
@@ -271,7 +324,7 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
     }
     if (!config.keep_checkpoints) fs::remove_all(checkpoint);
     if (options.log) {
-      *options.log << "run " << k + 1 << '/' << plan.size() << " done: " << learner::method_key(planned.method)
+      *options.log << "run " << number << '/' << report.runs << " done: " << learner::method_key(planned.method)
                    << ", seed " << planned.seed << ", final score " << curve.scores.back() << std::endl;
     }
   }

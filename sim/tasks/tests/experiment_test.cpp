@@ -202,6 +202,69 @@ TEST_F(TinyExperiment, ResumeRefusesARunMadeWithOtherSettings) {
   }
 }
 
+// Two processes on one out folder, each with a share of the config (--seeds 1 / --seeds 2):
+// the second's runs are the straight experiment's, and whichever finishes last draws every
+// run. Here the second runs to the end inside the first's first iteration, the way another
+// process would.
+TEST_F(TinyExperiment, SharesOfOneConfigRunTheirRunsAndTheLastDrawsThemAll) {
+  const fs::path dir = scratch("shares");
+  const auto config = load_experiment_config(write_config(dir, (dir / "out").string()));
+  ExperimentOptions first, second;
+  first.seeds = {1};
+  second.seeds = {2};
+  bool second_ran = false;
+  ExperimentReport second_report;
+  first.keep_going = [&] {
+    if (!second_ran) second_report = run_experiment(config, second);  // without --resume: its runs are new
+    second_ran = true;
+    return true;
+  };
+  const auto first_report = run_experiment(config, first);
+  EXPECT_EQ(first_report.runs, 2);
+  EXPECT_EQ(first_report.iterations_run, 4);
+  EXPECT_EQ(second_report.runs, 2);
+  EXPECT_EQ(second_report.iterations_run, 4);
+  for (const char* method : {"ga-gail", "bc"})
+    EXPECT_EQ(untimed_rows(dir / "out" / method / "seed-2" / "metrics.csv"),
+              untimed_rows(*dir_ / "out" / method / "seed-2" / "metrics.csv"))
+        << method;
+  // The first finished last and read the second's runs from the folder: all 2 x 2 runs.
+  const auto summary = lines_of(dir / "out" / "summary.csv");
+  ASSERT_EQ(summary.size(), 3u);
+  EXPECT_EQ(summary[1].substr(0, 22), "ga-gail,\"GA-GAIL\",2,2,");
+  EXPECT_EQ(summary[2].substr(0, 14), "bc,\"BC\",2,2,2,");
+  for (const auto& entry : fs::directory_iterator(dir / "out"))
+    EXPECT_EQ(entry.path().string().find(".partial"), std::string::npos) << entry.path();
+
+  ExperimentOptions bc_only;
+  bc_only.resume = true;
+  bc_only.methods = {learner::Method::kBehaviouralCloning};
+  const auto third = run_experiment(config, bc_only);
+  EXPECT_EQ(third.runs, 2);
+  EXPECT_EQ(third.runs_skipped, 2);
+  EXPECT_EQ(third.iterations_run, 0);
+}
+
+TEST_F(TinyExperiment, AShareOutsideTheConfigIsRefusedNamingTheConfigsList) {
+  const auto config = load_experiment_config(write_config(*dir_ / "share_cfg", (*dir_ / "share_out").string()));
+  ExperimentOptions methods, seeds;
+  methods.methods = {learner::Method::kGailEdpn};
+  seeds.seeds = {7};
+  for (const auto& [options, want] : {std::pair{methods, std::string("method gail-edpn is not among the methods of ")},
+                                      std::pair{seeds, std::string("seed 7 is not among the seeds of ")}}) {
+    try {
+      run_experiment(config, options);
+      ADD_FAILURE() << "no error for " << want;
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(want), std::string::npos) << what;
+      EXPECT_NE(what.find("fix:"), std::string::npos) << what;
+      EXPECT_NE(what.find(want[0] == 'm' ? "(ga-gail, bc;" : "(1, 2;"), std::string::npos) << what;
+    }
+  }
+  EXPECT_FALSE(fs::exists(*dir_ / "share_out"));  // refused before anything was written
+}
+
 TEST(Experiment, RemovesFinishedCheckpointsWhenAsked) {
   const fs::path dir = scratch("no_checkpoints");
   const fs::path path = write_config(dir, (dir / "out").string(), "keep_checkpoints = false\n");

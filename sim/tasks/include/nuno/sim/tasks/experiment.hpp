@@ -68,7 +68,7 @@ RunCurve read_metrics(const std::filesystem::path& csv);
 
 /// What run_experiment() reports.
 struct ExperimentReport {
-  int runs = 0;             // methods x seeds
+  int runs = 0;             // methods x seeds (of ExperimentOptions' share, if it names one)
   int runs_skipped = 0;     // finished before (--resume)
   int runs_resumed = 0;     // continued from a checkpoint
   int iterations_run = 0;   // in this call
@@ -82,10 +82,17 @@ struct ExperimentOptions {
   std::ostream* log = nullptr;       // a line per run and the normalisation (stdout in the program)
   /// Called after every iteration; return false to stop (the run stays resumable).
   std::function<bool()> keep_going;
+  /// Run only these of the config's methods and seeds (empty: all of them), e.g. one process
+  /// per core on one out folder. curves.png and summary.csv still cover every run of the
+  /// config: the other runs are read from the folder as their processes write them, so the
+  /// process that finishes last draws them all.
+  std::vector<learner::Method> methods;
+  std::vector<unsigned long long> seeds;
 };
 
-/// Runs every method x seed of `config`. Throws std::runtime_error for an out folder that
-/// cannot be used (holds runs without --resume, holds a run of other settings).
+/// Runs every method x seed of `config` (or the options' share of them). Throws
+/// std::runtime_error for an out folder that cannot be used (holds runs without --resume,
+/// holds a run of other settings) and std::invalid_argument for a share outside the config.
 ExperimentReport run_experiment(const ExperimentConfig& config, const ExperimentOptions& options);
 
 /// Draws the normalised learning curves of `curves` (mean +- std over each method's seeds
