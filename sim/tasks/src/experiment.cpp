@@ -113,15 +113,11 @@ bool contains(const std::vector<T>& v, const T& x) {
   return std::find(v.begin(), v.end(), x) != v.end();
 }
 
-std::string method_list(const std::vector<learner::Method>& methods) {
+// "a, b, c" from name(item) of each item.
+template <typename T, typename Name>
+std::string joined(const std::vector<T>& items, Name name) {
   std::string text;
-  for (auto m : methods) text += (text.empty() ? "" : ", ") + std::string(learner::method_key(m));
-  return text;
-}
-
-std::string seed_list(const std::vector<unsigned long long>& seeds) {
-  std::string text;
-  for (auto seed : seeds) text += (text.empty() ? "" : ", ") + std::to_string(seed);
+  for (const auto& item : items) text += (text.empty() ? "" : ", ") + std::string(name(item));
   return text;
 }
 
@@ -131,12 +127,13 @@ void check_share(const ExperimentConfig& config, const ExperimentOptions& option
   for (auto m : options.methods)
     if (!contains(config.methods, m))
       throw std::invalid_argument(std::string("method ") + learner::method_key(m) + " is not among the methods of " +
-                                  config.source.string() + " (" + method_list(config.methods) +
+                                  config.source.string() + " (" + joined(config.methods, learner::method_key) +
                                   "; fix: name one of these, or add it to the config)");
   for (auto seed : options.seeds)
     if (!contains(config.seeds, seed))
       throw std::invalid_argument("seed " + std::to_string(seed) + " is not among the seeds of " +
-                                  config.source.string() + " (" + seed_list(config.seeds) +
+                                  config.source.string() + " (" +
+                                  joined(config.seeds, [](unsigned long long seed) { return std::to_string(seed); }) +
                                   "; fix: name one of these, or add it to the config)");
 }
 

@@ -47,15 +47,6 @@ std::string take_required(ConfigSection& section, const std::string& key, const 
   return *value;
 }
 
-std::string method_keys() {
-  std::string keys;
-  for (auto m : {learner::Method::kGaGail, learner::Method::kGailEdpn, learner::Method::kGaGailDqn,
-                 learner::Method::kGailDqn, learner::Method::kBehaviouralCloning, learner::Method::kGaGailWithoutDd,
-                 learner::Method::kGaGailFixedDg})
-    keys += std::string(keys.empty() ? "" : ", ") + learner::method_key(m);
-  return keys;
-}
-
 std::vector<learner::Method> parse_methods(ConfigSection& section) {
   const std::string text = take_required(section, "methods", "ga-gail, gail-edpn");
   std::vector<learner::Method> methods;
@@ -64,7 +55,7 @@ std::vector<learner::Method> parse_methods(ConfigSection& section) {
     try {
       m = learner::parse_method(item);
     } catch (const std::invalid_argument&) {
-      fail(section, "methods", "'" + item + "' is not a method (fix: use some of " + method_keys() + ")");
+      fail(section, "methods", "'" + item + "' is not a method (fix: use some of " + learner::method_keys() + ")");
     }
     if (std::find(methods.begin(), methods.end(), m) != methods.end())
       fail(section, "methods", "'" + item + "' appears twice (fix: list each method once)");
