@@ -12,6 +12,7 @@ target_link_libraries(nuno_teach_window PUBLIC nuno_scene_watch nuno_dataset nun
 # nuno up's unit reader and supervisor (tested on their own in tests/deploy).
 add_library(nuno_supervisor STATIC units.cpp supervisor.cpp)
 target_include_directories(nuno_supervisor PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(nuno_supervisor PRIVATE nuno_learner_env)  # write_file_whole
 
 add_executable(nuno
   main.cpp

@@ -22,6 +22,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "nuno/learner/files.hpp"
+
 extern char** environ;
 
 namespace nuno::cli {
@@ -52,9 +54,8 @@ std::string signal_name(int sig) {
 }
 
 void write_stack_state(const fs::path& state_dir, const StackState& state) {
-  const fs::path tmp = state_dir / "state.tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
+  // Readers see the old state or the new, whole.
+  learner::write_file_whole(state_dir / "state", [&](std::ostream& out) {
     out << "nuno-stack 1\n"
         << "profile\t" << one_line(state.profile) << "\t" << state.profile_dir.string() << "\n"
         << "domain\t" << state.domain_id << "\n"
@@ -63,8 +64,7 @@ void write_stack_state(const fs::path& state_dir, const StackState& state) {
     for (const UnitStatus& u : state.units)
       out << "unit\t" << u.unit << "\t" << u.state << "\t" << u.pid << "\t" << u.restarts << "\t" << u.since_ms << "\t"
           << u.log.string() << "\t" << one_line(u.detail) << "\n";
-  }
-  fs::rename(tmp, state_dir / "state");  // readers see the old state or the new, whole
+  });
 }
 
 /// A unit as the supervisor runs it.
@@ -149,7 +149,11 @@ void Supervisor::save() {
   state.supervisor_pid = static_cast<int>(getpid());
   state.stopping = stopping_;
   for (const Service& s : services_) state.units.push_back(s.status);
-  write_stack_state(plan_.state_dir, state);
+  try {
+    write_stack_state(plan_.state_dir, state);
+  } catch (const std::exception& e) {
+    say("cannot save the stack's state for nuno status, the units run on: %s", e.what());  // e.g. a full disk
+  }
 }
 
 bool Supervisor::may_start(const Service& s) const {

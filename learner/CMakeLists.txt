@@ -2,14 +2,16 @@
 # (tabular and network), DQN, discriminators and the Algorithm 1 trainer. No DDS in here.
 #
 # nuno_learner_env: what an environment implementation needs (the Environment interface,
-# demonstrations and goal labels, the toy corridor); no torch, so the benchmark tasks in
-# sim/tasks and a DDS environment can build without it.
+# demonstrations and goal labels, the toy corridor) and write_file_whole (files.hpp, which
+# the services and the CLI use too); no torch, so the benchmark tasks in sim/tasks and a DDS
+# environment can build without it.
 # nuno_learner: everything, torch a private dependency: no public header includes it, and
 # only torch_nets.cpp, discriminators.cpp, generators.cpp and grad_cam.cpp compile against it
 # (each costs about a minute and 1 GB to compile).
 find_package(Torch REQUIRED)
 
 add_library(nuno_learner_env STATIC
+  src/files.cpp
   src/environment.cpp
   src/toy_corridor.cpp
   src/demonstrations.cpp)
@@ -26,7 +28,7 @@ set_target_properties(nuno_dataset PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # nuno_curve_plot: learning curves as PNG (OpenCV drawing), for nuno-experiment and nuno train.
 add_library(nuno_curve_plot STATIC src/curve_plot.cpp)
 target_include_directories(nuno_curve_plot PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(nuno_curve_plot PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+target_link_libraries(nuno_curve_plot PRIVATE nuno_learner_env opencv_core opencv_imgproc opencv_imgcodecs)
 
 add_library(nuno_learner STATIC
   src/edpn_math.cpp

@@ -1,18 +1,17 @@
 // plot_curves(): the paper's figure style with OpenCV drawing.
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <stdexcept>
+#include <string_view>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "nuno/learner/curve_plot.hpp"
+#include "nuno/learner/files.hpp"
 
 namespace nuno::learner {
 namespace {
@@ -195,14 +194,8 @@ void plot_curves(const std::vector<CurveSeries>& series, const CurvePlot& plot, 
 
   std::vector<unsigned char> bytes;
   if (!cv::imencode(".png", img, bytes)) throw std::runtime_error("cannot encode " + png.string());
-  // A partial file of this process's own: processes sharing an experiment's out folder each draw it.
-  const std::filesystem::path partial = png.string() + ".partial-" + std::to_string(::getpid());
-  {
-    std::ofstream out(partial, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    if (!out.flush()) throw std::runtime_error("cannot write " + partial.string());
-  }
-  std::filesystem::rename(partial, png);
+  // Processes sharing an experiment's out folder each draw it.
+  write_file_whole(png, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 }  // namespace nuno::learner

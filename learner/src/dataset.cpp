@@ -10,6 +10,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "nuno/learner/files.hpp"
+
 namespace nuno::learner {
 namespace {
 
@@ -31,21 +33,6 @@ fs::path episodes_dir(const fs::path& dir) { return dir / "episodes"; }
 fs::path episode_dir(const fs::path& dir, int index) { return episodes_dir(dir) / ("episode-" + number(index, 6)); }
 std::string image_name(std::size_t frame) { return "frame-" + number(static_cast<int>(frame), 3) + ".png"; }
 std::string observation_name(std::size_t frame) { return "frame-" + number(static_cast<int>(frame), 3) + "-84.png"; }
-
-// Writes `text` to `path` through path.tmp and a rename: the file is either the old one or
-// the new one, whole.
-void write_file_atomically(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + tmp.string() + "; check that the folder is writable");
-    out << text;
-    if (!out.flush()) throw std::runtime_error("writing " + tmp.string() + " failed (disk full?)");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw std::runtime_error("cannot replace " + path.string() + ": " + ec.message());
-}
 
 json read_json(const fs::path& path, const std::string& fix) {
   std::ifstream in(path);
@@ -338,7 +325,7 @@ DatasetWriter DatasetWriter::create(const fs::path& dir, const DatasetInfo& info
     throw std::runtime_error(dir.string() + " is not empty and holds no dataset; choose a new or empty folder");
   }
   fs::create_directories(episodes_dir(dir));
-  write_file_atomically(dir / kInfoFile, info_json(info).dump(2) + "\n");
+  write_file_whole(dir / kInfoFile, info_json(info).dump(2) + "\n");
   return DatasetWriter(dir, info, 0);
 }
 
@@ -448,7 +435,7 @@ void DatasetWriter::Episode::commit() {
     throw std::logic_error("episode " + std::to_string(index_) + ": needs at least one step and a frame after the last action (" +
                            std::to_string(frames_.size()) + " frames, " + std::to_string(actions_.size()) + " actions)");
   }
-  write_file_atomically(partial_ / kEpisodeFile,
+  write_file_whole(partial_ / kEpisodeFile,
                         episode_json(index_, demonstrator_, frames_, actions_, writer_->info_).dump(1) + "\n");
   // The folder's rename is the moment the episode joins the dataset.
   std::error_code ec;
@@ -604,7 +591,7 @@ void write_dataset_goal_labels(const fs::path& dir, int index, const std::vector
                                 " frames, not " + std::to_string(labels.size()));
   }
   for (std::size_t i = 0; i < labels.size(); ++i) frames[i]["goal_label"] = static_cast<bool>(labels[i]);
-  write_file_atomically(file, j.dump(1) + "\n");
+  write_file_whole(file, j.dump(1) + "\n");
 }
 
 }  // namespace nuno::learner

@@ -6,6 +6,8 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "nuno/learner/files.hpp"
+
 namespace nuno::learner {
 namespace {
 
@@ -18,12 +20,12 @@ constexpr std::uint32_t kVersion = 1;
 constexpr std::uint32_t kMaxSteps = 1u << 20;  // refuses a corrupt count before allocating
 
 template <typename T>
-void put(std::ofstream& out, const T& value) {
+void put(std::ostream& out, const T& value) {
   out.write(reinterpret_cast<const char*>(&value), sizeof value);
 }
 
 template <typename T>
-void put_array(std::ofstream& out, const std::vector<T>& values) {
+void put_array(std::ostream& out, const std::vector<T>& values) {
   out.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(values.size() * sizeof(T)));
 }
 
@@ -93,30 +95,24 @@ void Demonstrations::validate(const std::string& what, int action_count) const {
 
 void save_demonstrations(const Demonstrations& demonstrations, const std::filesystem::path& path) {
   demonstrations.validate("save_demonstrations(" + path.string() + ")");
-  const std::filesystem::path partial = path.string() + ".partial";
-  {
-    std::ofstream out(partial, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      throw std::runtime_error("save_demonstrations: cannot write " + path.string() +
-                               "; check that the directory exists and is writable");
-    }
-    out.write(kMagic, sizeof kMagic);
-    put(out, kVersion);
-    put(out, static_cast<std::uint32_t>(demonstrations.trajectories.size()));
-    for (const auto& t : demonstrations.trajectories) {
-      put(out, static_cast<std::uint32_t>(t.step_count()));
-      put(out, static_cast<std::uint8_t>(t.terminal));
-      for (const auto& s : t.states) out.write(reinterpret_cast<const char*>(s.data()), kObservationBytes);
-      const std::vector<std::int32_t> actions(t.actions.begin(), t.actions.end());
-      put_array(out, actions);
-      put_array(out, t.goal);
-      put_array(out, t.evaluation_reward);
-    }
-    if (!out.flush()) throw std::runtime_error("save_demonstrations: writing " + path.string() + " failed (disk full?)");
+  try {
+    write_file_whole(path, [&](std::ostream& out) {
+      out.write(kMagic, sizeof kMagic);
+      put(out, kVersion);
+      put(out, static_cast<std::uint32_t>(demonstrations.trajectories.size()));
+      for (const auto& t : demonstrations.trajectories) {
+        put(out, static_cast<std::uint32_t>(t.step_count()));
+        put(out, static_cast<std::uint8_t>(t.terminal));
+        for (const auto& s : t.states) out.write(reinterpret_cast<const char*>(s.data()), kObservationBytes);
+        const std::vector<std::int32_t> actions(t.actions.begin(), t.actions.end());
+        put_array(out, actions);
+        put_array(out, t.goal);
+        put_array(out, t.evaluation_reward);
+      }
+    });
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("save_demonstrations: ") + e.what());
   }
-  std::error_code ec;
-  std::filesystem::rename(partial, path, ec);
-  if (ec) throw std::runtime_error("save_demonstrations: cannot replace " + path.string() + ": " + ec.message());
 }
 
 Demonstrations load_demonstrations(const std::filesystem::path& path) {

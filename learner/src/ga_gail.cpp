@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "nuno/learner/files.hpp"
+
 namespace nuno::learner {
 namespace {
 
@@ -822,15 +824,11 @@ void GaGailTrainer::save_checkpoint(const std::filesystem::path& directory) cons
   if (m.discriminators) m.discriminators->save(folder / "discriminators.pt");
   if (m.fixed_goal) m.fixed_goal->save(folder / "fixed_goal.pt");
   if (!m.memory.empty()) save_demonstrations(Demonstrations{{m.memory.begin(), m.memory.end()}}, folder / "memory.bin");
-  const auto state_file = directory / "trainer.txt";
-  const auto partial = directory / "trainer.txt.partial";
-  {
-    std::ofstream out(partial, std::ios::trunc);
-    out << m.state_text() << "files " << files << '\n';
-    if (!out.flush()) throw std::runtime_error(what + "cannot write " + partial.string());
+  try {
+    write_file_whole(directory / "trainer.txt", m.state_text() + "files " + files + '\n');
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(what + e.what());
   }
-  std::filesystem::rename(partial, state_file, ec);
-  if (ec) throw std::runtime_error(what + "cannot replace " + state_file.string() + ": " + ec.message());
   if (!previous.empty() && previous != files) std::filesystem::remove_all(directory / previous, ec);
 }
 

@@ -11,6 +11,7 @@
 #include <torch/nn/utils/clip_grad.h>
 #include <torch/utils.h>
 
+#include "nuno/learner/files.hpp"
 #include "nuno/learner/runtime.hpp"
 
 namespace nuno::learner {
@@ -141,17 +142,14 @@ int64_t read_int(torch::serialize::InputArchive& archive, const std::string& key
 }
 
 void save_archive(torch::serialize::OutputArchive& archive, const std::string& path, const char* what) {
-  // Written beside the target and renamed, so a failed save never leaves half a checkpoint.
-  const std::string partial = path + ".partial";
   try {
-    archive.save_to(partial);
+    write_file_whole(path, [&](std::ostream& out) { archive.save_to(out); });
   } catch (const c10::Error& e) {
     throw std::runtime_error(std::string(what) + ": cannot write checkpoint " + path + " (" + e.what_without_backtrace() +
                              "); check that the directory exists and is writable");
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string(what) + ": checkpoint: " + e.what());
   }
-  std::error_code ec;
-  std::filesystem::rename(partial, path, ec);
-  if (ec) throw std::runtime_error(std::string(what) + ": cannot replace checkpoint " + path + ": " + ec.message());
 }
 
 void load_archive(torch::serialize::InputArchive& archive, const std::string& path, const char* what) {

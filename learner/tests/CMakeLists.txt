@@ -7,6 +7,7 @@ add_executable(nuno_learner_tests
   generators_test.cpp
   grad_cam_test.cpp
   demonstrations_test.cpp
+  files_test.cpp
   ga_gail_test.cpp)
 target_link_libraries(nuno_learner_tests PRIVATE nuno_learner GTest::gtest_main)
 include(GoogleTest)

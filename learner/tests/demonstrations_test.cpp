@@ -54,7 +54,8 @@ TEST_F(DemonstrationsTest, SaveAndLoadRoundTripExactly) {
     EXPECT_EQ(back.trajectories[i].goal, d.trajectories[i].goal);
     EXPECT_EQ(back.trajectories[i].evaluation_reward, d.trajectories[i].evaluation_reward);
   }
-  EXPECT_FALSE(std::filesystem::exists(dir / "demos.bin.partial"));
+  for (const auto& entry : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(entry.path().filename().string().find(".partial"), std::string::npos) << entry.path();
 }
 
 TEST_F(DemonstrationsTest, MissingFileErrorNamesTheFileAndTheFix) {

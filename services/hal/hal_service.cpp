@@ -7,7 +7,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 
 #include <pthread.h>
 #include <sched.h>
@@ -38,6 +37,7 @@
 #include "nuno/common/trajectory_request.hpp"
 #include "nuno/hal/simulation_control.hpp"
 #include "nuno/hal/text.hpp"
+#include "nuno/learner/files.hpp"
 
 namespace nuno::services {
 
@@ -714,19 +714,23 @@ void HalService::on_emergency_stop(bool engaged) {
 
 void HalService::remember_emergency_stop(bool engaged) {
   if (emergency_stop_file_.empty()) return;
-  std::error_code error;
+  std::string problem;
   if (engaged) {
+    std::error_code error;
     if (std::filesystem::exists(emergency_stop_file_, error)) return;
-    const auto partial = emergency_stop_file_.string() + ".partial";
-    std::ofstream(partial) << "engaged on " << topics::emergency_stop(settings_.robot) << "\n";
-    std::filesystem::rename(partial, emergency_stop_file_, error);
+    try {
+      learner::write_file_whole(emergency_stop_file_, "engaged on " + topics::emergency_stop(settings_.robot) + "\n");
+    } catch (const std::exception& e) {
+      problem = e.what();
+    }
   } else {
+    std::error_code error;
     std::filesystem::remove(emergency_stop_file_, error);
+    if (error) problem = "cannot remove " + emergency_stop_file_.string() + ": " + error.message();
   }
-  if (error)
-    common::logger("svc.hal")->error("could not {} {}: {} (a restart will not know of the emergency stop; fix: "
-                                     "the unit's StateDirectory= must be writable)",
-                                     engaged ? "write" : "remove", emergency_stop_file_.string(), error.message());
+  if (!problem.empty())
+    common::logger("svc.hal")->error("{} (a restart will not know of the emergency stop; fix: the unit's "
+                                     "StateDirectory= must be writable)", problem);
 }
 
 void HalService::on_sim_control(const nuno_msgs::msg::SimControl& msg) {

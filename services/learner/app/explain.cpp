@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -15,6 +14,7 @@
 
 #include "learner_app.hpp"
 #include "nuno/learner/dataset.hpp"
+#include "nuno/learner/files.hpp"
 #include "nuno/learner/generators.hpp"
 #include "nuno/learner/grad_cam.hpp"
 #include "nuno/learner/runtime.hpp"
@@ -120,7 +120,7 @@ cv::Mat draw_explanation(const cv::Mat& observation_rgb, const learner::GradCam&
   return canvas;
 }
 
-// Encodes `image` by the name's extension and writes it whole (a .partial file, then a rename).
+// Encodes `image` by the name's extension and writes it whole.
 void write_image(const cv::Mat& image, const fs::path& out) {
   std::vector<unsigned char> bytes;
   const std::string extension = out.extension().string();
@@ -135,15 +135,7 @@ void write_image(const cv::Mat& image, const fs::path& out) {
                              "' image (fix: end the name in .png)");
   std::error_code ec;
   if (out.has_parent_path()) fs::create_directories(out.parent_path(), ec);
-  const fs::path partial = out.string() + ".partial";
-  {
-    std::ofstream file(partial, std::ios::binary | std::ios::trunc);
-    file.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    if (!file.flush())
-      throw std::runtime_error("cannot write " + partial.string() + " (fix: check that the folder exists and is writable)");
-  }
-  fs::rename(partial, out, ec);
-  if (ec) throw std::runtime_error("cannot replace " + out.string() + ": " + ec.message());
+  learner::write_file_whole(out, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include "learner_app.hpp"
 #include "nuno/common/service_notify.hpp"
 #include "nuno/common/topics.hpp"
+#include "nuno/learner/files.hpp"
 #include "nuno/learner/runtime.hpp"
 
 namespace nuno::learner_app {
@@ -218,9 +219,7 @@ void keep_rows_up_to(const fs::path& csv, int iteration) {
     first = false;
   }
   in.close();
-  const fs::path partial = csv.string() + ".partial";
-  std::ofstream(partial, std::ios::trunc) << kept;
-  fs::rename(partial, csv);
+  learner::write_file_whole(csv, kept);
 }
 
 void copy_log(const learner::IterationLog& log, nuno_msgs::msg::LearnerStatus& s) {

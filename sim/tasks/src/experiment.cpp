@@ -1,7 +1,5 @@
 // run_experiment(): methods x seeds, each run resumable from its folder.
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "nuno/learner/files.hpp"
 #include "nuno/learner/runtime.hpp"
 #include "nuno/sim/tasks/experiment.hpp"
 
@@ -19,20 +18,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-// Replaces `path` whole with `text` (a partial file of this process's own, then a rename:
-// processes sharing an out folder each write the summary).
-void write_file(const fs::path& path, const std::string& text) {
-  const fs::path partial = path.string() + ".partial-" + std::to_string(::getpid());
-  {
-    std::ofstream out(partial, std::ios::trunc | std::ios::binary);
-    out << text;
-    if (!out.flush()) throw std::runtime_error("cannot write " + partial.string() + " (fix: check the out folder's space and permissions)");
-  }
-  std::error_code ec;
-  fs::rename(partial, path, ec);
-  if (ec) throw std::runtime_error("cannot replace " + path.string() + ": " + ec.message());
-}
 
 std::string read_file(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -235,7 +220,7 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
       curves[k].seed = plan[k].seed;
     }
     plot_learning_curves(curves, config.methods, title, config.out / "curves.png");
-    write_file(config.out / "summary.csv", summary_csv(config, curves, normalisation));
+    learner::write_file_whole(config.out / "summary.csv", summary_csv(config, curves, normalisation));
   };
   publish();
 
@@ -273,14 +258,14 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
       std::string text = metrics_csv_header() + "\n", line;
       std::getline(in, line);
       for (std::size_t i = 0; i < keep && std::getline(in, line); ++i) text += line + "\n";
-      write_file(planned.dir / "metrics.csv", text);
+      learner::write_file_whole(planned.dir / "metrics.csv", text);
       curve.iterations.resize(keep);
       curve.samples.resize(keep);
       curve.scores.resize(keep);
       curve.evaluation_returns.resize(keep);
       curve.seconds.resize(keep);
     }
-    write_file(planned.dir / "run.txt", spec.describe());
+    learner::write_file_whole(planned.dir / "run.txt", spec.describe());
     if (options.log) {
       *options.log << "run " << number << '/' << report.runs << ": " << learner::method_name(planned.method) << ", seed "
                    << planned.seed << " (" << run.demonstrations_reaching_goal() << " of 5 demonstrations reach the goal, "

@@ -430,7 +430,8 @@ TEST(LearningCurves, DrawsOneColouredBandPerMethod) {
     }
   EXPECT_GT(red, 100);
   EXPECT_GT(blue, 100);
-  EXPECT_FALSE(fs::exists(png.string() + ".partial"));
+  for (const auto& entry : fs::directory_iterator(png.parent_path()))
+    EXPECT_EQ(entry.path().filename().string().find(".partial"), std::string::npos) << entry.path();
 }
 
 }  // namespace

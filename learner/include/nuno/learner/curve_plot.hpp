@@ -24,8 +24,8 @@ struct CurvePlot {
   double y_min = 0, y_max = 1;  // always in view, however the curves lie
 };
 
-/// Draws `series` (one colour each, in order) into `png`, replacing it whole (written to
-/// png.partial, then renamed). Throws std::runtime_error naming the file it cannot write.
+/// Draws `series` (one colour each, in order) into `png`, replacing it whole
+/// (write_file_whole). Throws std::runtime_error naming the file it cannot write.
 void plot_curves(const std::vector<CurveSeries>& series, const CurvePlot& plot, const std::filesystem::path& png);
 
 }  // namespace nuno::learner
