@@ -114,7 +114,10 @@ bool measure_python(const std::string& python, int torch_threads, int warmup, in
     if (in >> name >> value) values[name] = value;
   }
   if (pclose(pipe) != 0 || !values.count("edpn")) {
-    std::cerr << "PyTorch benchmark failed (" << cmd.str() << "):\n" << all;
+    std::cerr << "PyTorch benchmark failed (" << cmd.str() << "):\n"
+              << all
+              << "(fix: install Debian's PyTorch, apt-get install python3-torch, and give its Python with --python "
+                 "if it is not /usr/bin/python3; or pass --no-python for the C++ figures alone)\n";
     return false;
   }
   out = {values["ga_gail_discriminator"], values["gail_discriminator"], values["edpn"]};
