@@ -76,6 +76,27 @@ TEST_F(TrainTest, TrainsThroughTheTopicsCheckpointsAndResumes) {
   EXPECT_NE(seen.find("state: collecting"), std::string::npos) << seen.substr(0, 2000);
   EXPECT_NE(seen.find("state: done"), std::string::npos) << seen.substr(seen.size() > 2000 ? seen.size() - 2000 : 0);
   EXPECT_NE(seen.find("samples_planned: 8"), std::string::npos);
+  // The states as they came, repeats folded: collecting, then updating, once per iteration
+  // (a "latest" topic may fold away a short state, never reorder them), and done last.
+  std::vector<std::string> states;
+  for (std::size_t at = seen.find("state: "); at != std::string::npos; at = seen.find("state: ", at + 1)) {
+    const std::size_t from = at + 7, to = seen.find('\n', from);
+    const std::string state = seen.substr(from, to == std::string::npos ? std::string::npos : to - from);
+    if (states.empty() || states.back() != state) states.push_back(state);
+  }
+  std::string sequence;
+  for (const auto& state : states) sequence += state + " ";
+  ASSERT_FALSE(states.empty()) << seen.substr(0, 2000);
+  EXPECT_EQ(states.back(), "done") << sequence;
+  EXPECT_EQ(std::count(states.begin(), states.end(), "updating"), 2) << sequence;
+  EXPECT_EQ(std::count(states.begin(), states.end(), "done"), 1) << sequence;
+  for (std::size_t i = 0; i + 1 < states.size(); ++i) {
+    const std::string& now = states[i];
+    const std::string& next = states[i + 1];
+    EXPECT_TRUE((now == "starting" && next == "collecting") || (now == "collecting" && next == "updating") ||
+                (now == "updating" && (next == "collecting" || next == "done")))
+        << now << " -> " << next << " in " << sequence;
+  }
 
   args = train;
   args.insert(args.end(), {"--iterations", "3", "--resume"});
