@@ -248,7 +248,7 @@ TEST_F(GaGailTest, CheckpointContinuesExactlyAsWithoutStopping) {
   // the checkpoint before it whole.
   std::filesystem::create_directories(dir / "ckpt" / "iteration-3");
   std::ofstream(dir / "ckpt" / "iteration-3" / "generator.pt") << "half a torch archive";
-  std::ofstream(dir / "ckpt" / "trainer.txt.partial") << "nuno-ga-gail-checkpoint 2\nmethod";
+  std::ofstream(dir / "ckpt" / ("trainer.txt.partial-" + std::to_string(::getpid()))) << "nuno-ga-gail-checkpoint 2\nmethod";
   const auto expected = straight.run_iteration();
 
   ToyCorridor env2({.cell_count = kCells});

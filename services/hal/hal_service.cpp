@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 
 #include <pthread.h>
 #include <sched.h>
@@ -721,7 +722,9 @@ void HalService::remember_emergency_stop(bool engaged) {
     try {
       learner::write_file_whole(emergency_stop_file_, "engaged on " + topics::emergency_stop(settings_.robot) + "\n");
     } catch (const std::exception& e) {
-      problem = e.what();
+      // A restart reads only that the file exists: an empty one, which needs no free blocks, latches too.
+      std::ofstream{emergency_stop_file_};
+      if (!std::filesystem::exists(emergency_stop_file_, error)) problem = e.what();
     }
   } else {
     std::error_code error;
