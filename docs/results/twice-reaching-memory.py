@@ -1,0 +1,48 @@
+#!/usr/bin/env python3
+"""Where a twice-reaching run's generated episodes went: reads the memory.bin of checkpoints
+(the last iteration's M episodes, learner/src/demonstrations.cpp's format) and prints, per
+file, how many episodes reach the goal (an evaluation reward with the +5 bonus), the steps
+spent there, the share of frames after the switch (the lit background) and the mean return.
+
+  python3 docs/results/twice-reaching-memory.py runs/twice-reaching-*/*/seed-*/checkpoint/iteration-40/memory.bin
+
+Plain Python 3, no torch. Twice-reaching only: its reward is positive only at the goal."""
+import struct
+import sys
+
+OBSERVATION_BYTES = 84 * 84 * 3
+DARK = bytes((25, 25, 30))  # the background before the switch (twice_reaching.cpp, kDark)
+
+
+def episodes(path):
+    with open(path, "rb") as f:
+        if f.read(8) != b"NUNODEMO":
+            sys.exit(f"{path}: not a nuno demonstration/memory file")
+        _version, count = struct.unpack("<II", f.read(8))
+        for _ in range(count):
+            (steps,) = struct.unpack("<I", f.read(4))
+            f.read(1)  # terminal
+            states = f.read((steps + 1) * OBSERVATION_BYTES)
+            f.read(4 * steps + (steps + 1))  # actions, goal flags (0 for generated states)
+            rewards = struct.unpack(f"<{steps + 1}d", f.read(8 * (steps + 1)))
+            # The corner pixel is background in every frame: the arm reaches 1.0, the view 1.1.
+            lit = sum(states[i * OBSERVATION_BYTES:i * OBSERVATION_BYTES + 3] != DARK for i in range(1, steps + 1))
+            yield steps, rewards[1:], lit
+
+
+def main():
+    if len(sys.argv) < 2:
+        sys.exit(__doc__)
+    print("file | episodes | reaching the goal | steps at the goal | frames after the switch | mean return")
+    for path in sys.argv[1:]:
+        runs = list(episodes(path))
+        reaching = sum(any(r > 0 for r in rewards) for _, rewards, _ in runs)
+        at_goal = sum(sum(r > 0 for r in rewards) for _, rewards, _ in runs)
+        steps = sum(n for n, _, _ in runs)
+        lit = sum(l for _, _, l in runs)
+        mean_return = sum(sum(rewards) for _, rewards, _ in runs) / len(runs)
+        print(f"{path} | {len(runs)} | {reaching} | {at_goal} | {lit / steps:.0%} | {mean_return:.0f}")
+
+
+if __name__ == "__main__":
+    main()
