@@ -3,6 +3,7 @@
 (the last iteration's M episodes, learner/src/demonstrations.cpp's format) and prints, per
 file, how many episodes reach the goal (an evaluation reward with the +5 bonus), the steps
 spent there, the share of frames after the switch (the lit background) and the mean return.
+A run folder's demonstrations.bin (the same format) reads the same way.
 
   python3 docs/results/twice-reaching-memory.py runs/twice-reaching-*/*/seed-*/checkpoint/iteration-40/memory.bin
 

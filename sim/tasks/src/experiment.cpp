@@ -266,6 +266,8 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
       curve.seconds.resize(keep);
     }
     learner::write_file_whole(planned.dir / "run.txt", spec.describe());
+    // What the run learns from, on disk for anyone who wants to look (the run makes them again from its seed).
+    learner::save_demonstrations(run.demonstrations(), planned.dir / "demonstrations.bin");
     if (options.log) {
       *options.log << "run " << number << '/' << report.runs << ": " << learner::method_name(planned.method) << ", seed "
                    << planned.seed << " (" << run.demonstrations_reaching_goal() << " of 5 demonstrations reach the goal, "

@@ -222,7 +222,8 @@ Normalisation normalisation_for(const RunSpec& spec) {
 TaskRun::TaskRun(const RunSpec& spec, const Normalisation& normalisation) : spec_(spec), normalisation_(normalisation) {
   const PaperTask& task = paper_task(spec_.task);
   spec_.settings.validate();
-  const auto demos = spec_.demonstrations();
+  demonstrations_ = spec_.demonstrations();
+  const auto& demos = demonstrations_;
   demonstrations_reaching_goal_ =
       static_cast<int>(std::count_if(demos.trajectories.begin(), demos.trajectories.end(), reaches_goal));
   std::vector<learner::Observation> goals;

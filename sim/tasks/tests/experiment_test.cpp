@@ -124,8 +124,17 @@ TEST_F(TinyExperiment, WritesMetricsCheckpointsCurvesAndSummary) {
       EXPECT_TRUE(std::isfinite(curve.scores[0]) && std::isfinite(curve.scores[1]));
       EXPECT_TRUE(fs::exists(run / "checkpoint" / "trainer.txt"));
       EXPECT_NE(read(run / "run.txt").find("method = " + std::string(method)), std::string::npos);
+      const auto demonstrations = learner::load_demonstrations(run / "demonstrations.bin");
+      ASSERT_EQ(demonstrations.trajectories.size(), 5u) << run;
+      EXPECT_EQ(demonstrations.trajectories[0].step_count(), 30u);
     }
   }
+  // Both methods of a seed learn from the same demonstrations; the other seed from others.
+  const auto states = [&](const char* method, const char* seed) {
+    return learner::load_demonstrations(out / method / seed / "demonstrations.bin").trajectories[0].states;
+  };
+  EXPECT_EQ(states("ga-gail", "seed-1"), states("bc", "seed-1"));
+  EXPECT_NE(states("ga-gail", "seed-1"), states("ga-gail", "seed-2"));
   const cv::Mat png = cv::imread((out / "curves.png").string());
   ASSERT_FALSE(png.empty());
   EXPECT_EQ(png.cols, 1200);

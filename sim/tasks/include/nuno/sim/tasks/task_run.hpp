@@ -123,6 +123,8 @@ class TaskRun {
 
   const RunSpec& spec() const { return spec_; }
   const Normalisation& normalisation() const { return normalisation_; }
+  /// The 5 demonstrations the run learns from (their goal flags from the task's goal test).
+  const learner::Demonstrations& demonstrations() const { return demonstrations_; }
   /// Demonstrations that pass through a goal state.
   int demonstrations_reaching_goal() const { return demonstrations_reaching_goal_; }
   std::size_t goal_label_count() const { return goal_label_count_; }
@@ -134,6 +136,7 @@ class TaskRun {
  private:
   RunSpec spec_;
   Normalisation normalisation_;
+  learner::Demonstrations demonstrations_;
   int demonstrations_reaching_goal_ = 0;
   std::size_t goal_label_count_ = 0;
   std::vector<std::unique_ptr<learner::Environment>> instances_;
