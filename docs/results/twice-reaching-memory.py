@@ -6,6 +6,8 @@ spent there, the share of frames after the switch (the lit background) and the m
 A run folder's demonstrations.bin (the same format) reads the same way.
 
   python3 docs/results/twice-reaching-memory.py runs/twice-reaching-*/*/seed-*/checkpoint/iteration-40/memory.bin
+  python3 docs/results/twice-reaching-memory.py --each FILE...   # also a line per episode:
+      the step it touched the switch (- never) and its steps at the goal
 
 Plain Python 3, no torch. Twice-reaching only: its reward is positive only at the goal."""
 import struct
@@ -27,22 +29,28 @@ def episodes(path):
             f.read(4 * steps + (steps + 1))  # actions, goal flags (0 for generated states)
             rewards = struct.unpack(f"<{steps + 1}d", f.read(8 * (steps + 1)))
             # The corner pixel is background in every frame: the arm reaches 1.0, the view 1.1.
-            lit = sum(states[i * OBSERVATION_BYTES:i * OBSERVATION_BYTES + 3] != DARK for i in range(1, steps + 1))
-            yield steps, rewards[1:], lit
+            lit_steps = [i for i in range(1, steps + 1) if states[i * OBSERVATION_BYTES:i * OBSERVATION_BYTES + 3] != DARK]
+            yield steps, rewards[1:], len(lit_steps), (lit_steps[0] if lit_steps else None)
 
 
 def main():
-    if len(sys.argv) < 2:
+    each = "--each" in sys.argv
+    paths = [a for a in sys.argv[1:] if a != "--each"]
+    if not paths:
         sys.exit(__doc__)
     print("file | episodes | reaching the goal | steps at the goal | frames after the switch | mean return")
-    for path in sys.argv[1:]:
+    for path in paths:
         runs = list(episodes(path))
-        reaching = sum(any(r > 0 for r in rewards) for _, rewards, _ in runs)
-        at_goal = sum(sum(r > 0 for r in rewards) for _, rewards, _ in runs)
-        steps = sum(n for n, _, _ in runs)
-        lit = sum(l for _, _, l in runs)
-        mean_return = sum(sum(rewards) for _, rewards, _ in runs) / len(runs)
+        reaching = sum(any(r > 0 for r in rewards) for _, rewards, _, _ in runs)
+        at_goal = sum(sum(r > 0 for r in rewards) for _, rewards, _, _ in runs)
+        steps = sum(n for n, _, _, _ in runs)
+        lit = sum(l for _, _, l, _ in runs)
+        mean_return = sum(sum(rewards) for _, rewards, _, _ in runs) / len(runs)
         print(f"{path} | {len(runs)} | {reaching} | {at_goal} | {lit / steps:.0%} | {mean_return:.0f}")
+        if each:
+            for k, (_, rewards, _, switch) in enumerate(runs, 1):
+                goal = [i for i, r in enumerate(rewards, 1) if r > 0]
+                print(f"  episode {k}: switch at {switch if switch else '-'}, at the goal at steps {goal or '-'}")
 
 
 if __name__ == "__main__":
