@@ -50,6 +50,12 @@ add_test(NAME nuno_experiment_single_refuses_perfect_exploration_without_perfect
   COMMAND $<TARGET_FILE:nuno-experiment> single --task pick-and-place --perfect-exploration 0.1 --iterations 1)
 set_tests_properties(nuno_experiment_single_refuses_perfect_exploration_without_perfect_demonstrations PROPERTIES
   PASS_REGULAR_EXPRESSION "perfect demonstrations only \\(fix: add --demonstrations perfect")
+# --draw-step-count on a task without a step count is refused with the fix, as the config's
+# draw_step_count is (ExperimentConfig.BadLinesNameFileLineAndFix).
+add_test(NAME nuno_experiment_single_refuses_a_step_count_on_pick_and_place
+  COMMAND $<TARGET_FILE:nuno-experiment> single --task pick-and-place --draw-step-count --iterations 1)
+set_tests_properties(nuno_experiment_single_refuses_a_step_count_on_pick_and_place PROPERTIES
+  PASS_REGULAR_EXPRESSION "task pick-and-place has no step count to draw \\(fix: drop --draw-step-count")
 # run --methods names a share of the config's runs: a method outside it is refused, naming the
 # config's methods (TinyExperiment.AShareOutsideTheConfigIsRefusedNamingTheConfigsList).
 add_test(NAME nuno_experiment_run_refuses_a_method_outside_the_config

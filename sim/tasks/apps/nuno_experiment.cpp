@@ -86,7 +86,7 @@ struct SingleOptions {
   int iterations = 50, threads = 1, environments = 0, episodes = 0, steps = 0;
   unsigned long long seed = 1;
   double imperfect_mistakes = -1, perfect_exploration = -1, eta = 0, sigma = -1;
-  bool resume = false;
+  bool resume = false, draw_step_count = false;
 };
 
 int run_single(const SingleOptions& o) {
@@ -106,6 +106,10 @@ int run_single(const SingleOptions& o) {
   spec.perfect_exploration = o.perfect_exploration;
   spec.goal_labels = learner::parse_goal_label_selection(o.goal_labels);
   spec.environments = o.environments;
+  spec.view.step_count = o.draw_step_count;
+  if (o.draw_step_count && !sim::tasks::paper_task(o.task).draws_step_count)
+    throw std::invalid_argument("task " + o.task + " has no step count to draw (fix: drop --draw-step-count; only "
+                                "twice-reaching draws one)");
   if (o.resume && o.checkpoint.empty()) throw std::invalid_argument("--resume needs --checkpoint DIR");
   if (spec.perfect_exploration >= 0 && !(spec.perfect_demonstrations && spec.demonstrator == sim::tasks::Demonstrator::kRl))
     throw std::invalid_argument("--perfect-exploration applies to the rl demonstrator's perfect demonstrations only "
@@ -179,6 +183,9 @@ int main(int argc, char** argv) {
   single->add_option("--perfect-exploration", o.perfect_exploration,
                      "the RL perfect demonstrator's epsilon while recording (default: greedy, 0)")
       ->check(CLI::Range(0.0, 1.0));
+  single->add_flag("--draw-step-count", o.draw_step_count,
+                   "draw the steps since the reset in the observation's upper-left corner, as the paper's "
+                   "twice-reaching figure does (twice-reaching only)");
   single->add_option("--goal-labels", o.goal_labels, "all-goal-states, last-frames-of-best, one-best-goal-state");
   single->add_option("--iterations", o.iterations, "GA-GAIL iterations I")->check(CLI::PositiveNumber);
   single->add_option("--seed", o.seed, "random seed of the run");

@@ -124,6 +124,10 @@ ExperimentConfig load_experiment_config(const std::filesystem::path& path) {
   if (spec.perfect_exploration >= 0 && !(spec.perfect_demonstrations && spec.demonstrator == Demonstrator::kRl))
     fail(ex, "perfect_exploration", "applies to the rl demonstrator's perfect demonstrations only (fix: set "
                                     "demonstrations = perfect and demonstrator = rl, or remove the line)");
+  spec.view.step_count = ex.take_bool("draw_step_count", false);
+  if (spec.view.step_count && !paper_task(task).draws_step_count)
+    fail(ex, "draw_step_count", "task " + task + " has no step count to draw (fix: remove the line; only "
+                                "twice-reaching draws one)");
   spec.goal_labels = learner::parse_goal_label_selection(
       ex.take_choice("goal_labels", "all-goal-states", {"all-goal-states", "last-frames-of-best", "one-best-goal-state"}));
   config.iterations = static_cast<int>(ex.take_int("iterations", 50, 1, 1000000));

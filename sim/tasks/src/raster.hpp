@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <string>
 
 #include "nuno/learner/observation.hpp"
 
@@ -62,6 +63,25 @@ inline void thick_line(learner::Observation& image, double row0, double col0, do
       const double t = length2 > 0 ? std::clamp((py * dr + px * dc) / length2, 0.0, 1.0) : 0.0;
       const double ey = py - t * dr, ex = px - t * dc;
       if (ey * ey + ex * ex <= half_width * half_width) set(image, y, x, c);
+    }
+  }
+}
+
+/// The decimal digits of `value` (>= 0) in a 3 x 5 pixel font, each font pixel a
+/// `scale` x `scale` square, one font pixel between digits; (row, col) is the top-left corner.
+inline void number(learner::Observation& image, int row, int col, int value, int scale, Rgb c) {
+  // Rows of each digit, top to bottom, 3 bits each (4 = left column).
+  static constexpr std::uint8_t kFont[10][5] = {
+      {7, 5, 5, 5, 7}, {2, 6, 2, 2, 7}, {7, 1, 7, 4, 7}, {7, 1, 7, 1, 7}, {5, 5, 7, 1, 1},
+      {7, 4, 7, 1, 7}, {7, 4, 7, 5, 7}, {7, 1, 1, 1, 1}, {7, 5, 7, 5, 7}, {7, 5, 7, 1, 7}};
+  const std::string digits = std::to_string(std::max(value, 0));
+  for (std::size_t d = 0; d < digits.size(); ++d) {
+    const int left = col + static_cast<int>(d) * 4 * scale;
+    for (int y = 0; y < 5; ++y) {
+      for (int x = 0; x < 3; ++x) {
+        if ((kFont[digits[d] - '0'][y] >> (2 - x) & 1) == 0) continue;
+        rectangle(image, row + y * scale, left + x * scale, row + (y + 1) * scale, left + (x + 1) * scale, c);
+      }
     }
   }
 }

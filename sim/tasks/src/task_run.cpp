@@ -6,6 +6,7 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "nuno/sim/tasks/pick_and_place.hpp"
 #include "nuno/sim/tasks/twice_reaching.hpp"
@@ -32,9 +33,17 @@ std::vector<PaperTask> make_paper_tasks() {
   std::vector<PaperTask> tasks(2);
   PaperTask& reaching = tasks[0];
   reaching.name = "twice-reaching";
-  reaching.make = [] { return std::make_unique<TwiceReaching>(); };
+  const auto reaching_settings = [](const TaskView& view) {
+    TwiceReachingSettings settings;
+    settings.draw_step_count = view.step_count;
+    return settings;
+  };
+  reaching.make = [=](const TaskView& view) { return std::make_unique<TwiceReaching>(reaching_settings(view)); };
+  reaching.draws_step_count = true;
   reaching.scripted_action = scripted_of<TwiceReaching>;
-  reaching.demonstrations = [](double p, std::uint64_t seed) { return twice_reaching_demonstrations(p, 5, 30, seed); };
+  reaching.demonstrations = [=](double p, std::uint64_t seed, const TaskView& view) {
+    return twice_reaching_demonstrations(p, 5, 30, seed, reaching_settings(view));
+  };
   reaching.imperfect_mistakes = 0.35;
   reaching.state_key = state_key_of<TwiceReaching>;
   reaching.table_settings.temperature = {.eta = 0.25, .sigma = 0.04};
@@ -43,9 +52,11 @@ std::vector<PaperTask> make_paper_tasks() {
 
   PaperTask& pick = tasks[1];
   pick.name = "pick-and-place";
-  pick.make = [] { return std::make_unique<PickAndPlace>(); };
+  pick.make = [](const TaskView&) { return std::make_unique<PickAndPlace>(); };
   pick.scripted_action = scripted_of<PickAndPlace>;
-  pick.demonstrations = [](double p, std::uint64_t seed) { return pick_and_place_demonstrations(p, 5, 30, seed); };
+  pick.demonstrations = [](double p, std::uint64_t seed, const TaskView&) {
+    return pick_and_place_demonstrations(p, 5, 30, seed);
+  };
   pick.imperfect_mistakes = 0.6;
   pick.state_key = state_key_of<PickAndPlace>;
   // It learns in tens of episodes instead of thousands (from 5 % to 65 % success within
@@ -64,9 +75,9 @@ const std::vector<PaperTask>& paper_tasks() {
 }
 
 // The demonstrator's mean return over T-step episodes: the scripted policy with its mistakes.
-double demonstrator_return(const PaperTask& task, double mistake_probability, int episodes, int steps,
-                           std::uint64_t seed) {
-  auto env = task.make();
+double demonstrator_return(const PaperTask& task, const TaskView& view, double mistake_probability, int episodes,
+                           int steps, std::uint64_t seed) {
+  auto env = task.factory(view)();
   std::mt19937_64 rng(seed);
   double total = 0.0;
   const auto actions = static_cast<std::uint64_t>(env->action_count());
@@ -83,6 +94,12 @@ double demonstrator_return(const PaperTask& task, double mistake_probability, in
 
 }  // namespace
 
+std::function<std::unique_ptr<learner::Environment>()> PaperTask::factory(const TaskView& view) const {
+  if (view.step_count && !draws_step_count)
+    throw std::invalid_argument("task " + name + " has no step count to draw (only twice-reaching draws one)");
+  return [make = make, view] { return make(view); };
+}
+
 std::vector<std::string> paper_task_names() {
   std::vector<std::string> names;
   for (const auto& t : paper_tasks()) names.push_back(t.name);
@@ -95,13 +112,13 @@ const PaperTask& paper_task(const std::string& name) {
   throw std::invalid_argument("task '" + name + "' is unknown; use twice-reaching or pick-and-place");
 }
 
-const RlDemonstrator& rl_demonstrator(const std::string& task) {
+const RlDemonstrator& rl_demonstrator(const std::string& task, const TaskView& view) {
   static std::mutex mutex;
-  static std::map<std::string, std::unique_ptr<RlDemonstrator>> trained;
+  static std::map<std::pair<std::string, bool>, std::unique_ptr<RlDemonstrator>> trained;
   const PaperTask& t = paper_task(task);
   const std::lock_guard lock(mutex);
-  auto& slot = trained[t.name];
-  if (!slot) slot = std::make_unique<RlDemonstrator>(t.make, t.state_key, t.demonstrator_settings, 1);
+  auto& slot = trained[{t.name, view.step_count}];
+  if (!slot) slot = std::make_unique<RlDemonstrator>(t.factory(view), t.state_key, t.demonstrator_settings, 1);
   return *slot;
 }
 
@@ -109,14 +126,14 @@ const char* demonstrator_name(Demonstrator d) { return d == Demonstrator::kRl ? 
 
 learner::Demonstrations RunSpec::demonstrations() const {
   const std::uint64_t seed = 1000 + settings.random_seed;
-  if (demonstrator == Demonstrator::kScripted) return paper_task(task).demonstrations(mistakes(), seed);
+  if (demonstrator == Demonstrator::kScripted) return paper_task(task).demonstrations(mistakes(), seed, view);
   // The imperfect twice-reaching demonstrator reaches the goal in about 1 of 5 tries, so a
   // third of the sets of 5 hold no goal state and give GA-GAIL no goal label: a run takes
   // the first set (seeds seed, seed + 100, ...) in which at least one reaches the goal, the
   // same set for every method of that seed.
   constexpr int kTries = 20;
   for (int k = 0; k < kTries; ++k) {
-    auto demos = rl_demonstrator(task).record(perfect_demonstrations, 5, 30, seed + 100 * static_cast<std::uint64_t>(k),
+    auto demos = rl_demonstrator(task, view).record(perfect_demonstrations, 5, 30, seed + 100 * static_cast<std::uint64_t>(k),
                                               perfect_exploration);
     if (std::any_of(demos.trajectories.begin(), demos.trajectories.end(), reaches_goal)) return demos;
   }
@@ -130,7 +147,7 @@ std::string demonstrator_summary(const RunSpec& spec) {
     out << "scripted demonstrator with a random-action rate of " << spec.mistakes();
     return out.str();
   }
-  const RlDemonstrator& d = rl_demonstrator(spec.task);
+  const RlDemonstrator& d = rl_demonstrator(spec.task, spec.view);
   const auto& imperfect = d.snapshots()[d.imperfect_snapshot()];
   const auto& s = d.settings();
   out << "RL demonstrator (Q-learning on the evaluation reward): imperfect = the table after " << imperfect.episodes
@@ -167,6 +184,8 @@ std::string RunSpec::describe() const {
   // Only when set, so that the run.txt of runs from before the key still matches on --resume.
   if (demonstrator == Demonstrator::kRl && perfect_demonstrations && perfect_exploration >= 0)
     out << "perfect_exploration = " << perfect_exploration << '\n';
+  // Only when set, so that the run.txt of runs from before the key still matches on --resume.
+  if (view.step_count) out << "draw_step_count = true\n";
   out << "goal_labels = " << learner::goal_label_selection_name(goal_labels) << '\n'
       << "environments = " << environments << '\n'
       << "normalisation_episodes = " << normalisation_episodes << '\n'
@@ -204,13 +223,13 @@ Normalisation normalisation_for(const RunSpec& spec) {
   const PaperTask& task = paper_task(spec.task);
   const int steps = spec.settings.steps_per_episode;
   const int episodes = std::max(1, spec.normalisation_episodes);
-  auto env = task.make();
+  auto env = task.factory(spec.view)();
   Normalisation n;
   n.random_return = learner::random_policy_return(*env, episodes, steps, 7);
-  n.demonstrator_return =
-      spec.demonstrator == Demonstrator::kRl
-          ? rl_demonstrator(spec.task).mean_return(spec.perfect_demonstrations, episodes, steps, 7, spec.perfect_exploration)
-          : demonstrator_return(task, spec.mistakes(), episodes, steps, 7);
+  n.demonstrator_return = spec.demonstrator == Demonstrator::kRl
+                              ? rl_demonstrator(spec.task, spec.view)
+                                    .mean_return(spec.perfect_demonstrations, episodes, steps, 7, spec.perfect_exploration)
+                              : demonstrator_return(task, spec.view, spec.mistakes(), episodes, steps, 7);
   if (!(n.demonstrator_return != n.random_return)) {
     throw std::invalid_argument("the demonstrator's return equals the random policy's (" +
                                 std::to_string(n.random_return) +
@@ -231,8 +250,9 @@ TaskRun::TaskRun(const RunSpec& spec, const Normalisation& normalisation) : spec
   goal_label_count_ = goals.size();
   std::vector<learner::Environment*> envs;
   const int count = spec_.environments > 0 ? spec_.environments : spec_.settings.episodes_per_iteration;
+  const auto make = task.factory(spec_.view);
   for (int i = 0; i < count; ++i) {
-    instances_.push_back(task.make());
+    instances_.push_back(make());
     envs.push_back(instances_.back().get());
   }
   trainer_ = std::make_unique<learner::GaGailTrainer>(envs, demos, std::move(goals), spec_.settings);

@@ -28,6 +28,9 @@ constexpr raster::Rgb kBaseColour{120, 120, 120};
 constexpr raster::Rgb kLink1Colour{40, 120, 230};
 constexpr raster::Rgb kLink2Colour{40, 200, 230};
 constexpr raster::Rgb kTipColour{20, 230, 60};
+constexpr raster::Rgb kStepCountColour{255, 255, 255};
+// The step count's digits: 6 x 10 px each (the 3 x 5 font at 2 px), 2 px from the corner.
+constexpr int kStepCountScale_px = 2, kStepCountMargin_px = 2;
 
 double distance(double x0, double y0, double x1, double y1) { return std::hypot(x1 - x0, y1 - y0); }
 
@@ -82,6 +85,7 @@ double TwiceReaching::tip_y() const {
 void TwiceReaching::do_reset(std::uint64_t) {
   q_ = {0.0, 0.0};  // the table: all angles 0 at the start; no randomness
   switched_ = false;
+  step_count_ = 0;
   render();
 }
 
@@ -89,6 +93,7 @@ learner::StepResult TwiceReaching::do_step(int action) {
   const auto joint = static_cast<std::size_t>(action / static_cast<int>(kIncrements.size()));
   const double increment = kIncrements[static_cast<std::size_t>(action) % kIncrements.size()];
   q_[joint] = std::clamp(q_[joint] + increment, -settings_.joint_limit_rad, settings_.joint_limit_rad);
+  ++step_count_;
   if (!switched_ && distance(tip_x(), tip_y(), settings_.switch_x, settings_.switch_y) < settings_.switch_radius) {
     switched_ = true;
   }
@@ -109,6 +114,9 @@ double TwiceReaching::do_evaluation_reward() const {
 
 void TwiceReaching::render() {
   image_ = switched_ ? background_on_ : background_off_;
+  if (settings_.draw_step_count) {  // under the arm, which can sweep over the corner
+    raster::number(image_, kStepCountMargin_px, kStepCountMargin_px, step_count_, kStepCountScale_px, kStepCountColour);
+  }
   const double ex = settings_.link1_length * std::cos(q_[0]), ey = settings_.link1_length * std::sin(q_[0]);
   const double tx = tip_x(), ty = tip_y();
   raster::thick_line(image_, to_row(0), to_col(0), to_row(ey), to_col(ex), 1.6, kLink1Colour);

@@ -368,6 +368,36 @@ TEST(ExperimentConfig, ReadsThePerfectDemonstratorsExplorationAndWritesItToRunTx
             rl_demonstrator("pick-and-place").record(true, 5, 30, 1001, 0.1).trajectories[1].actions);
 }
 
+TEST(ExperimentConfig, DrawsTheStepCountWhenAskedInTheDemonstrationsAndTheLearnersObservations) {
+  const fs::path dir = scratch("step_count");
+  fs::create_directories(dir);
+  const std::string head = "[experiment]\ntask = twice-reaching\nmethods = ga-gail\nseeds = 1\nout = x\n";
+  std::ofstream(dir / "counted.conf") << head << "draw_step_count = true\n";
+  std::ofstream(dir / "paper.conf") << head;
+  const auto counted = load_experiment_config(dir / "counted.conf"), paper = load_experiment_config(dir / "paper.conf");
+  EXPECT_TRUE(counted.base.view.step_count);
+  EXPECT_FALSE(paper.base.view.step_count);
+  const RunSpec run = counted.run_spec(learner::Method::kGaGail, 1), plain = paper.run_spec(learner::Method::kGaGail, 1);
+  EXPECT_NE(run.describe().find("draw_step_count = true\n"), std::string::npos) << run.describe();
+  EXPECT_EQ(plain.describe().find("step_count"), std::string::npos);  // older run.txt files still match
+  // The same RL demonstrator's moves, recorded in the counted view: the frames differ only in
+  // the upper-left corner, where the count is (rows and columns below 14 and 26 px).
+  const auto with = run.demonstrations(), without = plain.demonstrations();
+  ASSERT_EQ(with.trajectories[0].actions, without.trajectories[0].actions);
+  const auto& a = with.trajectories[0].states, &b = without.trajectories[0].states;
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t t = 0; t < a.size(); ++t) {
+    int corner = 0, elsewhere = 0;
+    for (std::size_t i = 0; i < a[t].size(); ++i) {
+      if (a[t][i] == b[t][i]) continue;
+      const std::size_t row = i / (3 * 84), col = i / 3 % 84;
+      ++(row < 14 && col < 26 ? corner : elsewhere);
+    }
+    EXPECT_GT(corner, 0) << "step " << t;
+    EXPECT_EQ(elsewhere, 0) << "step " << t;
+  }
+}
+
 TEST(ExperimentConfig, BadLinesNameFileLineAndFix) {
   const std::string head = "[experiment]\ntask = twice-reaching\nmethods = ga-gail\nseeds = 1\nout = x\n";
   const std::string file = (scratch_root() / "config_error" / "bad.conf").string();
@@ -390,6 +420,9 @@ TEST(ExperimentConfig, BadLinesNameFileLineAndFix) {
       {head + "demonstrator = human\n", ":6:", "is not one of: rl, scripted"},
       {head + "perfect_exploration = 2\n", ":6:", "outside [0"},
       {head + "perfect_exploration = 0.1\n", ":6:", "perfect demonstrations only (fix: set demonstrations = perfect"},
+      {"[experiment]\ntask = pick-and-place\nmethods = ga-gail\nseeds = 1\nout = x\ndraw_step_count = true\n", ":6:",
+       "key 'draw_step_count': task pick-and-place has no step count to draw (fix: remove the line"},
+      {head + "draw_step_count = maybe\n", ":6:", "draw_step_count"},
       {head + "[learner]\nT = 8\nsigma = -1\n", ":8:", "outside [0"},
       {head + "[learner]\nE = 4\nT = 8\n", ":6:", "[learner]: GA-GAIL setting memory_transitions (E) = 4"},
       {head + "[learner]\ndiscriminator_input_shift_px = 30\n", ":7:", "outside [0, 20]"},

@@ -50,8 +50,8 @@ TEST(RlDemonstratorTest, PickAndPlaceGivesAnImperfectSnapshotAndAPerfectPolicy) 
 
 TEST(RlDemonstratorTest, IsDeterministicForASeed) {
   const PaperTask& task = paper_task("pick-and-place");
-  const RlDemonstrator a(task.make, task.state_key, task.demonstrator_settings, 2);
-  const RlDemonstrator b(task.make, task.state_key, task.demonstrator_settings, 2);
+  const RlDemonstrator a(task.factory(), task.state_key, task.demonstrator_settings, 2);
+  const RlDemonstrator b(task.factory(), task.state_key, task.demonstrator_settings, 2);
   ASSERT_EQ(a.snapshots().size(), b.snapshots().size());
   for (std::size_t i = 0; i < a.snapshots().size(); ++i) {
     EXPECT_EQ(a.snapshots()[i].success_rate, b.snapshots()[i].success_rate);
@@ -88,7 +88,7 @@ TEST(RlDemonstratorTest, BadSettingsNameTheField) {
   QLearningSettings s;
   s.discount = 1.0;
   try {
-    RlDemonstrator(task.make, task.state_key, s, 1);
+    RlDemonstrator(task.factory(), task.state_key, s, 1);
     FAIL() << "no error";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("discount = 1"), std::string::npos) << e.what();
@@ -100,7 +100,7 @@ TEST(RlDemonstratorTest, TooShortALearnerSaysWhatToChange) {
   QLearningSettings s = task.demonstrator_settings;
   s.episodes = 10;  // never reaches the goal
   try {
-    RlDemonstrator(task.make, task.state_key, s, 1);
+    RlDemonstrator(task.factory(), task.state_key, s, 1);
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("fix:"), std::string::npos) << e.what();

@@ -98,6 +98,34 @@ TEST(TwiceReachingScene, SwitchesBackgroundAndTargetWhenTheTipFirstNearsTheFirst
   EXPECT_EQ(env.observation(), before);
 }
 
+TEST(TwiceReachingScene, DrawsTheStepsSinceTheResetInTheUpperLeftCornerWhenAsked) {
+  TwiceReachingSettings settings;
+  settings.draw_step_count = true;
+  TwiceReaching counted(settings), plain;
+  counted.reset(0);
+  plain.reset(0);
+  const auto white = std::array<int, 3>{255, 255, 255};
+  EXPECT_EQ(pixel(counted.observation(), -1.03, 1.03), white);  // the 0's top-left stroke, 2 px in
+  EXPECT_EQ(pixel(plain.observation(), -1.03, 1.03), (std::array<int, 3>{25, 25, 30}));
+  const Observation at_start = counted.observation();
+  for (int i = 0; i < 10; ++i) {
+    counted.step(action(0, 2));  // the zero increment: the arm stays, only the count moves
+    plain.step(action(0, 2));
+  }
+  EXPECT_EQ(counted.step_count(), 10);
+  int changed = 0;
+  for (std::size_t i = 0; i < at_start.size(); ++i) {
+    if (at_start[i] == counted.observation()[i]) continue;
+    ++changed;
+    EXPECT_LT(i / (3 * 84), 14u) << "pixel " << i / 3 << " changed outside the count's rows";
+  }
+  EXPECT_GT(changed, 0);  // "10" is not "0"
+  EXPECT_EQ(plain.observation(), [] { TwiceReaching fresh; fresh.reset(0); return fresh.observation(); }());
+  counted.reset(0);
+  EXPECT_EQ(counted.step_count(), 0);
+  EXPECT_EQ(counted.observation(), at_start);
+}
+
 TEST(TwiceReaching, TheTrueTargetBeforeTheSwitchIsNoGoalAndEarnsNoBonus) {
   TwiceReaching env;
   env.reset(0);

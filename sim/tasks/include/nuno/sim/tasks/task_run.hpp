@@ -29,14 +29,21 @@
 
 namespace nuno::sim::tasks {
 
+/// What a run's task instances draw beyond the task's own view.
+struct TaskView {
+  bool step_count = false;  // the steps since the reset in the upper-left corner (twice-reaching only)
+};
+
 /// One of the paper's simulation tasks with its table and its demonstrator.
 struct PaperTask {
   std::string name;  // "twice-reaching", "pick-and-place"
-  std::function<std::unique_ptr<learner::Environment>()> make;
+  std::function<std::unique_ptr<learner::Environment>(const TaskView& view)> make;
+  bool draws_step_count = false;  // whether make() honours TaskView::step_count
   /// The scripted demonstrator's action in `env`'s current state (env made by make()).
   std::function<int(const learner::Environment& env)> scripted_action;
   /// The table's 5 demonstrations of 30 steps, with the given random-action rate.
-  std::function<learner::Demonstrations(double mistake_probability, std::uint64_t seed)> demonstrations;
+  std::function<learner::Demonstrations(double mistake_probability, std::uint64_t seed, const TaskView& view)>
+      demonstrations;
   /// The scripted demonstrator's random-action rate for "imperfect" demonstrations.
   double imperfect_mistakes = 0;
   /// The RL demonstrator: the simulator's state key and its Q-learning settings.
@@ -44,6 +51,10 @@ struct PaperTask {
   QLearningSettings demonstrator_settings;
   /// The task's GA-GAIL table (eta, sigma, M, T) applied to the defaults.
   learner::GaGailSettings table_settings;
+
+  /// make() bound to `view`. Throws std::invalid_argument when the task cannot draw what
+  /// `view` asks.
+  std::function<std::unique_ptr<learner::Environment>()> factory(const TaskView& view = {}) const;
 };
 
 /// "twice-reaching", "pick-and-place".
@@ -51,9 +62,10 @@ std::vector<std::string> paper_task_names();
 /// The task of that name; throws std::invalid_argument listing the names.
 const PaperTask& paper_task(const std::string& name);
 
-/// The task's RL demonstrator, trained (seed 1) on first use in this process and kept.
+/// The task's RL demonstrator recording in `view`, trained (seed 1) on first use in this
+/// process and kept. Its table does not depend on the view (it learns on the state key).
 /// Thread-safe. Throws what RlDemonstrator throws.
-const RlDemonstrator& rl_demonstrator(const std::string& task);
+const RlDemonstrator& rl_demonstrator(const std::string& task, const TaskView& view = {});
 
 /// Who records a run's demonstrations.
 enum class Demonstrator {
@@ -74,6 +86,7 @@ struct RunSpec {
   double imperfect_mistakes = -1;       // the scripted demonstrator's; < 0: the task's rate
   double perfect_exploration = -1;      // the RL perfect demonstrator's epsilon; < 0: greedy (its settings')
   learner::GoalLabelSelection goal_labels = learner::GoalLabelSelection::kAllGoalStates;
+  TaskView view;  // what the demonstrations' and the learner's observations draw beyond the task's view
   /// Task instances whose episodes run in lockstep (one policy batch per step); 0: M.
   int environments = 0;
   int normalisation_episodes = 20;  // T-step episodes for the random and demonstrator returns

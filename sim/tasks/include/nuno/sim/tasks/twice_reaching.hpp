@@ -39,6 +39,10 @@ struct TwiceReachingSettings {
   double goal_radius = 0.2;     // the table's "smaller than 0.2": +5 reward and the goal test
   double goal_bonus = 5.0;      // the table's "+5"
   double joint_limit_rad = 3.14159265358979323846;  // both joints stay in [-limit, limit]
+  /// Draw the steps since the reset in the upper-left corner, as the paper's task figure
+  /// does ("Number in upper left corner indicates steps"; its tables do not say whether the
+  /// learner sees it). Off by default: the view our published twice-reaching runs learned on.
+  bool draw_step_count = false;
 
   /// Throws std::invalid_argument naming the field unless lengths and radii are > 0 and
   /// both targets lie within the arm's reach.
@@ -67,6 +71,8 @@ class TwiceReaching final : public learner::Environment {
   double tip_y() const;
   /// Whether the tip has come near the first target in this episode.
   bool switched() const { return switched_; }
+  /// Steps since the reset.
+  int step_count() const { return step_count_; }
   const TwiceReachingSettings& settings() const { return settings_; }
 
   /// The action a scripted demonstrator takes now: it moves the joint with the larger
@@ -92,6 +98,7 @@ class TwiceReaching final : public learner::Environment {
   TwiceReachingSettings settings_;
   std::array<double, kJoints> q_{};
   bool switched_ = false;
+  int step_count_ = 0;
   learner::Observation background_off_{}, background_on_{};  // static parts, drawn once
   learner::Observation image_{};
 };
