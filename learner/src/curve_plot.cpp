@@ -129,7 +129,11 @@ void plot_curves(const std::vector<CurveSeries>& series, const CurvePlot& plot, 
     const cv::Size size = cv::getTextSize(label, font, 0.45, 1, &base);
     cv::putText(img, label, {px(xv) - size.width / 2, kTop + plot_h + 22}, font, 0.45, kBlack, 1, cv::LINE_AA);
   }
-  for (const auto& [name, value] : plot.reference_lines) dashed_line(img, {kLeft, py(value)}, {kLeft + plot_w, py(value)}, kGrey);
+  // The reference lines and their names under the curves: a curve near 0 or 1 stays visible.
+  for (const auto& [name, value] : plot.reference_lines) {
+    dashed_line(img, {kLeft, py(value)}, {kLeft + plot_w, py(value)}, kGrey);
+    cv::putText(img, name, {kLeft + 6, py(value) - 5}, font, 0.4, kGrey, 1, cv::LINE_AA);
+  }
 
   // Bands first (translucent), then the mean lines over them.
   for (std::size_t m = 0; m < series.size(); ++m) {
@@ -150,15 +154,6 @@ void plot_curves(const std::vector<CurveSeries>& series, const CurvePlot& plot, 
     if (line.size() > 1) cv::polylines(img, line, false, kPalette[m % 8], 2, cv::LINE_AA);
   }
   cv::rectangle(img, {kLeft, kTop}, {kLeft + plot_w, kTop + plot_h}, kBlack, 1);
-  // The reference lines' names over the curves, on white.
-  for (const auto& [name, value] : plot.reference_lines) {
-    int base = 0;
-    const cv::Size size = cv::getTextSize(name, font, 0.4, 1, &base);
-    const cv::Point at{kLeft + 6, py(value) - 5};
-    cv::rectangle(img, {at.x - 2, at.y - size.height - 2}, {at.x + size.width + 2, at.y + 2}, cv::Scalar(255, 255, 255),
-                  cv::FILLED);
-    cv::putText(img, name, at, font, 0.4, kGrey, 1, cv::LINE_AA);
-  }
 
   // Labels, title and legend.
   {

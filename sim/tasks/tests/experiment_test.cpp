@@ -476,5 +476,37 @@ TEST(LearningCurves, DrawsOneColouredBandPerMethod) {
     EXPECT_EQ(entry.path().filename().string().find(".partial"), std::string::npos) << entry.path();
 }
 
+TEST(LearningCurves, TheReferenceLinesNamesHideNoCurve) {
+  // One flat curve just above the "demonstrations" line, where its name is written, and one
+  // far from both names: each is drawn over the plot's whole width.
+  const auto flat = [](learner::Method method, double score) {
+    RunCurve c;
+    c.method = method;
+    c.seed = 1;
+    for (int i = 1; i <= 30; ++i) {
+      c.iterations.push_back(i);
+      c.scores.push_back(score);
+    }
+    return c;
+  };
+  const fs::path png = scratch("plot_names") / "curves.png";
+  plot_learning_curves({flat(learner::Method::kGaGail, 1.03), flat(learner::Method::kBehaviouralCloning, 0.5)},
+                       {learner::Method::kGaGail, learner::Method::kBehaviouralCloning}, "test", png);
+  const cv::Mat img = cv::imread(png.string());
+  ASSERT_FALSE(img.empty());
+  const auto columns_with = [&](cv::Vec3b colour) {
+    int columns = 0;
+    for (int x = 0; x < img.cols; ++x) {
+      bool found = false;
+      for (int y = 0; y < img.rows && !found; ++y) found = img.at<cv::Vec3b>(y, x) == colour;
+      columns += found;
+    }
+    return columns;
+  };
+  const int near_name = columns_with(cv::Vec3b(40, 40, 214)), far = columns_with(cv::Vec3b(180, 119, 31));
+  EXPECT_GT(far, 300);
+  EXPECT_GE(near_name, far - 2);  // the legend's swatch aside, as many columns
+}
+
 }  // namespace
 }  // namespace nuno::sim::tasks

@@ -20,7 +20,7 @@ struct CurveSeries {
 
 struct CurvePlot {
   std::string title, x_label, y_label;
-  std::vector<std::pair<std::string, double>> reference_lines;  // dashed, named at their left end
+  std::vector<std::pair<std::string, double>> reference_lines;  // dashed, named at their left end, under the curves
   double y_min = 0, y_max = 1;  // always in view, however the curves lie
 };
 
