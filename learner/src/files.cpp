@@ -1,7 +1,9 @@
 #include "nuno/learner/files.hpp"
 
+#include <signal.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <fstream>
 #include <stdexcept>
 #include <string>
@@ -10,6 +12,29 @@
 namespace nuno::learner {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// Removes the partial files of `path` that processes no longer running left behind (killed
+// while writing it); a running process's are its own business.
+void remove_stale_partials(const fs::path& path) {
+  const std::string prefix = path.filename().string() + ".partial-";
+  std::error_code ec;
+  for (fs::directory_iterator it(path.parent_path().empty() ? "." : path.parent_path(), ec), end; !ec && it != end;
+       it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string pid_text = name.substr(prefix.size());
+    if (pid_text.find_first_not_of("0123456789") != std::string::npos || pid_text.size() > 9) continue;
+    const auto pid = static_cast<pid_t>(std::stol(pid_text));
+    if (pid > 0 && ::kill(pid, 0) != 0 && errno == ESRCH) {
+      std::error_code ignored;
+      fs::remove(it->path(), ignored);
+    }
+  }
+}
+
+}  // namespace
 
 void write_file_whole(const fs::path& path, const std::function<void(std::ostream&)>& write) {
   const fs::path partial = path.string() + ".partial-" + std::to_string(::getpid());
@@ -35,6 +60,7 @@ void write_file_whole(const fs::path& path, const std::function<void(std::ostrea
     throw std::runtime_error("cannot replace " + path.string() + ": " + ec.message() +
                              " (fix: check that it is not a folder and that its folder is writable)");
   }
+  remove_stale_partials(path);
 }
 
 void write_file_whole(const fs::path& path, std::string_view bytes) {

@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -43,6 +45,26 @@ TEST_F(FilesTest, ReplacesTheFileWholeAndLeavesNothingBeside) {
   write_file_whole(file, std::string("iteration,score\n\0binary", 23));
   EXPECT_EQ(read(file), std::string("iteration,score\n\0binary", 23));
   EXPECT_EQ(names(), std::vector<std::string>{"metrics.csv"});
+}
+
+TEST_F(FilesTest, RemovesThePartialFilesOfProcessesNoLongerRunningAndNoOthers) {
+  const pid_t gone = ::fork();  // a process that has ended: its PID is free
+  if (gone == 0) ::_exit(0);
+  ASSERT_GT(gone, 0);
+  ASSERT_EQ(::waitpid(gone, nullptr, 0), gone);
+  const fs::path file = dir / "curves.png";
+  const std::string dead = "curves.png.partial-" + std::to_string(gone);
+  const std::string running = "curves.png.partial-" + std::to_string(::getppid());  // the test runner's parent
+  for (const auto& name : {dead, running, std::string("curves.png.partial-x1"),
+                           "summary.csv.partial-" + std::to_string(gone)})
+    std::ofstream(dir / name) << "half";
+  write_file_whole(file, "png");
+  auto left = names();
+  std::vector<std::string> kept = {"curves.png", running, "curves.png.partial-x1",
+                                   "summary.csv.partial-" + std::to_string(gone)};
+  std::sort(left.begin(), left.end());
+  std::sort(kept.begin(), kept.end());
+  EXPECT_EQ(left, kept);
 }
 
 TEST_F(FilesTest, AWriterThatThrowsLeavesTheOldFileAndNoPartialFile) {
