@@ -17,7 +17,9 @@ OBSERVATION_BYTES = 84 * 84 * 3
 DARK = bytes((25, 25, 30))  # the background before the switch (twice_reaching.cpp, kDark)
 
 
-def episodes(path):
+def trajectories(path):
+    """(steps, states, rewards) of every trajectory in a nuno demonstration/memory file:
+    states the (steps + 1) images as bytes, rewards the (steps + 1) evaluation rewards."""
     with open(path, "rb") as f:
         if f.read(8) != b"NUNODEMO":
             sys.exit(f"{path}: not a nuno demonstration/memory file")
@@ -28,9 +30,19 @@ def episodes(path):
             states = f.read((steps + 1) * OBSERVATION_BYTES)
             f.read(4 * steps + (steps + 1))  # actions, goal flags (0 for generated states)
             rewards = struct.unpack(f"<{steps + 1}d", f.read(8 * (steps + 1)))
-            # The corner pixel is background in every frame: the arm reaches 1.0, the view 1.1.
-            lit_steps = [i for i in range(1, steps + 1) if states[i * OBSERVATION_BYTES:i * OBSERVATION_BYTES + 3] != DARK]
-            yield steps, rewards[1:], len(lit_steps), (lit_steps[0] if lit_steps else None)
+            yield steps, states, rewards
+
+
+def is_lit(states, i):
+    """Whether image i of `states` is after the switch. The corner pixel is background in
+    every frame: the arm reaches 1.0, the view 1.1, and the step count starts 2 px in."""
+    return states[i * OBSERVATION_BYTES:i * OBSERVATION_BYTES + 3] != DARK
+
+
+def episodes(path):
+    for steps, states, rewards in trajectories(path):
+        lit_steps = [i for i in range(1, steps + 1) if is_lit(states, i)]
+        yield steps, rewards[1:], len(lit_steps), (lit_steps[0] if lit_steps else None)
 
 
 def main():

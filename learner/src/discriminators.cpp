@@ -1,10 +1,13 @@
 #include "nuno/learner/discriminators.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include <torch/autograd.h>
 #include <torch/nn/functional/activation.h>
 #include <torch/nn/functional/padding.h>
 
@@ -98,6 +101,10 @@ struct Discriminators::Impl {
       throw std::invalid_argument("Discriminators: DiscriminatorSettings::input_shift_px is " +
                                   std::to_string(s.input_shift_px) + "; use 0 (the paper: no shift) to " +
                                   std::to_string(DiscriminatorSettings::kMaxInputShift_px) + " pixels");
+    }
+    if (!(s.gradient_penalty >= 0.0) || !std::isfinite(s.gradient_penalty)) {
+      throw std::invalid_argument("Discriminators: DiscriminatorSettings::gradient_penalty is " +
+                                  std::to_string(s.gradient_penalty) + "; use 0 (the paper: none) or a weight > 0");
     }
     s.optimiser.validate();
     seed_torch(s.random_seed);
@@ -294,7 +301,29 @@ DiscriminatorStep Discriminators::update(const DiscriminatorBatch& batch) {
     step.goal_accuracy = share(goal_g.detach() > 0);
     step.goal_generated_accuracy = share(gen_g.detach() < 0);
   }
-  loss.backward();  // Algorithm 1: one gradient step on J_D + J_G
+  if (m.settings.gradient_penalty > 0) {
+    // Points between generated (label 0) and labelled (label 1) states, the same weights for
+    // both discriminators; the image's gradient kept in the graph (create_graph) so that the
+    // penalty's own gradient reaches the weights.
+    const std::uint64_t key = mix(m.settings.random_seed ^ 0x6770ULL) ^ mix(static_cast<std::uint64_t>(m.updates));
+    const auto squared_slope = [&](const torch::Tensor& fake, const torch::Tensor& real, detail::ConvTrunk& conv,
+                                   detail::Head& head) {
+      const int64_t n = std::min(fake.size(0), real.size(0));
+      std::vector<float> weights(static_cast<std::size_t>(n));
+      for (int64_t i = 0; i < n; ++i)
+        weights[static_cast<std::size_t>(i)] =
+            static_cast<float>(mix(key ^ mix(static_cast<std::uint64_t>(i))) >> 40) * 0x1.0p-24f;
+      const auto t = torch::from_blob(weights.data(), {n, 1, 1, 1}, torch::kFloat);
+      const auto x = (t * real.narrow(0, 0, n) + (1 - t) * fake.narrow(0, 0, n)).detach().requires_grad_(true);
+      const auto logit = head->forward(conv->forward(x)).squeeze(1);
+      const auto slope = torch::autograd::grad({logit.sum()}, {x}, {}, /*retain_graph=*/true, /*create_graph=*/true)[0];
+      return slope.flatten(1).pow(2).sum(1).mean();
+    };
+    const auto fake = input({generated});
+    if (use_d && !pairs) loss = loss + m.settings.gradient_penalty * squared_slope(fake, input({demonstration}), m.conv_d, m.head_d);
+    if (use_g) loss = loss + m.settings.gradient_penalty * squared_slope(fake, input({goal}), m.conv_g, m.head_g);
+  }
+  loss.backward();  // Algorithm 1: one gradient step on J_D + J_G (and the penalty, when set)
   m.optimiser->step();
   return step;
 }

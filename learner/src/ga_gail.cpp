@@ -147,6 +147,10 @@ void GaGailSettings::validate() const {
                                 std::to_string(discriminator_input_shift_px) + ": must be in [0, " +
                                 std::to_string(DiscriminatorSettings::kMaxInputShift_px) + "] (0: the paper, no shift)");
   }
+  if (!(discriminator_gradient_penalty >= 0.0) || !std::isfinite(discriminator_gradient_penalty)) {
+    throw std::invalid_argument("GA-GAIL setting discriminator_gradient_penalty = " +
+                                std::to_string(discriminator_gradient_penalty) + ": must be >= 0 (0: the paper, none)");
+  }
   discriminator_optimiser.validate();
   generator_optimiser.validate();
   if (method == Method::kGaGailFixedDg) {
@@ -261,14 +265,16 @@ struct GaGailTrainer::Impl {
           .shared_conv = true,
           .optimiser = settings.discriminator_optimiser,
           .random_seed = settings.random_seed * 2 + 2,
-          .input_shift_px = settings.discriminator_input_shift_px});
+          .input_shift_px = settings.discriminator_input_shift_px,
+          .gradient_penalty = settings.discriminator_gradient_penalty});
     }
     if (m == Method::kGaGailFixedDg) {
       fixed_goal = std::make_unique<Discriminators>(DiscriminatorSettings{.demonstration = false,
                                                                           .goal = true,
                                                                           .optimiser = settings.discriminator_optimiser,
                                                                           .random_seed = settings.random_seed * 2 + 3,
-                                                                          .input_shift_px = settings.discriminator_input_shift_px});
+                                                                          .input_shift_px = settings.discriminator_input_shift_px,
+                                                                          .gradient_penalty = settings.discriminator_gradient_penalty});
     }
   }
 

@@ -450,6 +450,59 @@ TEST_F(DiscriminatorsTest, InputShiftsFollowTheSeedAndACheckpointCarriesThemOn) 
   EXPECT_EQ(logits_of(resumed), logits_of(*trained(4, 4)));
 }
 
+TEST_F(DiscriminatorsTest, AGradientPenaltyKeepsTheLogitFromJumpingBetweenGeneratedAndLabelledStates) {
+  // Trained alike on green (generated) against red (demonstrations) and blue (goals), 60
+  // steps (fewer leave both near chance): without the penalty the logits of the two sides
+  // drift apart; with it they stay several times closer, still on the right sides.
+  const auto trained = [&](double penalty) {
+    auto d = std::make_unique<Discriminators>(
+        DiscriminatorSettings{.optimiser = {.learning_rate = 0.001}, .random_seed = 9, .gradient_penalty = penalty});
+    for (int i = 0; i < 60; ++i) d->update(refs(green, i * 8, 8), refs(red, i * 8, 8), refs(blue, i * 8, 8));
+    return d;
+  };
+  const auto gap = [&](const Discriminators& d) {
+    std::vector<float> on_red(16), on_green(16), on_blue(16), goal_red(16), goal_green(16), goal_blue(16);
+    d.logits(refs(red, 200, 16), on_red, goal_red);
+    d.logits(refs(green, 200, 16), on_green, goal_green);
+    d.logits(refs(blue, 200, 16), on_blue, goal_blue);
+    return std::pair{mean(on_red) - mean(on_green), mean(goal_blue) - mean(goal_green)};
+  };
+  const auto [free_d, free_g] = gap(*trained(0));
+  const auto [penalised_d, penalised_g] = gap(*trained(10));
+  std::cout << "[ info ] logit gaps D_D / D_G: " << free_d << " / " << free_g << " free, " << penalised_d << " / "
+            << penalised_g << " with a penalty of 10\n";
+  EXPECT_GT(free_d, 0);
+  EXPECT_GT(penalised_d, 0);  // still tells them apart
+  EXPECT_GT(penalised_g, 0);
+  EXPECT_LT(penalised_d, 0.5 * free_d);
+  EXPECT_LT(penalised_g, 0.5 * free_g);
+}
+
+TEST_F(DiscriminatorsTest, TheGradientPenaltyFollowsTheSeedAndACheckpointCarriesItOn) {
+  const auto trained = [&](int updates) {
+    auto d = std::make_unique<Discriminators>(DiscriminatorSettings{.random_seed = 7, .gradient_penalty = 1});
+    for (int i = 0; i < updates; ++i) d->update(refs(green, i * 8, 8), refs(red, i * 8, 8), refs(blue, i * 8, 8));
+    return d;
+  };
+  const auto logits_of = [&](const Discriminators& d) {
+    std::vector<float> x(8), x_g(8);
+    d.logits(refs(blue, 100, 8), x, x_g);
+    x.insert(x.end(), x_g.begin(), x_g.end());
+    return x;
+  };
+  EXPECT_EQ(logits_of(*trained(4)), logits_of(*trained(4)));
+  const auto path = temp_path("penalised.pt");
+  trained(3)->save(path);
+  Discriminators resumed({.random_seed = 7, .gradient_penalty = 1});
+  resumed.load(path);
+  resumed.update(refs(green, 24, 8), refs(red, 24, 8), refs(blue, 24, 8));
+  EXPECT_EQ(logits_of(resumed), logits_of(*trained(4)));
+  for (double bad : {-1.0, std::nan("")}) {
+    const std::string e = invalid_argument_of([&] { Discriminators({.gradient_penalty = bad}); });
+    EXPECT_TRUE(contains(e, "gradient_penalty is ")) << e;
+  }
+}
+
 TEST_F(DiscriminatorsTest, RefuseAnInputShiftOutsideZeroToTwentyPixels) {
   for (int px : {-1, 21}) {
     const std::string e = invalid_argument_of([&] { Discriminators({.input_shift_px = px}); });

@@ -204,6 +204,8 @@ std::string RunSpec::describe() const {
   optimiser("discriminator", s.discriminator_optimiser);
   // Only when set, so that the run.txt of runs from before the key still matches on --resume.
   if (s.discriminator_input_shift_px > 0) out << "discriminator_input_shift_px = " << s.discriminator_input_shift_px << '\n';
+  if (s.discriminator_gradient_penalty > 0)
+    out << "discriminator_gradient_penalty = " << s.discriminator_gradient_penalty << '\n';
   optimiser("generator", s.generator_optimiser);
   if (learner::uses_task_reward(s.method)) out << "demonstration_pretraining_updates = " << s.demonstration_pretraining_updates << '\n';
   if (s.method == learner::Method::kDqfd) {

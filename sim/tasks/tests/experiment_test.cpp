@@ -337,19 +337,24 @@ TEST(ExperimentConfig, ReadsTheRlFromDemonstrationsSettingsAndTheDemonstrator) {
   EXPECT_EQ(dqfd.find("nac_temperature"), std::string::npos) << dqfd;
 }
 
-TEST(ExperimentConfig, ReadsTheDiscriminatorInputShiftAndWritesItToRunTxtOnlyWhenSet) {
+TEST(ExperimentConfig, ReadsTheDiscriminatorRegularisersAndWritesThemToRunTxtOnlyWhenSet) {
   const fs::path dir = scratch("shift");
   fs::create_directories(dir);
   const std::string head = "[experiment]\ntask = twice-reaching\nmethods = ga-gail\nseeds = 1\nout = x\n";
-  std::ofstream(dir / "shift.conf") << head << "[learner]\ndiscriminator_input_shift_px = 4\n";
+  std::ofstream(dir / "shift.conf") << head
+                                    << "[learner]\ndiscriminator_input_shift_px = 4\ndiscriminator_gradient_penalty = 10\n";
   std::ofstream(dir / "paper.conf") << head;
   const auto shifted = load_experiment_config(dir / "shift.conf"), paper = load_experiment_config(dir / "paper.conf");
   EXPECT_EQ(shifted.base.settings.discriminator_input_shift_px, 4);
   EXPECT_EQ(paper.base.settings.discriminator_input_shift_px, 0);  // the paper's: none
   const std::string with = shifted.run_spec(learner::Method::kGaGail, 1).describe();
   EXPECT_NE(with.find("discriminator_input_shift_px = 4\n"), std::string::npos) << with;
-  // The run.txt of the paper's settings is as before the key existed (--resume still matches).
-  EXPECT_EQ(paper.run_spec(learner::Method::kGaGail, 1).describe().find("input_shift"), std::string::npos);
+  EXPECT_DOUBLE_EQ(shifted.base.settings.discriminator_gradient_penalty, 10);
+  EXPECT_NE(with.find("discriminator_gradient_penalty = 10\n"), std::string::npos) << with;
+  // The run.txt of the paper's settings is as before the keys existed (--resume still matches).
+  const std::string without = paper.run_spec(learner::Method::kGaGail, 1).describe();
+  EXPECT_EQ(without.find("input_shift"), std::string::npos);
+  EXPECT_EQ(without.find("gradient_penalty"), std::string::npos);
 }
 
 TEST(ExperimentConfig, ReadsThePerfectDemonstratorsExplorationAndWritesItToRunTxtOnlyWhenSet) {
@@ -426,6 +431,7 @@ TEST(ExperimentConfig, BadLinesNameFileLineAndFix) {
       {head + "[learner]\nT = 8\nsigma = -1\n", ":8:", "outside [0"},
       {head + "[learner]\nE = 4\nT = 8\n", ":6:", "[learner]: GA-GAIL setting memory_transitions (E) = 4"},
       {head + "[learner]\ndiscriminator_input_shift_px = 30\n", ":7:", "outside [0, 20]"},
+      {head + "[learner]\ndiscriminator_gradient_penalty = -1\n", ":7:", "outside [0"},
       {head + "[lerner]\n", ":6:", "unknown section [lerner] (fix: use one of: experiment, learner)"},
   };
   for (const auto& c : cases) {

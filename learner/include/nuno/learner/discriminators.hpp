@@ -45,6 +45,14 @@ struct DiscriminatorSettings {
   /// number, so a run resumed from a checkpoint shifts as an unbroken one would.
   int input_shift_px = 0;
   static constexpr int kMaxInputShift_px = 20;
+  /// 0: the paper. > 0: another regulariser the paper does not use, a zero-centred gradient
+  /// penalty (Thanh-Tung et al. 2019, "GP-0"): update() adds gradient_penalty x the mean
+  /// |d logit / d x|^2 at points x on the segments from its generated states to its
+  /// demonstration states (D_D(s); not D_D(s,a)) and to its goal states (D_G), at random
+  /// (from random_seed and the update's number) along each. A discriminator that memorises a
+  /// few frames jumps from "generated" to "demonstration" right at them and rewards nothing
+  /// near them; the penalty makes the logit climb along the way.
+  double gradient_penalty = 0;
 };
 
 /// Losses and batch accuracies of one discriminator step, measured on the batch before
@@ -76,8 +84,8 @@ class Discriminators {
  public:
   /// Builds the networks (initialised from settings.random_seed) and the optimiser.
   /// Throws std::invalid_argument for bad optimiser settings, when neither discriminator is
-  /// enabled, for a negative demonstration_action_count or one > 0 without D_D, or for an
-  /// input_shift_px outside [0, kMaxInputShift_px].
+  /// enabled, for a negative demonstration_action_count or one > 0 without D_D, for an
+  /// input_shift_px outside [0, kMaxInputShift_px] or a gradient_penalty < 0.
   explicit Discriminators(const DiscriminatorSettings& settings);
   ~Discriminators();
   Discriminators(Discriminators&&) noexcept;

@@ -93,6 +93,9 @@ struct GaGailSettings {
   /// 0: the paper. > 0: the discriminators' minibatches shifted at random by up to this many
   /// pixels (DiscriminatorSettings::input_shift_px), a regulariser the paper does not use.
   int discriminator_input_shift_px = 0;
+  /// The discriminators' zero-centred gradient penalty (DiscriminatorSettings::gradient_penalty),
+  /// a regulariser the paper does not use; 0: none.
+  double discriminator_gradient_penalty = 0;
   RmsPropSettings generator_optimiser{};      // the paper gives none; the same table
   /// The fixed D_G(s) variant: D_G is trained before the first iteration on the goal labels
   /// (label 1) against this many states of uniformly random episodes of T steps (label 0),

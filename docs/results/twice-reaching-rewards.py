@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""What a twice-reaching GA-GAIL checkpoint's discriminators reward: D_D's and D_G's terms of
+Eq. 19, -log(1 - D) = softplus(logit), on the frames of its memory (the last iteration's
+generated episodes) and of its run's demonstrations, split by where the arm is.
+
+  /usr/bin/python3 docs/results/twice-reaching-rewards.py RUN [RUN...]
+
+RUN is a run folder (runs/<experiment>/ga-gail/seed-1) holding checkpoint/iteration-N/ (the
+last N is read) and demonstrations.bin (folders made before commit 5ba8a62 have none). Debian's python3 with python3-torch (the python3
+first on PATH may lack torch). The groups come from each frame's evaluation reward and its
+background: "dark" before the switch, "lit" after it; "near" within 0.4 (L1) of the current
+target, "goal" within 0.2 of the true target (the +5)."""
+import importlib.util
+import os
+import sys
+
+import numpy as np
+import torch
+
+# The file reader and the switch test of twice-reaching-memory.py, beside this script.
+_spec = importlib.util.spec_from_file_location(
+    "twice_reaching_memory", os.path.join(os.path.dirname(os.path.abspath(__file__)), "twice-reaching-memory.py"))
+memory = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(memory)
+
+
+def frames(path):
+    """Every state s_1..s_n of every trajectory in a nuno demonstration/memory file, with its
+    group name."""
+    states, groups = [], []
+    for steps, images, reward in memory.trajectories(path):
+        for t in range(1, steps + 1):
+            if reward[t] > 0:
+                groups.append("lit, goal")
+            else:
+                groups.append(("lit" if memory.is_lit(images, t) else "dark") + (", near" if reward[t] > -0.4 else ", far"))
+        states.append(np.frombuffer(images, np.uint8).reshape(steps + 1, 84, 84, 3)[1:])
+    return np.concatenate(states), groups
+
+
+def terms(params, states):
+    conv = torch.nn.functional.conv2d
+    out = {"D_D": [], "D_G": []}
+    with torch.no_grad():
+        for i in range(0, len(states), 256):
+            x = torch.from_numpy(states[i:i + 256]).float().permute(0, 3, 1, 2) / 255
+            x = torch.relu(conv(x, params["conv_d.conv1.weight"], params["conv_d.conv1.bias"], stride=4))
+            x = torch.relu(conv(x, params["conv_d.conv2.weight"], params["conv_d.conv2.bias"], stride=2))
+            x = torch.relu(conv(x, params["conv_d.conv3.weight"], params["conv_d.conv3.bias"], stride=1)).flatten(1)
+            for name, head in (("D_D", "head_d"), ("D_G", "head_g")):
+                if f"{head}.hidden.weight" not in params:
+                    continue
+                h = torch.relu(x @ params[f"{head}.hidden.weight"].T + params[f"{head}.hidden.bias"])
+                logit = h @ params[f"{head}.out.weight"].T + params[f"{head}.out.bias"]
+                out[name].append(torch.nn.functional.softplus(logit).squeeze(1))
+    return {k: torch.cat(v).numpy() for k, v in out.items() if v}
+
+
+def main():
+    if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help"):
+        sys.exit(__doc__)
+    order = ["dark, far", "dark, near", "lit, far", "lit, near", "lit, goal"]
+    print("run | frames | " + " | ".join(order) + "   (share of frames; mean D_D term / D_G term)")
+    for run in sys.argv[1:]:
+        iterations = sorted(int(d.split("-")[1]) for d in os.listdir(f"{run}/checkpoint") if d.startswith("iteration-"))
+        checkpoint = f"{run}/checkpoint/iteration-{iterations[-1]}"
+        params = dict(torch.jit.load(f"{checkpoint}/discriminators.pt").named_parameters())
+        for name, path in (("generated", f"{checkpoint}/memory.bin"), ("demonstrations", f"{run}/demonstrations.bin")):
+            if not os.path.exists(path):
+                print(f"{run}: no {os.path.basename(path)} (run folders keep it from commit 5ba8a62)")
+                continue
+            states, groups = frames(path)
+            values = terms(params, states)
+            cells = []
+            for g in order:
+                mask = np.array([x == g for x in groups])
+                if not mask.any():
+                    cells.append("–")
+                    continue
+                cell = f"{mask.mean():.0%}: " + " / ".join(f"{values[k][mask].mean():.2f}" for k in ("D_D", "D_G") if k in values)
+                cells.append(cell)
+            print(f"{run} @ {iterations[-1]}, {name} | {len(states)} | " + " | ".join(cells))
+
+
+if __name__ == "__main__":
+    main()
