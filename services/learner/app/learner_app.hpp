@@ -55,6 +55,8 @@ struct RunSpec {
   /// Not the paper's (0): the discriminators' minibatch images shifted at random by up to this
   /// many pixels (learner::GaGailSettings::discriminator_input_shift_px).
   int discriminator_input_shift_px = 0;
+  /// The discriminators' gradient penalty (learner::GaGailSettings::discriminator_gradient_penalty).
+  double discriminator_gradient_penalty = 0;
 
   /// run.txt's text ("key = value" lines; the shift only when set, so that runs from before
   /// it still resume).

@@ -26,6 +26,7 @@ std::string RunSpec::describe() const {
   out << "task = " << task << "\ndemos = " << fs::absolute(demos).string() << "\nmethod = " << method
       << "\nM = " << episodes << "\nT = " << steps << "\nseed = " << seed << "\n";
   if (discriminator_input_shift_px > 0) out << "discriminator_input_shift_px = " << discriminator_input_shift_px << "\n";
+  if (discriminator_gradient_penalty > 0) out << "discriminator_gradient_penalty = " << discriminator_gradient_penalty << "\n";
   return out.str();
 }
 
@@ -53,6 +54,8 @@ RunSpec RunSpec::read(const fs::path& run) {
     spec.seed = std::stoull(get("seed"));
     if (const auto shift = values.find("discriminator_input_shift_px"); shift != values.end())
       spec.discriminator_input_shift_px = std::stoi(shift->second);
+    if (const auto penalty = values.find("discriminator_gradient_penalty"); penalty != values.end())
+      spec.discriminator_gradient_penalty = std::stod(penalty->second);
   } catch (const std::invalid_argument&) {
     throw std::runtime_error(file.string() + " holds a value that is not a number (fix: it was not written by nuno train)");
   }
@@ -105,6 +108,8 @@ TrainOptions read_train_config(const fs::path& file, RunSpec& spec, Connection& 
   spec.seed = static_cast<unsigned long long>(train.take_int("seed", static_cast<std::int64_t>(spec.seed), 0, INT64_MAX));
   spec.discriminator_input_shift_px = static_cast<int>(train.take_int(
       "discriminator_input_shift_px", spec.discriminator_input_shift_px, 0, learner::DiscriminatorSettings::kMaxInputShift_px));
+  spec.discriminator_gradient_penalty =
+      train.take_double("discriminator_gradient_penalty", spec.discriminator_gradient_penalty, 0.0, 1e6);
   TrainOptions options;
   options.service = true;
   options.out = path_of("out", "the run folder; a restart continues the run in it");
@@ -150,6 +155,7 @@ std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, std::v
   settings.generator_epochs = task.generator_epochs;
   settings.random_seed = spec.seed;
   settings.discriminator_input_shift_px = spec.discriminator_input_shift_px;
+  settings.discriminator_gradient_penalty = spec.discriminator_gradient_penalty;
   settings.validate();
   return std::make_unique<learner::GaGailTrainer>(std::move(envs), std::move(demos), std::move(goals), settings);
 }

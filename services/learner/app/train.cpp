@@ -249,7 +249,8 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
   const bool resume = options.resume || (options.service && fs::exists(run_txt));
   const std::string same_settings = options.service ? "put back the [train] settings it was started with"
                                                     : "resume with the same --task, --demos, --method, --episodes, "
-                                                      "--steps, --seed and --discriminator-input-shift";
+                                                      "--steps, --seed, --discriminator-input-shift and "
+                                                      "--discriminator-gradient-penalty";
   if (resume) {
     if (!fs::exists(run_txt)) throw SettingsError(out.string() + " holds no run to resume (no run.txt); drop --resume");
     if (read_text(run_txt) != spec.describe())
