@@ -19,6 +19,13 @@ std::string trim(const std::string& s) {
   return s.substr(begin, end - begin + 1);
 }
 
+// A number as a config line would write it (0.25, 1e+06), not std::to_string's 0.250000.
+std::string shortest(double value) {
+  char text[32];
+  const auto end = std::to_chars(text, text + sizeof text, value).ptr;
+  return std::string(text, end);
+}
+
 using hal::text::join;
 
 }  // namespace
@@ -63,10 +70,9 @@ double ConfigSection::take_double(const std::string& key, double fallback, doubl
   const char* end = begin + entry->value.size();
   const auto [ptr, ec] = std::from_chars(begin, end, value);
   if (ec != std::errc() || ptr != end || !std::isfinite(value))
-    fail(*entry, "'" + entry->value + "' is not a number (fix: write e.g. " + key + " = " +
-                     std::to_string(fallback) + ")");
+    fail(*entry, "'" + entry->value + "' is not a number (fix: write e.g. " + key + " = " + shortest(fallback) + ")");
   if (value < min || value > max)
-    fail(*entry, entry->value + " is outside [" + std::to_string(min) + ", " + std::to_string(max) +
+    fail(*entry, entry->value + " is outside [" + shortest(min) + ", " + shortest(max) +
                      "] (fix: choose a value in that range)");
   return value;
 }

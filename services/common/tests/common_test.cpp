@@ -175,6 +175,7 @@ std::string config_error(const std::string& text) {
     auto& hal = file.section("hal");
     hal.take_int("rate_hz", 10, 1, 100);
     hal.take_bool("on", false);
+    hal.take_double("gain", 0.25, 0, 1e6);
     hal.finish();
     file.check_sections({"hal"});
   } catch (const ConfigError& e) {
@@ -189,6 +190,10 @@ TEST(ConfigTest, ErrorsNameTheFileTheLineAndTheKey) {
             std::string::npos);
   EXPECT_NE(config_error("[hal]\nrate_hz = fast\n").find("test.conf:2: [hal] key 'rate_hz': 'fast' is not a whole number"),
             std::string::npos);
+  // Numbers as a config line writes them, not as std::to_string's 0.250000.
+  EXPECT_NE(config_error("[hal]\ngain = -1\n").find("'gain': -1 is outside [0, 1e+06] (fix: choose"), std::string::npos)
+      << config_error("[hal]\ngain = -1\n");
+  EXPECT_NE(config_error("[hal]\ngain = high\n").find("(fix: write e.g. gain = 0.25)"), std::string::npos);
   EXPECT_NE(config_error("[hal]\nrate = 2\n").find("test.conf:2: [hal] key 'rate': unknown key"), std::string::npos);
   EXPECT_NE(config_error("[hal]\non = maybe\n").find("'maybe' is not a boolean"), std::string::npos);
   EXPECT_NE(config_error("[hal]\nrate_hz = 2\nrate_hz = 3\n").find("test.conf:3: key 'rate_hz' is already set"),
