@@ -181,8 +181,8 @@ RlDemonstrator::RlDemonstrator(const std::function<std::unique_ptr<learner::Envi
   }
   perfect_table_ = table;
   action_count_ = actions;
-  perfect_policy_ = std::make_unique<QTablePolicy>(table, actions, s.perfect_exploration);
-  imperfect_policy_ = std::make_unique<QTablePolicy>(imperfect_table, actions, s.exploration);
+  perfect_policy_ = std::make_shared<const QTablePolicy>(table, actions, s.perfect_exploration);
+  imperfect_policy_ = std::make_shared<const QTablePolicy>(imperfect_table, actions, s.exploration);
   const DemonstratorSnapshot perfect = score(*tester, *perfect_policy_, key_, s, test_rng);
   perfect_success_rate_ = perfect.success_rate;
   if (perfect.success_rate < s.perfect_min_success) {
@@ -192,6 +192,11 @@ RlDemonstrator::RlDemonstrator(const std::function<std::unique_ptr<learner::Envi
                              std::to_string(s.perfect_min_success) + " (rates: " + rates.str() +
                              "); fix: train for more episodes");
   }
+}
+
+RlDemonstrator::RlDemonstrator(const RlDemonstrator& trained, std::function<std::unique_ptr<learner::Environment>()> make)
+    : RlDemonstrator(trained) {
+  make_ = std::move(make);
 }
 
 learner::RecordingPolicy RlDemonstrator::policy(bool perfect, std::uint64_t seed, double perfect_exploration) const {

@@ -117,9 +117,13 @@ const RlDemonstrator& rl_demonstrator(const std::string& task, const TaskView& v
   static std::map<std::pair<std::string, bool>, std::unique_ptr<RlDemonstrator>> trained;
   const PaperTask& t = paper_task(task);
   const std::lock_guard lock(mutex);
-  auto& slot = trained[{t.name, view.step_count}];
-  if (!slot) slot = std::make_unique<RlDemonstrator>(t.factory(view), t.state_key, t.demonstrator_settings, 1);
-  return *slot;
+  auto& plain = trained[{t.name, false}];
+  if (!plain) plain = std::make_unique<RlDemonstrator>(t.factory({}), t.state_key, t.demonstrator_settings, 1);
+  if (!view.step_count) return *plain;
+  // The same tables drawn with the step count: the Q-learning never sees an image.
+  auto& drawn = trained[{t.name, true}];
+  if (!drawn) drawn = std::make_unique<RlDemonstrator>(*plain, t.factory(view));
+  return *drawn;
 }
 
 const char* demonstrator_name(Demonstrator d) { return d == Demonstrator::kRl ? "rl" : "scripted"; }

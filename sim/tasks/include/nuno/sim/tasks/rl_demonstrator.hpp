@@ -88,6 +88,10 @@ class RlDemonstrator {
   /// naming the rates and the fix (more episodes, another band).
   RlDemonstrator(const std::function<std::unique_ptr<learner::Environment>()>& make, StateKey key,
                  const QLearningSettings& settings, std::uint64_t seed);
+  /// `trained`'s tables and snapshots, recording in environments made by `make`: the same
+  /// task drawn another way (TaskView). The tables key on the simulator's state, not on the
+  /// image, so training again in that view would learn the same ones.
+  RlDemonstrator(const RlDemonstrator& trained, std::function<std::unique_ptr<learner::Environment>()> make);
 
   const QLearningSettings& settings() const { return settings_; }
   const std::vector<DemonstratorSnapshot>& snapshots() const { return snapshots_; }
@@ -121,7 +125,7 @@ class RlDemonstrator {
   double perfect_success_rate_ = 0;
   std::shared_ptr<const QTablePolicy::Table> perfect_table_;
   int action_count_ = 0;
-  std::unique_ptr<QTablePolicy> imperfect_policy_, perfect_policy_;
+  std::shared_ptr<const QTablePolicy> imperfect_policy_, perfect_policy_;
 };
 
 }  // namespace nuno::sim::tasks
