@@ -9,13 +9,16 @@ RUN is a run folder (runs/<experiment>/ga-gail/seed-1) holding checkpoint/iterat
 last N is read) and demonstrations.bin (folders made before commit 5ba8a62 have none). Debian's python3 with python3-torch (the python3
 first on PATH may lack torch). The groups come from each frame's evaluation reward and its
 background: "dark" before the switch, "lit" after it; "near" within 0.4 (L1) of the current
-target, "goal" within 0.2 of the true target (the +5)."""
+target, "goal" within 0.2 of the true target (the +5). For frames from episodes longer than the
+demonstrations' 30 steps a second line splits the terms by step: 1-30 against the rest."""
 import importlib.util
 import os
 import sys
 
 import numpy as np
 import torch
+
+DEMONSTRATION_STEPS = 30  # the paper's demonstrations: 5 trajectories of 30 steps
 
 # The file reader and the switch test of twice-reaching-memory.py, beside this script.
 _spec = importlib.util.spec_from_file_location(
@@ -26,16 +29,17 @@ _spec.loader.exec_module(memory)
 
 def frames(path):
     """Every state s_1..s_n of every trajectory in a nuno demonstration/memory file, with its
-    group name."""
-    states, groups = [], []
+    group name and its step t."""
+    states, groups, step = [], [], []
     for steps, images, reward in memory.trajectories(path):
+        step.extend(range(1, steps + 1))
         for t in range(1, steps + 1):
             if reward[t] > 0:
                 groups.append("lit, goal")
             else:
                 groups.append(("lit" if memory.is_lit(images, t) else "dark") + (", near" if reward[t] > -0.4 else ", far"))
         states.append(np.frombuffer(images, np.uint8).reshape(steps + 1, 84, 84, 3)[1:])
-    return np.concatenate(states), groups
+    return np.concatenate(states), groups, np.array(step)
 
 
 def terms(params, states):
@@ -69,7 +73,7 @@ def main():
             if not os.path.exists(path):
                 print(f"{run}: no {os.path.basename(path)} (run folders keep it from commit 5ba8a62)")
                 continue
-            states, groups = frames(path)
+            states, groups, step = frames(path)
             values = terms(params, states)
             cells = []
             for g in order:
@@ -80,6 +84,13 @@ def main():
                 cell = f"{mask.mean():.0%}: " + " / ".join(f"{values[k][mask].mean():.2f}" for k in ("D_D", "D_G") if k in values)
                 cells.append(cell)
             print(f"{run} @ {iterations[-1]}, {name} | {len(states)} | " + " | ".join(cells))
+            if step.max() > DEMONSTRATION_STEPS:
+                # The demonstrations' steps against the rest: with draw_step_count the frames
+                # tell them apart by the number alone.
+                early = step <= DEMONSTRATION_STEPS
+                print(f"    steps 1-{DEMONSTRATION_STEPS}: " + " / ".join(f"{values[k][early].mean():.2f}" for k in ("D_D", "D_G") if k in values)
+                      + f"; steps {DEMONSTRATION_STEPS + 1}-{step.max()}: "
+                      + " / ".join(f"{values[k][~early].mean():.2f}" for k in ("D_D", "D_G") if k in values))
 
 
 if __name__ == "__main__":
