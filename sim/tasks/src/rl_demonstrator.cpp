@@ -205,12 +205,12 @@ learner::RecordingPolicy RlDemonstrator::policy(bool perfect, std::uint64_t seed
                                 " is outside [0, 1] (fix: an epsilon in [0, 1], or < 0 for the settings')");
   }
   auto rng = std::make_shared<std::mt19937_64>(seed);
-  // The perfect table at another epsilon: a policy of its own, kept alive by the closure.
-  const auto own = perfect && perfect_exploration >= 0
-                       ? std::make_shared<const QTablePolicy>(perfect_table_, action_count_, perfect_exploration)
-                       : nullptr;
-  const QTablePolicy* p = own ? own.get() : perfect ? perfect_policy_.get() : imperfect_policy_.get();
-  return [p, own, rng, key = key_](const learner::Environment& env) { return p->action(env, key, *rng); };
+  // The closure keeps its policy alive (the perfect table at another epsilon is one of its own).
+  const std::shared_ptr<const QTablePolicy> p =
+      perfect && perfect_exploration >= 0
+          ? std::make_shared<const QTablePolicy>(perfect_table_, action_count_, perfect_exploration)
+          : perfect ? perfect_policy_ : imperfect_policy_;
+  return [p, rng, key = key_](const learner::Environment& env) { return p->action(env, key, *rng); };
 }
 
 learner::Demonstrations RlDemonstrator::record(bool perfect, int count, int steps, std::uint64_t seed,
