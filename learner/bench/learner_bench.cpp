@@ -3,7 +3,8 @@
 // shared trunk), the GAIL discriminator update (D_D only, 32 + 32) and the EDPN update of
 // the P-network (32 transitions, 10 actions), for several thread settings; then the same
 // networks and optimiser in PyTorch (pytorch_bench.py, run by Debian's python3) in the
-// same run, and the ratio. Figures, not assertions.
+// same run, and the ratio; and the GA-GAIL update with a gradient penalty (not the paper's,
+// C++ only) against the plain one in the same round. Figures, not assertions.
 //
 // On a shared machine one measurement says more about the neighbours than about the code,
 // so it takes --rounds rounds, each C++ then PyTorch, and reports the best round of each
@@ -64,7 +65,10 @@ double steps_per_second(int warmup, int steps, Step&& step) {
 
 struct Figures {
   double ga_gail_discriminator = 0, gail_discriminator = 0, edpn = 0;
+  double ga_gail_discriminator_penalised = 0;  // C++ only: gradient_penalty = kBenchPenalty
 };
+
+constexpr double kBenchPenalty = 10;  // docs/results/twice-reaching-gradient-penalty.conf's weight
 
 Figures measure_cpp(int warmup, int steps) {
   const auto pool = random_images(512, 1);
@@ -73,6 +77,12 @@ Figures measure_cpp(int warmup, int steps) {
   {
     Discriminators d({.random_seed = 1});
     f.ga_gail_discriminator = steps_per_second(warmup, steps, [&] {
+      d.update(batch_of(pool, rng), batch_of(pool, rng), batch_of(pool, rng));
+    });
+  }
+  {
+    Discriminators d({.random_seed = 1, .gradient_penalty = kBenchPenalty});
+    f.ga_gail_discriminator_penalised = steps_per_second(warmup, steps, [&] {
       d.update(batch_of(pool, rng), batch_of(pool, rng), batch_of(pool, rng));
     });
   }
@@ -153,6 +163,7 @@ int main(int argc, char** argv) {
     into.ga_gail_discriminator = std::max(into.ga_gail_discriminator, f.ga_gail_discriminator);
     into.gail_discriminator = std::max(into.gail_discriminator, f.gail_discriminator);
     into.edpn = std::max(into.edpn, f.edpn);
+    into.ga_gail_discriminator_penalised = std::max(into.ga_gail_discriminator_penalised, f.ga_gail_discriminator_penalised);
   };
   for (int threads : thread_counts) {
     const auto applied = set_compute_threads(threads, 1);
@@ -174,6 +185,11 @@ int main(int argc, char** argv) {
     print("GA-GAIL discriminators", cpp.ga_gail_discriminator, py.ga_gail_discriminator);
     print("GAIL discriminator (D_D)", cpp.gail_discriminator, py.gail_discriminator);
     print("EDPN P-network", cpp.edpn, py.edpn);
+    char penalised[32];
+    std::snprintf(penalised, sizeof penalised, "GA-GAIL discr., penalty %g", kBenchPenalty);
+    std::printf("%-8d %-28s %10.2f %10s %8s   (%.2f of the plain GA-GAIL update; not the paper's)\n", applied.torch_threads,
+                penalised, cpp.ga_gail_discriminator_penalised, "-", "-",
+                cpp.ga_gail_discriminator_penalised / cpp.ga_gail_discriminator);
     if (!applied.blas_set) std::printf("(BLAS is not OpenBLAS: its thread count was not set)\n");
     std::fflush(stdout);
   }
