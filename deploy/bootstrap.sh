@@ -34,6 +34,9 @@ packages=(
   libeigen3-dev libopencv-dev libsimbody-dev liburdfdom-dev liburdfdom-headers-dev libtinyxml2-dev
   liborocos-kdl-dev libkdl-parser-dev
   libtorch-dev libopenblas0-pthread
+  # Debian's PyTorch for the learner bench's comparison and the checkpoint readers in
+  # docs/results/ (run with /usr/bin/python3; 169 MB beside libtorch).
+  python3-torch
   libcli11-dev libspdlog-dev nlohmann-json3-dev libsystemd-dev systemd
   libgtest-dev libgmock-dev libbenchmark-dev
   cyclonedds-dev cyclonedds-tools fastdds-tools iproute2
