@@ -102,9 +102,9 @@ struct Discriminators::Impl {
                                   std::to_string(s.input_shift_px) + "; use 0 (the paper: no shift) to " +
                                   std::to_string(DiscriminatorSettings::kMaxInputShift_px) + " pixels");
     }
-    if (!(s.gradient_penalty >= 0.0) || !std::isfinite(s.gradient_penalty)) {
+    if (!(s.gradient_penalty >= 0.0 && s.gradient_penalty <= DiscriminatorSettings::kMaxGradientPenalty)) {
       throw std::invalid_argument("Discriminators: DiscriminatorSettings::gradient_penalty is " +
-                                  std::to_string(s.gradient_penalty) + "; use 0 (the paper: none) or a weight > 0");
+                                  std::to_string(s.gradient_penalty) + "; use 0 (the paper: none) or a weight up to 1e6");
     }
     s.optimiser.validate();
     seed_torch(s.random_seed);
@@ -172,7 +172,7 @@ struct Discriminators::Impl {
   std::unique_ptr<detail::GravesRmsProp> optimiser;
   std::vector<std::uint8_t> staging;
   std::vector<int64_t> action_staging;  // gather indices for D_D(s,a)
-  int64_t updates = 0;  // update() calls so far (checkpointed): the input shifts' counter
+  int64_t updates = 0;  // update() calls so far (checkpointed): the input shifts' and the penalty's counter
 };
 
 Discriminators::Discriminators(const DiscriminatorSettings& settings) : impl_(std::make_unique<Impl>(settings)) {}
@@ -301,10 +301,12 @@ DiscriminatorStep Discriminators::update(const DiscriminatorBatch& batch) {
     step.goal_accuracy = share(goal_g.detach() > 0);
     step.goal_generated_accuracy = share(gen_g.detach() < 0);
   }
-  if (m.settings.gradient_penalty > 0) {
+  // D_D(s, a) takes no penalty (its input is a pair, not an image between two images).
+  if (m.settings.gradient_penalty > 0 && (use_g || (use_d && !pairs))) {
     // Points between generated (label 0) and labelled (label 1) states, the same weights for
     // both discriminators; the image's gradient kept in the graph (create_graph) so that the
-    // penalty's own gradient reaches the weights.
+    // penalty's own gradient reaches the weights. With input shifts on, input() shifts these
+    // images afresh, not as the loss above saw them: the segments are as random either way.
     const std::uint64_t key = mix(m.settings.random_seed ^ 0x6770ULL) ^ mix(static_cast<std::uint64_t>(m.updates));
     const auto squared_slope = [&](const torch::Tensor& fake, const torch::Tensor& real, detail::ConvTrunk& conv,
                                    detail::Head& head) {

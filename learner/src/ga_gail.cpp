@@ -147,9 +147,11 @@ void GaGailSettings::validate() const {
                                 std::to_string(discriminator_input_shift_px) + ": must be in [0, " +
                                 std::to_string(DiscriminatorSettings::kMaxInputShift_px) + "] (0: the paper, no shift)");
   }
-  if (!(discriminator_gradient_penalty >= 0.0) || !std::isfinite(discriminator_gradient_penalty)) {
+  if (!(discriminator_gradient_penalty >= 0.0 &&
+        discriminator_gradient_penalty <= DiscriminatorSettings::kMaxGradientPenalty)) {
     throw std::invalid_argument("GA-GAIL setting discriminator_gradient_penalty = " +
-                                std::to_string(discriminator_gradient_penalty) + ": must be >= 0 (0: the paper, none)");
+                                std::to_string(discriminator_gradient_penalty) +
+                                ": must be in [0, 1e6] (0: the paper, none)");
   }
   discriminator_optimiser.validate();
   generator_optimiser.validate();

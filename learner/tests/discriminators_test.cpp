@@ -497,7 +497,7 @@ TEST_F(DiscriminatorsTest, TheGradientPenaltyFollowsTheSeedAndACheckpointCarries
   resumed.load(path);
   resumed.update(refs(green, 24, 8), refs(red, 24, 8), refs(blue, 24, 8));
   EXPECT_EQ(logits_of(resumed), logits_of(*trained(4)));
-  for (double bad : {-1.0, std::nan("")}) {
+  for (double bad : {-1.0, std::nan(""), 2 * DiscriminatorSettings::kMaxGradientPenalty}) {
     const std::string e = invalid_argument_of([&] { Discriminators({.gradient_penalty = bad}); });
     EXPECT_TRUE(contains(e, "gradient_penalty is ")) << e;
   }

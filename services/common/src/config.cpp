@@ -19,13 +19,6 @@ std::string trim(const std::string& s) {
   return s.substr(begin, end - begin + 1);
 }
 
-// A number as a config line would write it (0.25, 1e+06), not std::to_string's 0.250000.
-std::string shortest(double value) {
-  char text[32];
-  const auto end = std::to_chars(text, text + sizeof text, value).ptr;
-  return std::string(text, end);
-}
-
 using hal::text::join;
 
 }  // namespace
@@ -70,9 +63,9 @@ double ConfigSection::take_double(const std::string& key, double fallback, doubl
   const char* end = begin + entry->value.size();
   const auto [ptr, ec] = std::from_chars(begin, end, value);
   if (ec != std::errc() || ptr != end || !std::isfinite(value))
-    fail(*entry, "'" + entry->value + "' is not a number (fix: write e.g. " + key + " = " + shortest(fallback) + ")");
+    fail(*entry, "'" + entry->value + "' is not a number (fix: write e.g. " + key + " = " + config_number(fallback) + ")");
   if (value < min || value > max)
-    fail(*entry, entry->value + " is outside [" + shortest(min) + ", " + shortest(max) +
+    fail(*entry, entry->value + " is outside [" + config_number(min) + ", " + config_number(max) +
                      "] (fix: choose a value in that range)");
   return value;
 }
@@ -202,6 +195,12 @@ void ConfigFile::check_sections(const std::vector<std::string>& known) const {
     throw ConfigError(section.source() + ": unknown section [" + section.name() + "] (fix: use one of: " +
                       join(known) + ")");
   }
+}
+
+std::string config_number(double value) {
+  char text[32];
+  const auto end = std::to_chars(text, text + sizeof text, value).ptr;
+  return std::string(text, end);
 }
 
 }  // namespace nuno::common

@@ -71,8 +71,8 @@ int main(int argc, char** argv) {
   settings.push_back(train->add_option("--discriminator-gradient-penalty", spec.discriminator_gradient_penalty,
                                        "not the paper's (0): the weight of a zero-centred gradient penalty between "
                                        "generated and labelled states, against discriminators that reward only the "
-                                       "frames they memorised")
-                         ->check(CLI::Range(0.0, 1e6))
+                                       "frames they memorised (D_D(s) and D_G; D_G only with D_D(s,a))")
+                         ->check(CLI::Range(0.0, learner::DiscriminatorSettings::kMaxGradientPenalty))
                          ->capture_default_str());
   settings.push_back(train->add_option("--test-trials", options.test_trials,
                     "after every iteration, trials of T steps from flat green-up (folding: the garment laid out "
@@ -152,10 +152,10 @@ int main(int argc, char** argv) {
         if (check_config) {
           std::printf("[train]\ntask = %s\ndemos = %s\nmethod = %s\niterations = %d\nout = %s\nepisodes = %d\n"
                       "steps = %d\nseed = %llu\ntest_trials = %d\nscenes = %d\nthreads = %d\n"
-                      "discriminator_input_shift_px = %d\ndiscriminator_gradient_penalty = %g\n",
+                      "discriminator_input_shift_px = %d\ndiscriminator_gradient_penalty = %s\n",
                       spec.task.c_str(), spec.demos.c_str(), spec.method.c_str(), options.iterations, options.out.c_str(),
                       spec.episodes, spec.steps, spec.seed, options.test_trials, connection.scenes, connection.threads,
-                      spec.discriminator_input_shift_px, spec.discriminator_gradient_penalty);
+                      spec.discriminator_input_shift_px, common::config_number(spec.discriminator_gradient_penalty).c_str());
           return 0;
         }
       } else {

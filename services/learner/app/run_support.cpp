@@ -26,7 +26,8 @@ std::string RunSpec::describe() const {
   out << "task = " << task << "\ndemos = " << fs::absolute(demos).string() << "\nmethod = " << method
       << "\nM = " << episodes << "\nT = " << steps << "\nseed = " << seed << "\n";
   if (discriminator_input_shift_px > 0) out << "discriminator_input_shift_px = " << discriminator_input_shift_px << "\n";
-  if (discriminator_gradient_penalty > 0) out << "discriminator_gradient_penalty = " << discriminator_gradient_penalty << "\n";
+  if (discriminator_gradient_penalty > 0)
+    out << "discriminator_gradient_penalty = " << common::config_number(discriminator_gradient_penalty) << "\n";
   return out.str();
 }
 
@@ -109,7 +110,8 @@ TrainOptions read_train_config(const fs::path& file, RunSpec& spec, Connection& 
   spec.discriminator_input_shift_px = static_cast<int>(train.take_int(
       "discriminator_input_shift_px", spec.discriminator_input_shift_px, 0, learner::DiscriminatorSettings::kMaxInputShift_px));
   spec.discriminator_gradient_penalty =
-      train.take_double("discriminator_gradient_penalty", spec.discriminator_gradient_penalty, 0.0, 1e6);
+      train.take_double("discriminator_gradient_penalty", spec.discriminator_gradient_penalty, 0.0,
+                        learner::DiscriminatorSettings::kMaxGradientPenalty);
   TrainOptions options;
   options.service = true;
   options.out = path_of("out", "the run folder; a restart continues the run in it");

@@ -163,7 +163,8 @@ ExperimentConfig load_experiment_config(const std::filesystem::path& path) {
   s.discriminator_input_shift_px = static_cast<int>(ls.take_int(
       "discriminator_input_shift_px", s.discriminator_input_shift_px, 0, learner::DiscriminatorSettings::kMaxInputShift_px));
   s.discriminator_gradient_penalty =
-      ls.take_double("discriminator_gradient_penalty", s.discriminator_gradient_penalty, 0.0, 1e6);
+      ls.take_double("discriminator_gradient_penalty", s.discriminator_gradient_penalty, 0.0,
+                     learner::DiscriminatorSettings::kMaxGradientPenalty);
   read_optimiser(ls, "generator", s.generator_optimiser);
   ls.finish();
   for (auto method : config.methods) {

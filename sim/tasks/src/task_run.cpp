@@ -114,14 +114,14 @@ const PaperTask& paper_task(const std::string& name) {
 
 const RlDemonstrator& rl_demonstrator(const std::string& task, const TaskView& view) {
   static std::mutex mutex;
-  static std::map<std::pair<std::string, bool>, std::unique_ptr<RlDemonstrator>> trained;
+  static std::map<std::pair<std::string, TaskView>, std::unique_ptr<RlDemonstrator>> trained;
   const PaperTask& t = paper_task(task);
   const std::lock_guard lock(mutex);
-  auto& plain = trained[{t.name, false}];
+  auto& plain = trained[{t.name, TaskView{}}];
   if (!plain) plain = std::make_unique<RlDemonstrator>(t.factory({}), t.state_key, t.demonstrator_settings, 1);
-  if (!view.step_count) return *plain;
-  // The same tables drawn with the step count: the Q-learning never sees an image.
-  auto& drawn = trained[{t.name, true}];
+  if (view == TaskView{}) return *plain;
+  // The same tables in another view: the Q-learning never sees an image.
+  auto& drawn = trained[{t.name, view}];
   if (!drawn) drawn = std::make_unique<RlDemonstrator>(*plain, t.factory(view));
   return *drawn;
 }

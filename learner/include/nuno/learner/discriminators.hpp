@@ -53,6 +53,7 @@ struct DiscriminatorSettings {
   /// few frames jumps from "generated" to "demonstration" right at them and rewards nothing
   /// near them; the penalty makes the logit climb along the way.
   double gradient_penalty = 0;
+  static constexpr double kMaxGradientPenalty = 1e6;  // the configs' bound: any larger swamps J_D
 };
 
 /// Losses and batch accuracies of one discriminator step, measured on the batch before
@@ -85,7 +86,7 @@ class Discriminators {
   /// Builds the networks (initialised from settings.random_seed) and the optimiser.
   /// Throws std::invalid_argument for bad optimiser settings, when neither discriminator is
   /// enabled, for a negative demonstration_action_count or one > 0 without D_D, for an
-  /// input_shift_px outside [0, kMaxInputShift_px] or a gradient_penalty < 0.
+  /// input_shift_px outside [0, kMaxInputShift_px] or a gradient_penalty outside [0, kMaxGradientPenalty].
   explicit Discriminators(const DiscriminatorSettings& settings);
   ~Discriminators();
   Discriminators(Discriminators&&) noexcept;

@@ -95,4 +95,8 @@ class ConfigFile {
   std::deque<ConfigSection> sections_;  // deque: section() references stay valid
 };
 
+/// A number as a config line writes it: the shortest text that reads back as the same
+/// double (0.25, 1e+06; not std::to_string's 0.250000, which also drops digits).
+std::string config_number(double value);
+
 }  // namespace nuno::common

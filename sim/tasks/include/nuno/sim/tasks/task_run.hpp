@@ -15,6 +15,7 @@
 // the mean of T-step episode returns under the evaluation reward, so random = 0 and the
 // demonstrations used = 1.
 
+#include <compare>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -32,6 +33,7 @@ namespace nuno::sim::tasks {
 /// What a run's task instances draw beyond the task's own view.
 struct TaskView {
   bool step_count = false;  // the steps since the reset in the upper-left corner (twice-reaching only)
+  auto operator<=>(const TaskView&) const = default;  // a key of rl_demonstrator()'s cache
 };
 
 /// One of the paper's simulation tasks with its table and its demonstrator.
