@@ -17,9 +17,11 @@ OBSERVATION_BYTES = 84 * 84 * 3
 DARK = bytes((25, 25, 30))  # the background before the switch (twice_reaching.cpp, kDark)
 
 
-def trajectories(path):
+def trajectories(path, goal_flags=False):
     """(steps, states, rewards) of every trajectory in a nuno demonstration/memory file:
-    states the (steps + 1) images as bytes, rewards the (steps + 1) evaluation rewards."""
+    states the (steps + 1) images as bytes, rewards the (steps + 1) evaluation rewards; with
+    goal_flags, (steps, states, rewards, goals): goals the (steps + 1) goal-test flags as bytes.
+    The format is the same for every task."""
     with open(path, "rb") as f:
         if f.read(8) != b"NUNODEMO":
             sys.exit(f"{path}: not a nuno demonstration/memory file")
@@ -28,9 +30,10 @@ def trajectories(path):
             (steps,) = struct.unpack("<I", f.read(4))
             f.read(1)  # terminal
             states = f.read((steps + 1) * OBSERVATION_BYTES)
-            f.read(4 * steps + (steps + 1))  # actions, goal flags (0 for generated states)
+            f.read(4 * steps)  # actions
+            goals = f.read(steps + 1)  # 0 for generated states
             rewards = struct.unpack(f"<{steps + 1}d", f.read(8 * (steps + 1)))
-            yield steps, states, rewards
+            yield (steps, states, rewards, goals) if goal_flags else (steps, states, rewards)
 
 
 def is_lit(states, i):
