@@ -35,6 +35,15 @@ fs::path scratch(const std::string& name) {
   return dir;
 }
 
+// Two configs loaded: `head` with `extra` after it, and `head` alone (the paper's settings).
+std::pair<ExperimentConfig, ExperimentConfig> with_and_without(const std::string& name, const std::string& head,
+                                                               const std::string& extra) {
+  const fs::path dir = scratch(name);
+  std::ofstream(dir / "with.conf") << head << extra;
+  std::ofstream(dir / "without.conf") << head;
+  return {load_experiment_config(dir / "with.conf"), load_experiment_config(dir / "without.conf")};
+}
+
 std::string read(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream s;
@@ -338,13 +347,9 @@ TEST(ExperimentConfig, ReadsTheRlFromDemonstrationsSettingsAndTheDemonstrator) {
 }
 
 TEST(ExperimentConfig, ReadsTheDiscriminatorRegularisersAndWritesThemToRunTxtOnlyWhenSet) {
-  const fs::path dir = scratch("shift");
-  fs::create_directories(dir);
-  const std::string head = "[experiment]\ntask = twice-reaching\nmethods = ga-gail\nseeds = 1\nout = x\n";
-  std::ofstream(dir / "shift.conf") << head
-                                    << "[learner]\ndiscriminator_input_shift_px = 4\ndiscriminator_gradient_penalty = 10\n";
-  std::ofstream(dir / "paper.conf") << head;
-  const auto shifted = load_experiment_config(dir / "shift.conf"), paper = load_experiment_config(dir / "paper.conf");
+  const auto [shifted, paper] =
+      with_and_without("shift", "[experiment]\ntask = twice-reaching\nmethods = ga-gail\nseeds = 1\nout = x\n",
+                       "[learner]\ndiscriminator_input_shift_px = 4\ndiscriminator_gradient_penalty = 10\n");
   EXPECT_EQ(shifted.base.settings.discriminator_input_shift_px, 4);
   EXPECT_EQ(paper.base.settings.discriminator_input_shift_px, 0);  // the paper's: none
   const std::string with = shifted.run_spec(learner::Method::kGaGail, 1).describe();
@@ -358,12 +363,10 @@ TEST(ExperimentConfig, ReadsTheDiscriminatorRegularisersAndWritesThemToRunTxtOnl
 }
 
 TEST(ExperimentConfig, ReadsThePerfectDemonstratorsExplorationAndWritesItToRunTxtOnlyWhenSet) {
-  const fs::path dir = scratch("perfect_exploration");
-  fs::create_directories(dir);
-  const std::string head = "[experiment]\ntask = pick-and-place\nmethods = ga-gail\nseeds = 1\nout = x\ndemonstrations = perfect\n";
-  std::ofstream(dir / "exploring.conf") << head << "perfect_exploration = 0.1\n";
-  std::ofstream(dir / "greedy.conf") << head;
-  const auto exploring = load_experiment_config(dir / "exploring.conf"), greedy = load_experiment_config(dir / "greedy.conf");
+  const auto [exploring, greedy] = with_and_without(
+      "perfect_exploration",
+      "[experiment]\ntask = pick-and-place\nmethods = ga-gail\nseeds = 1\nout = x\ndemonstrations = perfect\n",
+      "perfect_exploration = 0.1\n");
   EXPECT_DOUBLE_EQ(exploring.base.perfect_exploration, 0.1);
   EXPECT_LT(greedy.base.perfect_exploration, 0);  // absent: the demonstrator's own (greedy)
   const RunSpec run = exploring.run_spec(learner::Method::kGaGail, 1);
@@ -374,12 +377,8 @@ TEST(ExperimentConfig, ReadsThePerfectDemonstratorsExplorationAndWritesItToRunTx
 }
 
 TEST(ExperimentConfig, DrawsTheStepCountWhenAskedInTheDemonstrationsAndTheLearnersObservations) {
-  const fs::path dir = scratch("step_count");
-  fs::create_directories(dir);
-  const std::string head = "[experiment]\ntask = twice-reaching\nmethods = ga-gail\nseeds = 1\nout = x\n";
-  std::ofstream(dir / "counted.conf") << head << "draw_step_count = true\n";
-  std::ofstream(dir / "paper.conf") << head;
-  const auto counted = load_experiment_config(dir / "counted.conf"), paper = load_experiment_config(dir / "paper.conf");
+  const auto [counted, paper] = with_and_without(
+      "step_count", "[experiment]\ntask = twice-reaching\nmethods = ga-gail\nseeds = 1\nout = x\n", "draw_step_count = true\n");
   EXPECT_TRUE(counted.base.view.step_count);
   EXPECT_FALSE(paper.base.view.step_count);
   const RunSpec run = counted.run_spec(learner::Method::kGaGail, 1), plain = paper.run_spec(learner::Method::kGaGail, 1);
