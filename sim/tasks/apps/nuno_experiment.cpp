@@ -85,7 +85,7 @@ struct SingleOptions {
   std::string csv, checkpoint;
   int iterations = 50, threads = 1, environments = 0, episodes = 0, steps = 0;
   unsigned long long seed = 1;
-  double imperfect_mistakes = -1, perfect_exploration = -1, eta = 0, sigma = -1;
+  double imperfect_mistakes = -1, perfect_exploration = -1, imperfect_min_success = -1, eta = 0, sigma = -1;
   bool resume = false, draw_step_count = false;
 };
 
@@ -104,6 +104,7 @@ int run_single(const SingleOptions& o) {
   spec.perfect_demonstrations = o.demonstrations == "perfect";
   spec.imperfect_mistakes = o.imperfect_mistakes;
   spec.perfect_exploration = o.perfect_exploration;
+  spec.imperfect_min_success = o.imperfect_min_success;
   spec.goal_labels = learner::parse_goal_label_selection(o.goal_labels);
   spec.environments = o.environments;
   spec.view.step_count = o.draw_step_count;
@@ -114,6 +115,9 @@ int run_single(const SingleOptions& o) {
   if (spec.perfect_exploration >= 0 && !(spec.perfect_demonstrations && spec.demonstrator == sim::tasks::Demonstrator::kRl))
     throw std::invalid_argument("--perfect-exploration applies to the rl demonstrator's perfect demonstrations only "
                                 "(fix: add --demonstrations perfect, or drop it)");
+  if (spec.imperfect_min_success >= 0 && !(!spec.perfect_demonstrations && spec.demonstrator == sim::tasks::Demonstrator::kRl))
+    throw std::invalid_argument("--imperfect-min-success applies to the rl demonstrator's imperfect demonstrations only "
+                                "(fix: drop it, or drop --demonstrations perfect / --demonstrator scripted)");
 
   const auto normalisation = sim::tasks::normalisation_for(spec);
   sim::tasks::TaskRun run(spec, normalisation);
@@ -183,6 +187,10 @@ int main(int argc, char** argv) {
   single->add_option("--perfect-exploration", o.perfect_exploration,
                      "the RL perfect demonstrator's epsilon while recording (default: greedy, 0)")
       ->check(CLI::Range(0.0, 1.0));
+  single->add_option("--imperfect-min-success", o.imperfect_min_success,
+                     "the RL imperfect demonstrator is the first snapshot reaching the goal in at least this share "
+                     "of tries (at most 0.8; default 0.2)")
+      ->check(CLI::Range(0.0, 0.8));
   single->add_flag("--draw-step-count", o.draw_step_count,
                    "draw the steps since the reset in the observation's upper-left corner, as the paper's "
                    "twice-reaching figure does (twice-reaching only)");

@@ -124,6 +124,12 @@ ExperimentConfig load_experiment_config(const std::filesystem::path& path) {
   if (spec.perfect_exploration >= 0 && !(spec.perfect_demonstrations && spec.demonstrator == Demonstrator::kRl))
     fail(ex, "perfect_exploration", "applies to the rl demonstrator's perfect demonstrations only (fix: set "
                                     "demonstrations = perfect and demonstrator = rl, or remove the line)");
+  // At most the band's upper end (QLearningSettings::imperfect_max_success).
+  const double most_success = paper_task(task).demonstrator_settings.imperfect_max_success;
+  spec.imperfect_min_success = ex.take_double("imperfect_min_success", -1, 0.0, most_success);  // absent: 0.2
+  if (spec.imperfect_min_success >= 0 && !(!spec.perfect_demonstrations && spec.demonstrator == Demonstrator::kRl))
+    fail(ex, "imperfect_min_success", "applies to the rl demonstrator's imperfect demonstrations only (fix: set "
+                                      "demonstrations = imperfect and demonstrator = rl, or remove the line)");
   spec.view.step_count = ex.take_bool("draw_step_count", false);
   if (spec.view.step_count && !paper_task(task).draws_step_count)
     fail(ex, "draw_step_count", "task " + task + " has no step count to draw (fix: remove the line; only "

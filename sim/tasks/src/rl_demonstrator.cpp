@@ -171,12 +171,18 @@ RlDemonstrator::RlDemonstrator(const std::function<std::unique_ptr<learner::Envi
       snapshots_.push_back(snap);
     }
   }
+  // The snapshots in a few figures: a rate per snapshot would be thousands of numbers.
+  const auto best = std::max_element(snapshots_.begin(), snapshots_.end(),
+                                     [](const auto& a, const auto& b) { return a.success_rate < b.success_rate; });
   std::ostringstream rates;
-  for (const auto& snap : snapshots_) rates << (rates.tellp() > 0 ? ", " : "") << snap.success_rate;
+  rates << snapshots_.size() << " snapshots, one every ";
+  if (s.snapshot_every > 1) rates << s.snapshot_every << ' ';
+  rates << (s.snapshot_every > 1 ? "episodes" : "episode") << ": success rates up to " << best->success_rate
+        << " (after " << best->episodes << " episodes), " << snapshots_.back().success_rate << " at the last";
   if (!imperfect_table) {
-    throw std::runtime_error("RL demonstrator: no snapshot's success rate lies in [" +
-                             std::to_string(s.imperfect_min_success) + ", " + std::to_string(s.imperfect_max_success) +
-                             "] (rates every " + std::to_string(s.snapshot_every) + " episodes: " + rates.str() +
+    std::ostringstream band;
+    band << "[" << s.imperfect_min_success << ", " << s.imperfect_max_success << "]";
+    throw std::runtime_error("RL demonstrator: no snapshot's success rate lies in " + band.str() + " (" + rates.str() +
                              "); fix: snapshot more often or widen the band");
   }
   perfect_table_ = table;
@@ -189,7 +195,7 @@ RlDemonstrator::RlDemonstrator(const std::function<std::unique_ptr<learner::Envi
     throw std::runtime_error("RL demonstrator: after " + std::to_string(s.episodes) +
                              " episodes the perfect demonstrator reaches the goal in " +
                              std::to_string(perfect.success_rate) + " of its test episodes, below " +
-                             std::to_string(s.perfect_min_success) + " (rates: " + rates.str() +
+                             std::to_string(s.perfect_min_success) + " (" + rates.str() +
                              "); fix: train for more episodes");
   }
 }

@@ -6,6 +6,7 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 #include <utility>
 
 #include "nuno/sim/tasks/pick_and_place.hpp"
@@ -112,16 +113,19 @@ const PaperTask& paper_task(const std::string& name) {
   throw std::invalid_argument("task '" + name + "' is unknown; use twice-reaching or pick-and-place");
 }
 
-const RlDemonstrator& rl_demonstrator(const std::string& task, const TaskView& view) {
+const RlDemonstrator& rl_demonstrator(const std::string& task, const TaskView& view, double imperfect_min_success) {
   static std::mutex mutex;
-  static std::map<std::pair<std::string, TaskView>, std::unique_ptr<RlDemonstrator>> trained;
+  static std::map<std::tuple<std::string, double, TaskView>, std::unique_ptr<RlDemonstrator>> trained;
   const PaperTask& t = paper_task(task);
+  QLearningSettings settings = t.demonstrator_settings;
+  if (imperfect_min_success >= 0) settings.imperfect_min_success = imperfect_min_success;
   const std::lock_guard lock(mutex);
-  auto& plain = trained[{t.name, TaskView{}}];
-  if (!plain) plain = std::make_unique<RlDemonstrator>(t.factory({}), t.state_key, t.demonstrator_settings, 1);
+  // Another band trains again (seconds): only the choice of the imperfect snapshot differs.
+  auto& plain = trained[{t.name, settings.imperfect_min_success, TaskView{}}];
+  if (!plain) plain = std::make_unique<RlDemonstrator>(t.factory({}), t.state_key, settings, 1);
   if (view == TaskView{}) return *plain;
   // The same tables in another view: the Q-learning never sees an image.
-  auto& drawn = trained[{t.name, view}];
+  auto& drawn = trained[{t.name, settings.imperfect_min_success, view}];
   if (!drawn) drawn = std::make_unique<RlDemonstrator>(*plain, t.factory(view));
   return *drawn;
 }
@@ -137,7 +141,7 @@ learner::Demonstrations RunSpec::demonstrations() const {
   // same set for every method of that seed.
   constexpr int kTries = 20;
   for (int k = 0; k < kTries; ++k) {
-    auto demos = rl_demonstrator(task, view).record(perfect_demonstrations, 5, 30, seed + 100 * static_cast<std::uint64_t>(k),
+    auto demos = rl_demonstrator(task, view, imperfect_min_success).record(perfect_demonstrations, 5, 30, seed + 100 * static_cast<std::uint64_t>(k),
                                               perfect_exploration);
     if (std::any_of(demos.trajectories.begin(), demos.trajectories.end(), reaches_goal)) return demos;
   }
@@ -151,7 +155,7 @@ std::string demonstrator_summary(const RunSpec& spec) {
     out << "scripted demonstrator with a random-action rate of " << spec.mistakes();
     return out.str();
   }
-  const RlDemonstrator& d = rl_demonstrator(spec.task, spec.view);
+  const RlDemonstrator& d = rl_demonstrator(spec.task, spec.view, spec.imperfect_min_success);
   const auto& imperfect = d.snapshots()[d.imperfect_snapshot()];
   const auto& s = d.settings();
   out << "RL demonstrator (Q-learning on the evaluation reward): imperfect = the table after " << imperfect.episodes
@@ -188,6 +192,8 @@ std::string RunSpec::describe() const {
   // Only when set, so that the run.txt of runs from before the key still matches on --resume.
   if (demonstrator == Demonstrator::kRl && perfect_demonstrations && perfect_exploration >= 0)
     out << "perfect_exploration = " << perfect_exploration << '\n';
+  if (demonstrator == Demonstrator::kRl && !perfect_demonstrations && imperfect_min_success >= 0)
+    out << "imperfect_min_success = " << imperfect_min_success << '\n';
   // Only when set, so that the run.txt of runs from before the key still matches on --resume.
   if (view.step_count) out << "draw_step_count = true\n";
   out << "goal_labels = " << learner::goal_label_selection_name(goal_labels) << '\n'
@@ -233,7 +239,7 @@ Normalisation normalisation_for(const RunSpec& spec) {
   Normalisation n;
   n.random_return = learner::random_policy_return(*env, episodes, steps, 7);
   n.demonstrator_return = spec.demonstrator == Demonstrator::kRl
-                              ? rl_demonstrator(spec.task, spec.view)
+                              ? rl_demonstrator(spec.task, spec.view, spec.imperfect_min_success)
                                     .mean_return(spec.perfect_demonstrations, episodes, steps, 7, spec.perfect_exploration)
                               : demonstrator_return(task, spec.view, spec.mistakes(), episodes, steps, 7);
   if (!(n.demonstrator_return != n.random_return)) {

@@ -376,6 +376,23 @@ TEST(ExperimentConfig, ReadsThePerfectDemonstratorsExplorationAndWritesItToRunTx
             rl_demonstrator("pick-and-place").record(true, 5, 30, 1001, 0.1).trajectories[1].actions);
 }
 
+TEST(ExperimentConfig, ReadsTheImperfectDemonstratorsLeastSuccessAndWritesItToRunTxtOnlyWhenSet) {
+  const auto [surer, paper] = with_and_without(
+      "imperfect_min_success", "[experiment]\ntask = pick-and-place\nmethods = ga-gail\nseeds = 1\nout = x\n",
+      "imperfect_min_success = 0.7\n");
+  EXPECT_DOUBLE_EQ(surer.base.imperfect_min_success, 0.7);
+  EXPECT_LT(paper.base.imperfect_min_success, 0);  // absent: the demonstrator's own band (0.2)
+  const RunSpec run = surer.run_spec(learner::Method::kGaGail, 1);
+  EXPECT_NE(run.describe().find("imperfect_min_success = 0.7\n"), std::string::npos) << run.describe();
+  EXPECT_EQ(paper.run_spec(learner::Method::kGaGail, 1).describe().find("imperfect_min_success"), std::string::npos);
+  // A later snapshot that reaches the goal more often, trained from the same seed.
+  const RlDemonstrator& later = rl_demonstrator("pick-and-place", {}, 0.7);
+  const RlDemonstrator& first = rl_demonstrator("pick-and-place");
+  EXPECT_GT(later.imperfect_snapshot(), first.imperfect_snapshot());
+  EXPECT_GE(later.snapshots()[later.imperfect_snapshot()].success_rate, 0.7);
+  EXPECT_EQ(run.demonstrations().trajectories[0].actions, later.record(false, 5, 30, 1001).trajectories[0].actions);
+}
+
 TEST(ExperimentConfig, DrawsTheStepCountWhenAskedInTheDemonstrationsAndTheLearnersObservations) {
   const auto [counted, paper] = with_and_without(
       "step_count", "[experiment]\ntask = twice-reaching\nmethods = ga-gail\nseeds = 1\nout = x\n", "draw_step_count = true\n");
@@ -424,6 +441,9 @@ TEST(ExperimentConfig, BadLinesNameFileLineAndFix) {
       {head + "demonstrator = human\n", ":6:", "is not one of: rl, scripted"},
       {head + "perfect_exploration = 2\n", ":6:", "outside [0"},
       {head + "perfect_exploration = 0.1\n", ":6:", "perfect demonstrations only (fix: set demonstrations = perfect"},
+      {head + "imperfect_min_success = 0.9\n", ":6:", "outside [0, 0.8]"},
+      {head + "demonstrations = perfect\nimperfect_min_success = 0.5\n", ":7:",
+       "imperfect demonstrations only (fix: set demonstrations = imperfect"},
       {"[experiment]\ntask = pick-and-place\nmethods = ga-gail\nseeds = 1\nout = x\ndraw_step_count = true\n", ":6:",
        "key 'draw_step_count': task pick-and-place has no step count to draw (fix: remove the line"},
       {head + "draw_step_count = maybe\n", ":6:", "draw_step_count"},

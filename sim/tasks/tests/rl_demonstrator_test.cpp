@@ -103,7 +103,12 @@ TEST(RlDemonstratorTest, TooShortALearnerSaysWhatToChange) {
     RlDemonstrator(task.factory(), task.state_key, s, 1);
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("fix:"), std::string::npos) << e.what();
+    const std::string what = e.what();
+    EXPECT_NE(what.find("no snapshot's success rate lies in [0.2, 0.8] (10 snapshots, one every episode: success rates "
+                        "up to 0 (after "),
+              std::string::npos)
+        << what;
+    EXPECT_NE(what.find("fix: snapshot more often or widen the band"), std::string::npos) << what;
   }
 }
 

@@ -66,8 +66,11 @@ const PaperTask& paper_task(const std::string& name);
 
 /// The task's RL demonstrator recording in `view`, trained (seed 1) on first use in this
 /// process and kept. Its table does not depend on the view (it learns on the state key).
-/// Thread-safe. Throws what RlDemonstrator throws.
-const RlDemonstrator& rl_demonstrator(const std::string& task, const TaskView& view = {});
+/// `imperfect_min_success` >= 0 replaces the lower end of its imperfect band
+/// (QLearningSettings::imperfect_min_success): a later snapshot, one that reaches the goal
+/// more often. Thread-safe. Throws what RlDemonstrator throws.
+const RlDemonstrator& rl_demonstrator(const std::string& task, const TaskView& view = {},
+                                      double imperfect_min_success = -1);
 
 /// Who records a run's demonstrations.
 enum class Demonstrator {
@@ -87,6 +90,7 @@ struct RunSpec {
   bool perfect_demonstrations = false;  // imperfect by default
   double imperfect_mistakes = -1;       // the scripted demonstrator's; < 0: the task's rate
   double perfect_exploration = -1;      // the RL perfect demonstrator's epsilon; < 0: greedy (its settings')
+  double imperfect_min_success = -1;    // the RL imperfect demonstrator's least success rate; < 0: its settings' (0.2)
   learner::GoalLabelSelection goal_labels = learner::GoalLabelSelection::kAllGoalStates;
   TaskView view;  // what the demonstrations' and the learner's observations draw beyond the task's view
   /// Task instances whose episodes run in lockstep (one policy batch per step); 0: M.
