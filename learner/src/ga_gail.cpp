@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "nuno/learner/files.hpp"
+#include "number_text.hpp"
 
 namespace nuno::learner {
 namespace {
@@ -150,7 +151,7 @@ void GaGailSettings::validate() const {
   if (!(discriminator_gradient_penalty >= 0.0 &&
         discriminator_gradient_penalty <= DiscriminatorSettings::kMaxGradientPenalty)) {
     throw std::invalid_argument("GA-GAIL setting discriminator_gradient_penalty = " +
-                                std::to_string(discriminator_gradient_penalty) +
+                                detail::number_text(discriminator_gradient_penalty) +
                                 ": must be in [0, 1e6] (0: the paper, none)");
   }
   discriminator_optimiser.validate();

@@ -406,13 +406,13 @@ TEST_F(GaGailTest, BadSettingsAreRefusedNamingTheFieldAndTheRange) {
       {[](GaGailSettings& s) { s.minibatch_size = 0; }, "minibatch_size"},
       {[](GaGailSettings& s) { s.memory_transitions = 5; }, "must hold at least one episode"},
       {[](GaGailSettings& s) { s.temperature.eta = 0; }, "eta"},
-      {[](GaGailSettings& s) { s.temperature.sigma = -1; }, "sigma"},
+      {[](GaGailSettings& s) { s.temperature.sigma = -1; }, "EDPN sigma = -1: must be"},
       {[](GaGailSettings& s) { s.discount = 1.0; }, "discount"},
       {[](GaGailSettings& s) { s.dqn_exploration_epsilon = 2; }, "dqn_exploration_epsilon"},
       {[](GaGailSettings& s) { s.discriminator_optimiser.learning_rate = 0; }, "learning_rate"},
       {[](GaGailSettings& s) { s.discriminator_input_shift_px = 21; }, "discriminator_input_shift_px = 21: must be in [0, 20]"},
-      {[](GaGailSettings& s) { s.discriminator_gradient_penalty = 2e6; }, "discriminator_gradient_penalty = "},
-      {[](GaGailSettings& s) { s.discriminator_gradient_penalty = -1; }, ": must be in [0, 1e6]"},
+      {[](GaGailSettings& s) { s.discriminator_gradient_penalty = 2e6; }, "discriminator_gradient_penalty = 2e+06: must"},
+      {[](GaGailSettings& s) { s.discriminator_gradient_penalty = -1; }, "discriminator_gradient_penalty = -1: must be in [0, 1e6]"},
   };
   for (const auto& c : cases) {
     auto s = tiny(Method::kGaGail);
