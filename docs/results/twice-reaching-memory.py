@@ -51,7 +51,7 @@ def episodes(path):
 def main():
     each = "--each" in sys.argv
     paths = [a for a in sys.argv[1:] if a != "--each"]
-    if not paths:
+    if not paths or paths[0] in ("-h", "--help"):
         sys.exit(__doc__)
     print("file | episodes | reaching the goal | steps at the goal | frames after the switch | mean return")
     for path in paths:
