@@ -140,9 +140,9 @@ learner::Demonstrations RunSpec::demonstrations() const {
   // the first set (seeds seed, seed + 100, ...) in which at least one reaches the goal, the
   // same set for every method of that seed.
   constexpr int kTries = 20;
+  const RlDemonstrator& recorder = rl_demonstrator(task, view, imperfect_min_success);
   for (int k = 0; k < kTries; ++k) {
-    auto demos = rl_demonstrator(task, view, imperfect_min_success).record(perfect_demonstrations, 5, 30, seed + 100 * static_cast<std::uint64_t>(k),
-                                              perfect_exploration);
+    auto demos = recorder.record(perfect_demonstrations, 5, 30, seed + 100 * static_cast<std::uint64_t>(k), perfect_exploration);
     if (std::any_of(demos.trajectories.begin(), demos.trajectories.end(), reaches_goal)) return demos;
   }
   throw std::runtime_error("none of " + std::to_string(kTries) + " sets of 5 demonstrations of " + task +
