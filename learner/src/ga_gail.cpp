@@ -137,10 +137,10 @@ void GaGailSettings::validate() const {
   }
   temperature.validate();
   if (!(discount >= 0.0 && discount < 1.0)) {
-    throw std::invalid_argument("GA-GAIL setting discount = " + std::to_string(discount) + ": must be in [0, 1)");
+    throw std::invalid_argument("GA-GAIL setting discount = " + detail::number_text(discount) + ": must be in [0, 1)");
   }
   if (!(dqn_exploration_epsilon >= 0.0 && dqn_exploration_epsilon <= 1.0)) {
-    throw std::invalid_argument("GA-GAIL setting dqn_exploration_epsilon = " + std::to_string(dqn_exploration_epsilon) +
+    throw std::invalid_argument("GA-GAIL setting dqn_exploration_epsilon = " + detail::number_text(dqn_exploration_epsilon) +
                                 ": must be in [0, 1]");
   }
   if (discriminator_input_shift_px < 0 || discriminator_input_shift_px > DiscriminatorSettings::kMaxInputShift_px) {

@@ -9,6 +9,8 @@
 
 #include <Eigen/Dense>
 
+#include "number_text.hpp"
+
 namespace nuno::learner {
 namespace {
 
@@ -71,7 +73,7 @@ void TabularMdp::validate() const {
       }
       if (std::fabs(total - 1.0) > 1e-9) {
         throw std::invalid_argument("TabularMdp: T(s=" + std::to_string(s) + ", a=" + std::to_string(a) +
-                                    ", .) sums to " + std::to_string(total) + ", not 1");
+                                    ", .) sums to " + detail::number_text(total) + ", not 1");
       }
     }
   }

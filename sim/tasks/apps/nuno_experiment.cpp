@@ -187,10 +187,12 @@ int main(int argc, char** argv) {
   single->add_option("--perfect-exploration", o.perfect_exploration,
                      "the RL perfect demonstrator's epsilon while recording (default: greedy, 0)")
       ->check(CLI::Range(0.0, 1.0));
+  const sim::tasks::QLearningSettings band;  // both tasks' band
   single->add_option("--imperfect-min-success", o.imperfect_min_success,
                      "the RL imperfect demonstrator is the first snapshot reaching the goal in at least this share "
-                     "of tries (at most 0.8; default 0.2)")
-      ->check(CLI::Range(0.0, 0.8));
+                     "of tries (at most " + common::config_number(band.imperfect_max_success) + "; default " +
+                         common::config_number(band.imperfect_min_success) + ")")
+      ->check(CLI::Range(0.0, band.imperfect_max_success));
   single->add_flag("--draw-step-count", o.draw_step_count,
                    "draw the steps since the reset in the observation's upper-left corner, as the paper's "
                    "twice-reaching figure does (twice-reaching only)");

@@ -39,6 +39,15 @@ std::string source_of(const ConfigSection& section, const std::string& key) {
   throw ConfigError(source_of(section, key) + ": [" + section.name() + "] key '" + key + "': " + problem);
 }
 
+// `key` in [min, max] when the section sets it, `absent` otherwise: for settings whose
+// absence means "the demonstrator's own", so that a bad value's example is a valid one.
+double take_optional_double(ConfigSection& section, const std::string& key, double absent, double example, double min,
+                            double max) {
+  for (const auto& entry : section.entries())
+    if (entry.key == key) return section.take_double(key, example, min, max);
+  return absent;
+}
+
 std::string take_required(ConfigSection& section, const std::string& key, const std::string& example) {
   auto value = section.take(key);
   if (!value || value->empty())
@@ -120,13 +129,14 @@ ExperimentConfig load_experiment_config(const std::filesystem::path& path) {
                                                                                      : Demonstrator::kScripted;
   spec.perfect_demonstrations = ex.take_choice("demonstrations", "imperfect", {"imperfect", "perfect"}) == "perfect";
   spec.imperfect_mistakes = ex.take_double("imperfect_mistakes", paper_task(task).imperfect_mistakes, 0.0, 1.0);
-  spec.perfect_exploration = ex.take_double("perfect_exploration", -1, 0.0, 1.0);  // absent: greedy
+  spec.perfect_exploration = take_optional_double(ex, "perfect_exploration", -1, 0.02, 0.0, 1.0);  // absent: greedy
   if (spec.perfect_exploration >= 0 && !(spec.perfect_demonstrations && spec.demonstrator == Demonstrator::kRl))
     fail(ex, "perfect_exploration", "applies to the rl demonstrator's perfect demonstrations only (fix: set "
                                     "demonstrations = perfect and demonstrator = rl, or remove the line)");
   // At most the band's upper end (QLearningSettings::imperfect_max_success).
-  const double most_success = paper_task(task).demonstrator_settings.imperfect_max_success;
-  spec.imperfect_min_success = ex.take_double("imperfect_min_success", -1, 0.0, most_success);  // absent: 0.2
+  const QLearningSettings& band = paper_task(task).demonstrator_settings;
+  spec.imperfect_min_success = take_optional_double(ex, "imperfect_min_success", -1, band.imperfect_min_success, 0.0,
+                                                    band.imperfect_max_success);  // absent: the band's own
   if (spec.imperfect_min_success >= 0 && !(!spec.perfect_demonstrations && spec.demonstrator == Demonstrator::kRl))
     fail(ex, "imperfect_min_success", "applies to the rl demonstrator's imperfect demonstrations only (fix: set "
                                       "demonstrations = imperfect and demonstrator = rl, or remove the line)");

@@ -146,7 +146,8 @@ learner::Demonstrations RunSpec::demonstrations() const {
     if (std::any_of(demos.trajectories.begin(), demos.trajectories.end(), reaches_goal)) return demos;
   }
   throw std::runtime_error("none of " + std::to_string(kTries) + " sets of 5 demonstrations of " + task +
-                           " reaches a goal state (fix: give the RL demonstrator a higher imperfect_min_success)");
+                           " reaches a goal state (fix: " +
+                           (perfect_demonstrations ? "a lower perfect_exploration" : "a higher imperfect_min_success") + ")");
 }
 
 std::string demonstrator_summary(const RunSpec& spec) {

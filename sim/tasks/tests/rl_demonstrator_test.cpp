@@ -108,7 +108,7 @@ TEST(RlDemonstratorTest, TooShortALearnerSaysWhatToChange) {
                         "up to 0 (after "),
               std::string::npos)
         << what;
-    EXPECT_NE(what.find("fix: snapshot more often or widen the band"), std::string::npos) << what;
+    EXPECT_NE(what.find("fix: a lower imperfect_min_success"), std::string::npos) << what;
   }
 }
 

@@ -64,8 +64,8 @@ std::vector<std::string> paper_task_names();
 /// The task of that name; throws std::invalid_argument listing the names.
 const PaperTask& paper_task(const std::string& name);
 
-/// The task's RL demonstrator recording in `view`, trained (seed 1) on first use in this
-/// process and kept. Its table does not depend on the view (it learns on the state key).
+/// The task's RL demonstrator recording in `view`, trained (seed 1) on the first use of
+/// each task and imperfect_min_success in this process and kept. Its table does not depend on the view (it learns on the state key).
 /// `imperfect_min_success` >= 0 replaces the lower end of its imperfect band
 /// (QLearningSettings::imperfect_min_success): a later snapshot, one that reaches the goal
 /// more often. Thread-safe. Throws what RlDemonstrator throws.
