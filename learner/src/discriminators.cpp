@@ -12,7 +12,7 @@
 #include <torch/nn/functional/padding.h>
 
 #include "nuno/learner/runtime.hpp"
-#include "number_text.hpp"
+#include "nuno/learner/number_text.hpp"
 #include "torch_nets.hpp"
 
 namespace nuno::learner {
@@ -105,7 +105,7 @@ struct Discriminators::Impl {
     }
     if (!(s.gradient_penalty >= 0.0 && s.gradient_penalty <= DiscriminatorSettings::kMaxGradientPenalty)) {
       throw std::invalid_argument("Discriminators: DiscriminatorSettings::gradient_penalty is " +
-                                  detail::number_text(s.gradient_penalty) + "; use 0 (the paper: none) or a weight up to 1e6");
+                                  number_text(s.gradient_penalty) + "; use 0 (the paper: none) or a weight up to 1e6");
     }
     s.optimiser.validate();
     seed_torch(s.random_seed);

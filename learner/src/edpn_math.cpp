@@ -6,22 +6,22 @@
 #include <string>
 
 #include "nuno/learner/optimiser.hpp"
-#include "number_text.hpp"
+#include "nuno/learner/number_text.hpp"
 
 namespace nuno::learner {
 
 void EdpnTemperature::validate() const {
   if (!(eta > 0.0) || !std::isfinite(eta)) {
-    throw std::invalid_argument("EDPN eta = " + detail::number_text(eta) + ": must be a finite number > 0");
+    throw std::invalid_argument("EDPN eta = " + number_text(eta) + ": must be a finite number > 0");
   }
   if (!(sigma >= 0.0) || !std::isfinite(sigma)) {
-    throw std::invalid_argument("EDPN sigma = " + detail::number_text(sigma) + ": must be a finite number >= 0");
+    throw std::invalid_argument("EDPN sigma = " + number_text(sigma) + ": must be a finite number >= 0");
   }
 }
 
 void RmsPropSettings::validate() const {
   auto fail = [](const char* field, double value, const char* rule) {
-    throw std::invalid_argument(std::string("RMSProp ") + field + " = " + detail::number_text(value) + ": must be " + rule);
+    throw std::invalid_argument(std::string("RMSProp ") + field + " = " + number_text(value) + ": must be " + rule);
   };
   if (!(learning_rate > 0.0)) fail("learning_rate", learning_rate, "> 0");
   if (!(decay >= 0.0 && decay < 1.0)) fail("decay", decay, "in [0, 1)");

@@ -15,7 +15,7 @@
 #include <thread>
 
 #include "nuno/learner/files.hpp"
-#include "number_text.hpp"
+#include "nuno/learner/number_text.hpp"
 
 namespace nuno::learner {
 namespace {
@@ -137,10 +137,10 @@ void GaGailSettings::validate() const {
   }
   temperature.validate();
   if (!(discount >= 0.0 && discount < 1.0)) {
-    throw std::invalid_argument("GA-GAIL setting discount = " + detail::number_text(discount) + ": must be in [0, 1)");
+    throw std::invalid_argument("GA-GAIL setting discount = " + number_text(discount) + ": must be in [0, 1)");
   }
   if (!(dqn_exploration_epsilon >= 0.0 && dqn_exploration_epsilon <= 1.0)) {
-    throw std::invalid_argument("GA-GAIL setting dqn_exploration_epsilon = " + detail::number_text(dqn_exploration_epsilon) +
+    throw std::invalid_argument("GA-GAIL setting dqn_exploration_epsilon = " + number_text(dqn_exploration_epsilon) +
                                 ": must be in [0, 1]");
   }
   if (discriminator_input_shift_px < 0 || discriminator_input_shift_px > DiscriminatorSettings::kMaxInputShift_px) {
@@ -151,7 +151,7 @@ void GaGailSettings::validate() const {
   if (!(discriminator_gradient_penalty >= 0.0 &&
         discriminator_gradient_penalty <= DiscriminatorSettings::kMaxGradientPenalty)) {
     throw std::invalid_argument("GA-GAIL setting discriminator_gradient_penalty = " +
-                                detail::number_text(discriminator_gradient_penalty) +
+                                number_text(discriminator_gradient_penalty) +
                                 ": must be in [0, 1e6] (0: the paper, none)");
   }
   discriminator_optimiser.validate();

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "nuno/learner/runtime.hpp"
-#include "number_text.hpp"
+#include "nuno/learner/number_text.hpp"
 #include "torch_nets.hpp"
 
 namespace nuno::learner {
@@ -30,7 +30,7 @@ void validate(const GeneratorSettings& s) {
     throw std::invalid_argument("generator action_count = " + std::to_string(s.action_count) + ": must be >= 1");
   }
   if (!(s.discount >= 0.0 && s.discount < 1.0)) {
-    throw std::invalid_argument("generator discount = " + detail::number_text(s.discount) + ": must be in [0, 1)");
+    throw std::invalid_argument("generator discount = " + number_text(s.discount) + ": must be in [0, 1)");
   }
   s.optimiser.validate();
 }
@@ -51,8 +51,8 @@ void check_double(torch::serialize::InputArchive& a, const std::string& key, con
   }
   const double stored = t.item<double>();
   if (stored != expected) {
-    throw std::runtime_error(what + ": checkpoint has " + name + " = " + detail::number_text(stored) + ", this generator has " +
-                             detail::number_text(expected) + "; construct the generator with the checkpoint's settings");
+    throw std::runtime_error(what + ": checkpoint has " + name + " = " + number_text(stored) + ", this generator has " +
+                             number_text(expected) + "; construct the generator with the checkpoint's settings");
   }
 }
 
@@ -60,20 +60,20 @@ void check_double(torch::serialize::InputArchive& a, const std::string& key, con
 
 void DqfdSettings::validate() const {
   if (!(std::isfinite(margin) && margin >= 0.0)) {
-    throw std::invalid_argument("DQfD margin = " + detail::number_text(margin) + ": must be finite and >= 0 (default 0.8, the DQfD paper's)");
+    throw std::invalid_argument("DQfD margin = " + number_text(margin) + ": must be finite and >= 0 (default 0.8, the DQfD paper's)");
   }
   if (!(std::isfinite(supervised_weight) && supervised_weight >= 0.0)) {
-    throw std::invalid_argument("DQfD supervised_weight (lambda_E) = " + detail::number_text(supervised_weight) +
+    throw std::invalid_argument("DQfD supervised_weight (lambda_E) = " + number_text(supervised_weight) +
                                 ": must be finite and >= 0 (default 1)");
   }
   if (!(exploration_epsilon >= 0.0 && exploration_epsilon <= 1.0)) {
-    throw std::invalid_argument("DQfD exploration_epsilon = " + detail::number_text(exploration_epsilon) + ": must be in [0, 1]");
+    throw std::invalid_argument("DQfD exploration_epsilon = " + number_text(exploration_epsilon) + ": must be in [0, 1]");
   }
 }
 
 void NacSettings::validate() const {
   if (!(std::isfinite(temperature) && temperature > 0.0)) {
-    throw std::invalid_argument("NAC temperature (alpha) = " + detail::number_text(temperature) + ": must be finite and > 0");
+    throw std::invalid_argument("NAC temperature (alpha) = " + number_text(temperature) + ": must be finite and > 0");
   }
 }
 
@@ -202,7 +202,7 @@ struct EpsilonGreedyImpl : Generator::Impl {
 
   void set_epsilon(double e) {
     if (!(e >= 0.0 && e <= 1.0)) {
-      throw std::invalid_argument(std::string(name) + " exploration epsilon = " + detail::number_text(e) + ": must be in [0, 1]");
+      throw std::invalid_argument(std::string(name) + " exploration epsilon = " + number_text(e) + ": must be in [0, 1]");
     }
     epsilon = e;
   }

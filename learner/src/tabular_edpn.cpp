@@ -9,7 +9,7 @@
 
 #include <Eigen/Dense>
 
-#include "number_text.hpp"
+#include "nuno/learner/number_text.hpp"
 
 namespace nuno::learner {
 namespace {
@@ -73,7 +73,7 @@ void TabularMdp::validate() const {
       }
       if (std::fabs(total - 1.0) > 1e-9) {
         throw std::invalid_argument("TabularMdp: T(s=" + std::to_string(s) + ", a=" + std::to_string(a) +
-                                    ", .) sums to " + detail::number_text(total) + ", not 1");
+                                    ", .) sums to " + number_text(total) + ", not 1");
       }
     }
   }

@@ -7,20 +7,18 @@
 #include <string>
 #include <unordered_map>
 
+#include "nuno/learner/number_text.hpp"
+
 namespace nuno::sim::tasks {
 namespace {
 
 double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
-// A number as the shortest text the stream gives (10, 0.25), not std::to_string's 10.000000.
-std::string text(double value) {
-  std::ostringstream out;
-  out << value;
-  return out.str();
-}
-
 void check(bool ok, const char* field, double value, const char* range) {
-  if (!ok) throw std::invalid_argument(std::string("Q-learning setting ") + field + " = " + text(value) + ": must be " + range);
+  if (!ok) {
+    throw std::invalid_argument(std::string("Q-learning setting ") + field + " = " + learner::number_text(value) +
+                                ": must be " + range);
+  }
 }
 
 }  // namespace
@@ -185,8 +183,9 @@ RlDemonstrator::RlDemonstrator(const std::function<std::unique_ptr<learner::Envi
         << " (after " << best->episodes << (best->episodes == 1 ? " episode), " : " episodes), ")
         << snapshots_.back().success_rate << " at the last";
   if (!imperfect_table) {
-    throw std::runtime_error("RL demonstrator: no snapshot's success rate lies in [" + text(s.imperfect_min_success) +
-                             ", " + text(s.imperfect_max_success) + "] (" + rates.str() +
+    throw std::runtime_error("RL demonstrator: no snapshot's success rate lies in [" +
+                             learner::number_text(s.imperfect_min_success) + ", " +
+                             learner::number_text(s.imperfect_max_success) + "] (" + rates.str() +
                              "); fix: a lower imperfect_min_success (--imperfect-min-success), or snapshots more often");
   }
   perfect_table_ = table;
@@ -197,8 +196,9 @@ RlDemonstrator::RlDemonstrator(const std::function<std::unique_ptr<learner::Envi
   perfect_success_rate_ = perfect.success_rate;
   if (perfect.success_rate < s.perfect_min_success) {
     throw std::runtime_error("RL demonstrator: after " + std::to_string(s.episodes) +
-                             " episodes the perfect demonstrator reaches the goal in " + text(perfect.success_rate) +
-                             " of its test episodes, below " + text(s.perfect_min_success) + " (" + rates.str() +
+                             " episodes the perfect demonstrator reaches the goal in " +
+                             learner::number_text(perfect.success_rate) + " of its test episodes, below " +
+                             learner::number_text(s.perfect_min_success) + " (" + rates.str() +
                              "); fix: train for more episodes");
   }
 }
