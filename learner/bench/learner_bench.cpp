@@ -10,7 +10,7 @@
 // so it takes --rounds rounds, each C++ then PyTorch, and reports the best round of each
 // (the least disturbed one), with the load average before and after.
 //
-//   OPENBLAS_NUM_THREADS=1 build/bin/nuno_learner_bench [--steps 20] [--rounds 5] [--threads 1 2]
+//   OPENBLAS_NUM_THREADS=1 build/bin/nuno_learner_bench [--steps 20] [--warmup 10] [--rounds 5] [--threads 1 2]
 
 #include <algorithm>
 #include <chrono>
@@ -138,7 +138,7 @@ bool measure_python(const std::string& python, int torch_threads, int warmup, in
 
 int main(int argc, char** argv) {
   CLI::App app{"Training steps per second of the learner's networks at batch 32 (C++ libtorch vs PyTorch)"};
-  int steps = 20, warmup = 3, rounds = 5;
+  int steps = 20, warmup = 10, rounds = 5;  // PyTorch's first update needs about 10 untimed steps
   std::string python = "/usr/bin/python3";
   bool no_python = false;
   std::vector<int> thread_counts = {2, 1};

@@ -8,7 +8,6 @@
 
 #include <ATen/Parallel.h>
 #include <torch/nn/functional/activation.h>
-#include <torch/nn/utils/clip_grad.h>
 #include <torch/utils.h>
 
 #include "nuno/learner/files.hpp"
@@ -45,13 +44,12 @@ ValueNetImpl::ValueNetImpl(int64_t outputs) {
 }
 
 GravesRmsProp::GravesRmsProp(std::vector<torch::Tensor> parameters, const RmsPropSettings& settings)
-    : parameters_(std::move(parameters)), settings_(settings) {
+    : parameters_(std::move(parameters)), settings_(settings), factors_(settings) {
   settings_.validate();
   for (const auto& p : parameters_) {
     mean_square_.push_back(torch::zeros_like(p));
     mean_gradient_.push_back(torch::zeros_like(p));
     delta_.push_back(torch::zeros_like(p));
-    scratch_.push_back(torch::empty_like(p));
   }
 }
 
@@ -62,18 +60,38 @@ void GravesRmsProp::zero_grad() {
 }
 
 void GravesRmsProp::step() {
-  if (settings_.gradient_clip_norm > 0.0) torch::nn::utils::clip_grad_norm_(parameters_, settings_.gradient_clip_norm);
   torch::NoGradGuard no_grad;
-  const double a = settings_.decay;
+  std::vector<torch::Tensor> gradients;
+  for (const auto& p : parameters_) gradients.push_back(p.grad());
+  // torch::nn::utils::clip_grad_norm_'s factor, computed as it computes it; the kernel applies
+  // it to each gradient as it reads it instead of a pass of its own.
+  float gradient_scale = 1.0f;
+  if (settings_.gradient_clip_norm > 0.0) {
+    std::vector<torch::Tensor> norms;
+    for (const auto& g : gradients) {
+      if (g.defined()) norms.push_back(g.norm(2));
+    }
+    if (!norms.empty()) {
+      const auto total_norm = norms.size() == 1 ? norms[0] : torch::stack(norms).norm(2);
+      gradient_scale = torch::clamp(settings_.gradient_clip_norm / (total_norm + 1e-6), c10::nullopt, 1.0).item<float>();
+    }
+  }
   for (std::size_t i = 0; i < parameters_.size(); ++i) {
-    const auto& g = parameters_[i].grad();
+    const auto& g = gradients[i];
     if (!g.defined()) continue;
-    mean_square_[i].mul_(a).addcmul_(g, g, 1.0 - a);    // n <- a n + (1-a) g^2
-    mean_gradient_[i].mul_(a).add_(g, 1.0 - a);        // m <- a m + (1-a) g
-    at::addcmul_out(scratch_[i], mean_square_[i], mean_gradient_[i], mean_gradient_[i], -1.0);  // n - m^2
-    scratch_[i].add_(settings_.epsilon).sqrt_();
-    delta_[i].mul_(settings_.momentum).addcdiv_(g, scratch_[i], -settings_.learning_rate);
-    parameters_[i].add_(delta_[i]);
+    if (!g.is_contiguous() || !parameters_[i].is_contiguous() || g.scalar_type() != torch::kFloat) {
+      throw std::logic_error("GravesRmsProp: parameter " + std::to_string(i) + " or its gradient is not a contiguous float tensor");
+    }
+    float* const parameter = parameters_[i].data_ptr<float>();
+    const float* const gradient = g.data_ptr<float>();
+    float* const mean_square = mean_square_[i].data_ptr<float>();
+    float* const mean_gradient = mean_gradient_[i].data_ptr<float>();
+    float* const delta = delta_[i].data_ptr<float>();
+    // Element-wise, so splitting it over torch's threads (as its own ops would) changes no bit.
+    at::parallel_for(0, g.numel(), at::internal::GRAIN_SIZE, [&](int64_t begin, int64_t end) {
+      graves_rmsprop_update(parameter + begin, gradient + begin, gradient_scale, mean_square + begin, mean_gradient + begin,
+                            delta + begin, static_cast<std::size_t>(end - begin), factors_);
+    });
   }
 }
 

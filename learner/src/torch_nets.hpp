@@ -13,6 +13,7 @@
 #include <torch/nn/modules/linear.h>
 #include <torch/serialize/archive.h>
 
+#include "graves_rmsprop_kernel.hpp"
 #include "nuno/learner/observation.hpp"
 #include "nuno/learner/optimiser.hpp"
 
@@ -67,7 +68,7 @@ struct NetworkAccess {
 };
 
 /// Graves' RMSProp with global-norm clipping (nuno/learner/optimiser.hpp). Buffers are
-/// allocated once; step() allocates only inside torch's clipping.
+/// allocated once; step() allocates only the gradient norms.
 class GravesRmsProp {
  public:
   GravesRmsProp(std::vector<torch::Tensor> parameters, const RmsPropSettings& settings);
@@ -78,8 +79,9 @@ class GravesRmsProp {
   void load(torch::serialize::InputArchive& archive, const std::string& prefix);
 
  private:
-  std::vector<torch::Tensor> parameters_, mean_square_, mean_gradient_, delta_, scratch_;
+  std::vector<torch::Tensor> parameters_, mean_square_, mean_gradient_, delta_;
   RmsPropSettings settings_;
+  GravesRmsPropFactors factors_;
 };
 
 /// Observations as network input: float [n, 3, 84, 84], contiguous, scaled to [0, 1].

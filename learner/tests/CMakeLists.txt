@@ -8,8 +8,11 @@ add_executable(nuno_learner_tests
   grad_cam_test.cpp
   demonstrations_test.cpp
   files_test.cpp
-  ga_gail_test.cpp)
-target_link_libraries(nuno_learner_tests PRIVATE nuno_learner GTest::gtest_main)
+  ga_gail_test.cpp
+  graves_rmsprop_test.cpp)
+# graves_rmsprop_test.cpp checks a private kernel against torch's own ops: the one test with torch.
+target_include_directories(nuno_learner_tests PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/../src")
+target_link_libraries(nuno_learner_tests PRIVATE nuno_learner torch GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(nuno_learner_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 
