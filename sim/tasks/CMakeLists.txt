@@ -50,6 +50,11 @@ add_test(NAME nuno_experiment_single_refuses_perfect_exploration_without_perfect
   COMMAND $<TARGET_FILE:nuno-experiment> single --task pick-and-place --perfect-exploration 0.1 --iterations 1)
 set_tests_properties(nuno_experiment_single_refuses_perfect_exploration_without_perfect_demonstrations PROPERTIES
   PASS_REGULAR_EXPRESSION "perfect demonstrations only \\(fix: add --demonstrations perfect")
+# A real-valued option that is not a finite number is refused, not read as "not given".
+add_test(NAME nuno_experiment_single_refuses_a_nan_eta
+  COMMAND $<TARGET_FILE:nuno-experiment> single --task pick-and-place --eta nan --iterations 1)
+set_tests_properties(nuno_experiment_single_refuses_a_nan_eta PROPERTIES
+  PASS_REGULAR_EXPRESSION "--eta: nan is not a finite number \\(fix: give a number")
 # --draw-step-count on a task without a step count is refused with the fix, as the config's
 # draw_step_count is (ExperimentConfig.BadLinesNameFileLineAndFix).
 add_test(NAME nuno_experiment_single_refuses_a_step_count_on_pick_and_place

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -156,6 +157,20 @@ int run_single(const SingleOptions& o) {
 
 }  // namespace
 
+// CLI11's Range lets "nan" through (every comparison with it is false), and the options below
+// read a value outside their range as "not given": without this "--eta nan" ran the table's eta.
+const CLI::Validator kFiniteNumber(
+    [](std::string& text) {
+      double value = 0;
+      try {
+        value = std::stod(text);
+      } catch (const std::exception&) {
+        return std::string();  // not a number at all: CLI11's own conversion says so
+      }
+      return std::isfinite(value) ? std::string() : text + " is not a finite number (fix: give a number, e.g. 0.1)";
+    },
+    "FINITE", "finite");
+
 int main(int argc, char** argv) {
   CLI::App app{"nuno-experiment: GA-GAIL and its baselines on the paper's simulation tasks (docs/learner.md)"};
   app.require_subcommand(1);
@@ -183,16 +198,16 @@ int main(int argc, char** argv) {
   single->add_option("--demonstrations", o.demonstrations, "imperfect or perfect")->check(CLI::IsMember({"imperfect", "perfect"}));
   single->add_option("--imperfect-mistakes", o.imperfect_mistakes,
                      "the scripted demonstrator's random-action rate for imperfect demonstrations (default: the task's)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(kFiniteNumber & CLI::Range(0.0, 1.0));
   single->add_option("--perfect-exploration", o.perfect_exploration,
                      "the RL perfect demonstrator's epsilon while recording (default: greedy, 0)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(kFiniteNumber & CLI::Range(0.0, 1.0));
   const sim::tasks::QLearningSettings band;  // both tasks' band
   single->add_option("--imperfect-min-success", o.imperfect_min_success,
                      "the RL imperfect demonstrator is the first snapshot reaching the goal in at least this share "
                      "of tries (at most " + common::config_number(band.imperfect_max_success) + "; default " +
                          common::config_number(band.imperfect_min_success) + ")")
-      ->check(CLI::Range(0.0, band.imperfect_max_success));
+      ->check(kFiniteNumber & CLI::Range(0.0, band.imperfect_max_success));
   single->add_flag("--draw-step-count", o.draw_step_count,
                    "draw the steps since the reset in the observation's upper-left corner, as the paper's "
                    "twice-reaching figure does (twice-reaching only)");
@@ -201,8 +216,8 @@ int main(int argc, char** argv) {
   single->add_option("--seed", o.seed, "random seed of the run");
   single->add_option("--episodes", o.episodes, "M (default: the task's table, 10 or 30)");
   single->add_option("--steps", o.steps, "T (default: the task's table, 300 or 150)");
-  single->add_option("--eta", o.eta, "eta (default: the task's table, 0.25 or 0.2)");
-  single->add_option("--sigma", o.sigma, "sigma (default: the task's table, 0.04 or 0.05)");
+  single->add_option("--eta", o.eta, "eta (default: the task's table, 0.25 or 0.2)")->check(kFiniteNumber & CLI::PositiveNumber);
+  single->add_option("--sigma", o.sigma, "sigma (default: the task's table, 0.04 or 0.05)")->check(kFiniteNumber & CLI::NonNegativeNumber);
   single->add_option("--environments", o.environments,
                      "task instances whose episodes run in lockstep, one policy batch per step (default: M)");
   single->add_option("--threads", o.threads, "torch threads (OpenBLAS stays at 1)")->check(CLI::PositiveNumber);
