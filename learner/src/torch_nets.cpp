@@ -77,10 +77,10 @@ void GravesRmsProp::step() {
     }
   }
   for (std::size_t i = 0; i < parameters_.size(); ++i) {
-    const auto& g = gradients[i];
-    if (!g.defined()) continue;
-    if (!g.is_contiguous() || !parameters_[i].is_contiguous() || g.scalar_type() != torch::kFloat) {
-      throw std::logic_error("GravesRmsProp: parameter " + std::to_string(i) + " or its gradient is not a contiguous float tensor");
+    if (!gradients[i].defined()) continue;
+    const auto g = gradients[i].contiguous();  // autograd's gradients already are: no copy
+    if (!parameters_[i].is_contiguous() || parameters_[i].scalar_type() != torch::kFloat) {
+      throw std::logic_error("GravesRmsProp: parameter " + std::to_string(i) + " is not a contiguous float tensor");
     }
     float* const parameter = parameters_[i].data_ptr<float>();
     const float* const gradient = g.data_ptr<float>();

@@ -73,7 +73,8 @@ class GravesRmsProp {
  public:
   GravesRmsProp(std::vector<torch::Tensor> parameters, const RmsPropSettings& settings);
   void zero_grad();
-  /// Clips the gradients, then one update of every parameter that has a gradient.
+  /// One update of every parameter that has a gradient, the gradients scaled to a joint norm
+  /// of at most gradient_clip_norm as they are read (the gradient tensors stay as they are).
   void step();
   void save(torch::serialize::OutputArchive& archive, const std::string& prefix) const;
   void load(torch::serialize::InputArchive& archive, const std::string& prefix);
