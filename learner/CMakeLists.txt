@@ -34,7 +34,7 @@ add_library(nuno_learner STATIC
   src/edpn_math.cpp
   src/tabular_edpn.cpp
   src/torch_nets.cpp
-  src/graves_rmsprop_kernel.cpp
+  src/kernels.cpp
   src/discriminators.cpp
   src/generators.cpp
   src/grad_cam.cpp
@@ -42,9 +42,10 @@ add_library(nuno_learner STATIC
 target_include_directories(nuno_learner PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(nuno_learner PUBLIC nuno_learner_env PRIVATE torch Eigen3::Eigen ${CMAKE_DL_LIBS})
 set_target_properties(nuno_learner PROPERTIES POSITION_INDEPENDENT_CODE ON)
-# The optimiser's one-pass kernel: vectorised (-O3, sqrt without errno) and with no multiply-add
-# fused that torch's ops round separately (-ffp-contract=off), so it matches them bit for bit.
-set_source_files_properties(src/graves_rmsprop_kernel.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-ffp-contract=off")
+# Loops that replace chains of torch's ops (the optimiser step, observations as input): vectorised
+# (-O3, sqrt without errno) and with no multiply-add fused that torch's ops round separately
+# (-ffp-contract=off), so they match those ops bit for bit.
+set_source_files_properties(src/kernels.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-ffp-contract=off")
 
 add_subdirectory(tests)
 add_subdirectory(bench)

@@ -109,7 +109,11 @@ Figures measure_cpp(int warmup, int steps) {
 // Runs pytorch_bench.py and reads its "name steps_per_second" lines.
 bool measure_python(const std::string& python, int torch_threads, int warmup, int steps, Figures& out) {
   std::ostringstream cmd;
-  cmd << "OPENBLAS_NUM_THREADS=1 " << python << " " << NUNO_LEARNER_PYTORCH_BENCH << " --threads " << torch_threads
+  // The allocator as reuse_freed_memory() sets it for the C++ side, so that only the code
+  // differs: with glibc's defaults PyTorch's first timed update ran at half speed in some
+  // processes (fresh pages of tensors mapped and unmapped anew).
+  cmd << "OPENBLAS_NUM_THREADS=1 GLIBC_TUNABLES=glibc.malloc.mmap_threshold=" << kReusedBlock_bytes
+      << ":glibc.malloc.trim_threshold=2147483647 " << python << " " << NUNO_LEARNER_PYTORCH_BENCH << " --threads " << torch_threads
       << " --warmup " << warmup << " --steps " << steps << " 2>&1";
   FILE* pipe = popen(cmd.str().c_str(), "r");
   if (!pipe) return false;
@@ -165,6 +169,7 @@ int main(int argc, char** argv) {
     into.edpn = std::max(into.edpn, f.edpn);
     into.ga_gail_discriminator_penalised = std::max(into.ga_gail_discriminator_penalised, f.ga_gail_discriminator_penalised);
   };
+  reuse_freed_memory();  // as every training entry point does (and measure_python for PyTorch)
   for (int threads : thread_counts) {
     const auto applied = set_compute_threads(threads, 1);
     Figures cpp, py;

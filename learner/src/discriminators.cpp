@@ -171,7 +171,6 @@ struct Discriminators::Impl {
   detail::ConvTrunk conv_d{nullptr}, conv_g{nullptr};  // the same module when shared
   detail::Head head_d{nullptr}, head_g{nullptr};
   std::unique_ptr<detail::GravesRmsProp> optimiser;
-  std::vector<std::uint8_t> staging;
   std::vector<int64_t> action_staging;  // gather indices for D_D(s,a)
   int64_t updates = 0;  // update() calls so far (checkpointed): the input shifts' and the penalty's counter
 };
@@ -243,7 +242,7 @@ DiscriminatorStep Discriminators::update(const DiscriminatorBatch& batch) {
   // The minibatches as network input, shifted when the settings ask for it (a key per call).
   std::uint64_t inputs = 0;
   const auto input = [&](std::initializer_list<ObservationRefs> groups) {
-    auto x = detail::to_input(groups, m.staging);
+    auto x = detail::to_input(groups);
     if (m.settings.input_shift_px == 0) return x;
     const std::uint64_t key = mix(m.settings.random_seed) ^ mix(static_cast<std::uint64_t>(m.updates) * 4 + inputs++);
     return shifted(x, m.settings.input_shift_px, key);
@@ -355,7 +354,7 @@ void Discriminators::logits(ObservationRefs states, std::span<const int> actions
   torch::NoGradGuard no_grad;
   for (std::size_t first = 0; first < states.size(); first += kInferenceChunk) {
     const auto chunk = states.subspan(first, std::min(kInferenceChunk, states.size() - first));
-    const auto input = detail::to_input({chunk}, m.staging);
+    const auto input = detail::to_input({chunk});
     torch::Tensor features_d, features_g;
     if (want_d) features_d = m.conv_d->forward(input);
     if (want_g) features_g = (m.shared() && want_d) ? features_d : m.conv_g->forward(input);

@@ -115,7 +115,7 @@ struct Generator::Impl {
     std::vector<torch::Tensor> parts;
     for (std::size_t first = 0; first < states.size(); first += kInferenceChunk) {
       const auto chunk = states.subspan(first, std::min(kInferenceChunk, states.size() - first));
-      parts.push_back(online->forward(detail::to_input({chunk}, staging)));
+      parts.push_back(online->forward(detail::to_input({chunk})));
     }
     return parts.size() == 1 ? parts.front() : torch::cat(parts);
   }
@@ -143,7 +143,7 @@ struct Generator::Impl {
     torch::NoGradGuard no_grad;
     const auto n = static_cast<int64_t>(b.states.size());
     // s and s' through the target network in one pass.
-    const auto both = target->forward(detail::to_input({b.states, b.next_states}, staging));
+    const auto both = target->forward(detail::to_input({b.states, b.next_states}));
     const auto actions = torch::from_blob(const_cast<int*>(b.actions.data()), {n}, torch::kInt).to(torch::kLong);
     const auto rewards = torch::from_blob(const_cast<float*>(b.rewards.data()), {n}, torch::kFloat);
     const auto not_terminal =
@@ -157,7 +157,6 @@ struct Generator::Impl {
   int64_t kind;
   detail::ValueNet online{nullptr}, target{nullptr};
   std::unique_ptr<detail::GravesRmsProp> optimiser;
-  std::vector<std::uint8_t> staging;
 };
 
 namespace {
@@ -347,7 +346,7 @@ GeneratorStep Generator::update(const TransitionBatch& batch) {
   m.check(batch);
   const auto [y, actions] = m.batch_targets(batch);
   m.optimiser->zero_grad();
-  const auto [objective, loss] = m.update_objective(m.online->forward(detail::to_input({batch.states}, m.staging)), actions, y);
+  const auto [objective, loss] = m.update_objective(m.online->forward(detail::to_input({batch.states})), actions, y);
   objective.backward();
   m.optimiser->step();
   return {loss.item<double>(), y.mean().item<double>()};
@@ -368,7 +367,7 @@ GeneratorStep Generator::clone_update(ObservationRefs states, std::span<const in
   const auto n = static_cast<int64_t>(states.size());
   const auto a = torch::from_blob(const_cast<int*>(actions.data()), {n}, torch::kInt).to(torch::kLong);
   m.optimiser->zero_grad();
-  const auto logits = m.online->forward(detail::to_input({states}, m.staging)) * m.cloning_scale();
+  const auto logits = m.online->forward(detail::to_input({states})) * m.cloning_scale();
   const auto loss = -torch::log_softmax(logits, 1).gather(1, a.unsqueeze(1)).mean();
   loss.backward();
   m.optimiser->step();
@@ -462,8 +461,8 @@ DemonstrationStep DqfdGenerator::demonstration_update(const TransitionBatch& dem
   m.optimiser->zero_grad();
   // Demonstration and generated states through the online network in one pass.
   const auto q = generated != nullptr
-                     ? m.online->forward(detail::to_input({demonstration.states, generated->states}, m.staging))
-                     : m.online->forward(detail::to_input({demonstration.states}, m.staging));
+                     ? m.online->forward(detail::to_input({demonstration.states, generated->states}))
+                     : m.online->forward(detail::to_input({demonstration.states}));
   const auto td_loss = (y - q.gather(1, actions.unsqueeze(1)).squeeze(1)).pow(2).mean();  // J_DQ, 1-step
   // J_E = max_a [Q(s, a) + l(a_E, a)] - Q(s, a_E), l = margin off the demonstrated action.
   const auto q_demo = q.narrow(0, 0, n_demo);

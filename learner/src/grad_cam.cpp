@@ -66,12 +66,11 @@ struct Explained {
 Explained explain(const ModuleList& roots, detail::ConvTrunk conv, detail::Head head, const Observation& observation,
                   int index) {
   EvalModeScope eval(roots);
-  std::vector<std::uint8_t> staging;
   const Observation* one[] = {&observation};
   torch::Tensor maps;
   {
     torch::NoGradGuard no_grad;
-    maps = conv->maps(detail::to_input({ObservationRefs(one)}, staging));  // A_k: [1, 64, 7, 7]
+    maps = conv->maps(detail::to_input({ObservationRefs(one)}));  // A_k: [1, 64, 7, 7]
   }
   // A leaf of its own: the gradient ends at A and no parameter's .grad is written
   // (autograd::grad returns it instead of accumulating it).

@@ -1,9 +1,11 @@
-#include "graves_rmsprop_kernel.hpp"
+#include "kernels.hpp"
 
 #include <cmath>
 
-// Built with -ffp-contract=off (learner/CMakeLists.txt): the compiler must not fuse a multiply
-// and an add that torch rounds separately; the fused ones are written as std::fma.
+#include "nuno/learner/observation.hpp"
+
+// Built with -O3 -fno-math-errno -ffp-contract=off (learner/CMakeLists.txt): vectorised, with
+// no multiply and add fused that torch rounds separately; the fused ones are written as std::fma.
 
 namespace nuno::learner::detail {
 
@@ -14,11 +16,15 @@ GravesRmsPropFactors::GravesRmsPropFactors(const RmsPropSettings& s)
       epsilon(static_cast<float>(s.epsilon)),
       negative_learning_rate(static_cast<float>(-s.learning_rate)) {}
 
-// x86-64-v3 (AVX2 and FMA) vectorises the loop with hardware FMA; the default clone calls
+// x86-64-v3 (AVX2 and FMA) vectorises the loops with hardware FMA; the default clone calls
 // libm's fma, slower but the same numbers.
 #if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
+#define NUNO_LEARNER_KERNEL __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define NUNO_LEARNER_KERNEL
 #endif
+
+NUNO_LEARNER_KERNEL
 void graves_rmsprop_update(float* __restrict parameter, const float* __restrict gradient, float gradient_scale,
                            float* __restrict mean_square, float* __restrict mean_gradient, float* __restrict delta,
                            std::size_t count, const GravesRmsPropFactors& f) {
@@ -34,6 +40,21 @@ void graves_rmsprop_update(float* __restrict parameter, const float* __restrict 
     mean_gradient[i] = m;
     delta[i] = d;
     parameter[i] += d;
+  }
+}
+
+NUNO_LEARNER_KERNEL
+void observation_to_planes(const std::uint8_t* __restrict pixels, float* __restrict planes) {
+  constexpr std::size_t kPlane = std::size_t{kObservationHeight_px} * kObservationWidth_px;
+  static_assert(kObservationChannels == 3);
+  const float scale = 1.0f / 255.0f;  // mul_(1.0f / 255.0f): the same float
+  float* __restrict r = planes;
+  float* __restrict g = planes + kPlane;
+  float* __restrict b = planes + 2 * kPlane;
+  for (std::size_t p = 0; p < kPlane; ++p) {
+    r[p] = static_cast<float>(pixels[3 * p]) * scale;
+    g[p] = static_cast<float>(pixels[3 * p + 1]) * scale;
+    b[p] = static_cast<float>(pixels[3 * p + 2]) * scale;
   }
 }
 

@@ -1,9 +1,10 @@
 #include "torch_nets.hpp"
 
 #include <dlfcn.h>
+#include <malloc.h>
 
-#include <cstring>
 #include <filesystem>
+#include <limits>
 #include <stdexcept>
 
 #include <ATen/Parallel.h>
@@ -118,23 +119,18 @@ void GravesRmsProp::load(torch::serialize::InputArchive& archive, const std::str
   }
 }
 
-torch::Tensor to_input(std::initializer_list<ObservationRefs> groups, std::vector<std::uint8_t>& staging) {
-  std::size_t n = 0;
-  for (const auto& g : groups) n += g.size();
-  if (staging.size() < n * kObservationBytes) staging.resize(n * kObservationBytes);
-  std::uint8_t* dst = staging.data();
-  for (const auto& g : groups) {
-    for (const Observation* obs : g) {
-      std::memcpy(dst, obs->data(), kObservationBytes);
-      dst += kObservationBytes;
-    }
-  }
-  const auto count = static_cast<int64_t>(n);
-  const auto hwc = torch::from_blob(staging.data(), {count, kObservationHeight_px, kObservationWidth_px, kObservationChannels},
-                                    torch::kUInt8);
+torch::Tensor to_input(std::initializer_list<ObservationRefs> groups) {
+  std::vector<const Observation*> observations;
+  for (const auto& g : groups) observations.insert(observations.end(), g.begin(), g.end());
+  const auto count = static_cast<int64_t>(observations.size());
   auto input = torch::empty({count, kObservationChannels, kObservationHeight_px, kObservationWidth_px}, torch::kFloat);
-  input.copy_(hwc.permute({0, 3, 1, 2}));
-  return input.mul_(1.0f / 255.0f);
+  float* const planes = input.data_ptr<float>();
+  constexpr auto kFloatsEach = static_cast<std::ptrdiff_t>(kObservationBytes);
+  // A grain of 2 observations (42,336 floats) is about torch's own grain for element-wise ops.
+  at::parallel_for(0, count, 2, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) observation_to_planes(observations[static_cast<std::size_t>(i)]->data(), planes + i * kFloatsEach);
+  });
+  return input;
 }
 
 void copy_weights(const torch::nn::Module& from, torch::nn::Module& to) {
@@ -200,6 +196,14 @@ ComputeThreads set_compute_threads(int torch_threads, int blas_threads) {
     out.blas_set = true;
   }
   return out;
+}
+
+void reuse_freed_memory() {
+#if defined(__GLIBC__)
+  // Fixed thresholds also stop glibc from adapting them back (mallopt(3)).
+  mallopt(M_MMAP_THRESHOLD, kReusedBlock_bytes);
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+#endif
 }
 
 void seed_torch(unsigned long long seed) { torch::manual_seed(seed); }

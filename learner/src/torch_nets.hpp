@@ -13,7 +13,7 @@
 #include <torch/nn/modules/linear.h>
 #include <torch/serialize/archive.h>
 
-#include "graves_rmsprop_kernel.hpp"
+#include "kernels.hpp"
 #include "nuno/learner/observation.hpp"
 #include "nuno/learner/optimiser.hpp"
 
@@ -86,8 +86,8 @@ class GravesRmsProp {
 };
 
 /// Observations as network input: float [n, 3, 84, 84], contiguous, scaled to [0, 1].
-/// `groups` are concatenated in order. `staging` is reused between calls.
-torch::Tensor to_input(std::initializer_list<ObservationRefs> groups, std::vector<std::uint8_t>& staging);
+/// `groups` are concatenated in order.
+torch::Tensor to_input(std::initializer_list<ObservationRefs> groups);
 
 /// Copies every parameter and buffer of `from` into `to` (same architecture).
 void copy_weights(const torch::nn::Module& from, torch::nn::Module& to);

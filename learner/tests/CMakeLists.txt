@@ -9,8 +9,8 @@ add_executable(nuno_learner_tests
   demonstrations_test.cpp
   files_test.cpp
   ga_gail_test.cpp
-  graves_rmsprop_test.cpp)
-# graves_rmsprop_test.cpp checks a private kernel against torch's own ops: the one test with torch.
+  kernels_test.cpp)
+# kernels_test.cpp checks private loops against torch's own ops: the one test that includes torch.
 target_include_directories(nuno_learner_tests PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/../src")
 target_link_libraries(nuno_learner_tests PRIVATE nuno_learner torch GTest::gtest_main)
 include(GoogleTest)

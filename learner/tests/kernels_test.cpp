@@ -1,12 +1,17 @@
-// The optimiser's one-pass kernel against the torch ops it replaced (clip_grad_norm_, then
-// mul_/addcmul_/add_/addcmul_out/sqrt_/addcdiv_ per parameter): bit for bit, so runs repeat
-// the figures published before it. The only learner test that includes torch (narrow headers).
+// The learner's loops (learner/src/kernels.hpp) against the torch ops they replaced, bit for
+// bit, so runs repeat the figures published before them: the optimiser step against
+// clip_grad_norm_ and mul_/addcmul_/add_/addcmul_out/sqrt_/addcdiv_ per parameter, and
+// observations as input against a permuted copy_ and mul_. The only learner test that
+// includes torch (narrow headers).
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <initializer_list>
+#include <random>
 #include <vector>
 
+#include "nuno/learner/observation.hpp"
 #include "nuno/learner/runtime.hpp"
 #include "torch_nets.hpp"
 // After torch_nets.hpp: clip_grad.h does not include the tensor headers it uses.
@@ -94,6 +99,37 @@ TEST(GravesRmsPropKernel, MatchesTorchsOpsBitForBitWithoutClipping) {
   set_compute_threads(1, 1);
   expect_bit_identical({}, 1e-4);                                                      // norm about 0.13: not clipped
   expect_bit_identical({.learning_rate = 0.001, .momentum = 0.0, .gradient_clip_norm = 0}, 0.01);  // clipping off
+}
+
+// to_input as it was written with torch's ops (torch_nets.cpp before observation_to_planes).
+torch::Tensor to_input_with_torch_ops(const std::vector<Observation>& observations) {
+  std::vector<std::uint8_t> bytes;
+  for (const auto& o : observations) bytes.insert(bytes.end(), o.begin(), o.end());
+  const auto hwc = torch::from_blob(bytes.data(),
+                                    {static_cast<int64_t>(observations.size()), kObservationHeight_px,
+                                     kObservationWidth_px, kObservationChannels},
+                                    torch::kUInt8);
+  auto input = torch::empty({hwc.size(0), kObservationChannels, kObservationHeight_px, kObservationWidth_px}, torch::kFloat);
+  input.copy_(hwc.permute({0, 3, 1, 2}));
+  return input.mul_(1.0f / 255.0f);
+}
+
+TEST(ObservationKernel, InputMatchesTorchsOpsBitForBit) {
+  std::mt19937 rng(11);
+  std::vector<Observation> observations(7);  // every byte value, in every channel
+  for (auto& o : observations)
+    for (auto& byte : o) byte = static_cast<std::uint8_t>(rng());
+  for (std::size_t i = 0; i < 256 * 3; ++i) observations[0][i] = static_cast<std::uint8_t>(i / 3);
+  std::vector<const Observation*> refs;
+  for (const auto& o : observations) refs.push_back(&o);
+  const auto expected = to_input_with_torch_ops(observations);
+  for (const int threads : {1, 2}) {
+    set_compute_threads(threads, 1);
+    const auto input = to_input({ObservationRefs(refs.data(), 4), ObservationRefs(refs.data() + 4, 3)});
+    ASSERT_EQ(input.sizes(), expected.sizes());
+    EXPECT_EQ((input != expected).sum().item<int64_t>(), 0) << "on " << threads << " threads";
+  }
+  set_compute_threads(1, 1);
 }
 
 }  // namespace

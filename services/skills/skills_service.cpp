@@ -43,6 +43,11 @@ constexpr auto kWorkerQuiet = std::chrono::seconds(5);
 
 const char* kShuttingDownNotStarted = "nuno-skills is shutting down; request not started; the robot did not move";
 
+// How long stop() waits for clients to acknowledge the last results: ample on a loaded
+// machine, short enough that a client that vanished (still matched until its lease ends)
+// cannot hold the shutdown up.
+constexpr double kShutdownAcknowledgment_s = 2.0;
+
 }  // namespace
 
 struct SkillsService::Outcome {
@@ -172,6 +177,12 @@ void SkillsService::stop() {
   }
   if (!waiting.empty())
     common::logger("svc.skills")->warn("shutting down: answered {} waiting requests as not started", waiting.size());
+  // The process ends next: a result its client has not acknowledged would be lost with the
+  // writer (seen once under load: SkillsStopTest.ShutdownAnswersEveryWaitingRequest).
+  std::lock_guard lock(results_mutex_);
+  if (!results_->wait_for_acknowledgments(kShutdownAcknowledgment_s))
+    common::logger("svc.skills")->warn("shutting down: a client did not acknowledge its result within {} s",
+                                        kShutdownAcknowledgment_s);
 }
 
 void SkillsService::on_request(const nuno_msgs::msg::SkillRequest& msg) {

@@ -97,6 +97,7 @@ int eval_command(const fs::path& run, const EvalOptions& o, const Connection& co
   const fs::path out = o.out.empty() ? run / "eval" : fs::path(o.out);
   fs::create_directories(out);
   learner::set_compute_threads(connection.threads, 1);
+  learner::reuse_freed_memory();
 
   common::DdsNode node("nuno-learner", connection.domain);
   const RobotAt where{.domain = connection.domain, .robot = connection.robot};

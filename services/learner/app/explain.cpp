@@ -184,6 +184,7 @@ int explain_command(const fs::path& run, const ExplainOptions& o, const Connecti
   const learner::Observation observation = read_observation(o.image, observation_rgb);
 
   learner::set_compute_threads(connection.threads, 1);
+  learner::reuse_freed_memory();
   ActionsOnly env(action_count);
   std::unique_ptr<learner::GaGailTrainer> trainer;
   try {

@@ -268,6 +268,7 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
     throw SettingsError("--scenes " + std::to_string(connection.scenes) + " from --domain " +
                         std::to_string(connection.domain) + " goes past DDS domain 232; start lower");
   learner::set_compute_threads(connection.threads, 1);
+  learner::reuse_freed_memory();
   learner::seed_torch(spec.seed);
 
   common::DdsNode node("nuno-learner", connection.domain);

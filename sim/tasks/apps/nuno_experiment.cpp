@@ -92,6 +92,7 @@ struct SingleOptions {
 
 int run_single(const SingleOptions& o) {
   learner::set_compute_threads(o.threads, 1);
+  learner::reuse_freed_memory();
   sim::tasks::RunSpec spec;
   spec.task = o.task;
   spec.settings = sim::tasks::paper_task(o.task).table_settings;

@@ -163,6 +163,7 @@ RunCurve read_metrics(const fs::path& csv) {
 
 ExperimentReport run_experiment(const ExperimentConfig& config, const ExperimentOptions& options) {
   learner::set_compute_threads(config.threads, 1);
+  learner::reuse_freed_memory();
   check_share(config, options);
   ExperimentReport report;
   std::vector<PlannedRun> plan;

@@ -101,6 +101,13 @@ class Writer {
 
   /// Sends one sample; false when DDS refused it (e.g. a full reliable history).
   bool write(Msg& msg) { return writer_->write(&msg); }
+  /// Waits until every matched reader has acknowledged all that was written (reliable QoS),
+  /// at most `max_wait_s`; false when one has not by then. For a writer about to go away with
+  /// answers in flight: deleting it drops what its readers have not yet acknowledged.
+  bool wait_for_acknowledgments(double max_wait_s) {
+    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(static_cast<long double>(max_wait_s))) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
   /// How many readers are matched right now.
   int matched_readers() const {
     eprosima::fastdds::dds::PublicationMatchedStatus status;
