@@ -156,8 +156,6 @@ int run_single(const SingleOptions& o) {
   return 0;
 }
 
-}  // namespace
-
 // CLI11's Range lets "nan" through (every comparison with it is false), and the options below
 // read a value outside their range as "not given": without this "--eta nan" ran the table's eta.
 const CLI::Validator kFiniteNumber(
@@ -171,6 +169,8 @@ const CLI::Validator kFiniteNumber(
       return std::isfinite(value) ? std::string() : text + " is not a finite number (fix: give a number, e.g. 0.1)";
     },
     "FINITE", "finite");
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"nuno-experiment: GA-GAIL and its baselines on the paper's simulation tasks (docs/learner.md)"};
