@@ -374,6 +374,8 @@ struct GaGailTrainer::Impl {
       lengths += static_cast<double>(e.trajectory.step_count());
       entropy += e.entropy;
       environment_steps += static_cast<std::int64_t>(e.trajectory.step_count());
+      log.goal_episodes += e.goal_steps > 0 ? 1 : 0;
+      log.goal_steps += e.goal_steps;
       if (!e.abort_reason.empty()) {
         ++log.aborted_episodes;
         log.abort_reasons.push_back(e.abort_reason);
@@ -399,13 +401,14 @@ struct GaGailTrainer::Impl {
     Trajectory trajectory;
     double evaluation_return = 0.0;
     double entropy = 0.0;      // summed over its steps' policies
+    int goal_steps = 0;        // steps ending in a goal state (evaluation only, as evaluation_return)
     std::string abort_reason;  // not empty: it ended at an aborted step
   };
 
   // Starts `e` at the environment's first observation after a reset.
   static void begin(Episode& e, const Environment& env) {
     e.trajectory.states.push_back(env.observation());
-    e.trajectory.goal.push_back(0);  // the goal test is for labelling demonstrations only
+    e.trajectory.goal.push_back(0);  // goal labels come from demonstrations only (the test is counted, not stored)
     e.trajectory.evaluation_reward.push_back(env.evaluation_reward());
   }
 
@@ -425,6 +428,7 @@ struct GaGailTrainer::Impl {
     t.goal.push_back(0);
     t.evaluation_reward.push_back(env.evaluation_reward());
     e.evaluation_return += t.evaluation_reward.back();
+    e.goal_steps += env.is_goal() ? 1 : 0;
     return !t.terminal;
   }
 

@@ -84,6 +84,33 @@ class AbortingCorridor final : public Environment {
   int step_ = 0;
 };
 
+// The corridor counting for itself, from its cell after every step, what IterationLog's
+// goal columns count through the goal test: episodes that reach the far wall, and steps there.
+class GoalCountingCorridor final : public Environment {
+ public:
+  int goal_episodes() const { return goal_episodes_ + (goal_steps_this_episode_ > 0 ? 1 : 0); }
+  int goal_steps() const { return goal_steps_; }
+
+ private:
+  int do_action_count() const override { return corridor_.action_count(); }
+  void do_reset(std::uint64_t seed) override {
+    goal_episodes_ += goal_steps_this_episode_ > 0 ? 1 : 0;
+    goal_steps_this_episode_ = 0;
+    corridor_.reset(seed);
+  }
+  StepResult do_step(int action) override {
+    const StepResult r = corridor_.step(action);
+    if (corridor_.cell() == kCells - 1) ++goal_steps_this_episode_, ++goal_steps_;
+    return r;
+  }
+  const Observation& do_observation() const override { return corridor_.observation(); }
+  bool do_is_goal() const override { return corridor_.is_goal(); }
+  double do_evaluation_reward() const override { return corridor_.evaluation_reward(); }
+
+  ToyCorridor corridor_{{.cell_count = kCells}};
+  int goal_episodes_ = 0, goal_steps_this_episode_ = 0, goal_steps_ = 0;
+};
+
 // The corridor as a robot over DDS would be: it steps_concurrently(), and each of its
 // steps waits until `expected` corridors of its group are inside a step at once (or 10 s,
 // after which nobody waits again), so overlapping steps are seen, not timed.
@@ -173,6 +200,23 @@ TEST_F(GaGailTest, LogsEveryDiscriminatorFigureInRangeAndOneCsvColumnEach) {
   auto columns = [](const std::string& s) { return std::count(s.begin(), s.end(), ',') + 1; };
   EXPECT_EQ(columns(IterationLog::csv_header()), columns(log.csv_row()));
   EXPECT_EQ(trainer.iteration(), 1);
+}
+
+TEST_F(GaGailTest, LogsTheGeneratedEpisodesThatReachAGoalState) {
+  GoalCountingCorridor counting;
+  GaGailTrainer trainer(counting, demos, goals, tiny(Method::kGaGail));
+  int goal_episodes = 0, goal_steps = 0, episodes = 0;
+  for (int i = 0; i < 4; ++i) {
+    const auto log = trainer.run_iteration();
+    EXPECT_GE(log.goal_episodes, 0);
+    EXPECT_LE(log.goal_episodes, log.episodes);
+    EXPECT_GE(log.goal_steps, log.goal_episodes);  // an episode counted has a step at the goal
+    goal_episodes += log.goal_episodes, goal_steps += log.goal_steps, episodes += log.episodes;
+  }
+  EXPECT_EQ(goal_episodes, counting.goal_episodes());
+  EXPECT_EQ(goal_steps, counting.goal_steps());
+  EXPECT_GT(goal_episodes, 0);          // the toy policy reaches the wall in some episodes ...
+  EXPECT_LT(goal_steps, episodes * kSteps);  // ... not in every step
 }
 
 TEST_F(GaGailTest, AnAbortedStepEndsOnlyItsEpisodeAndIsReported) {

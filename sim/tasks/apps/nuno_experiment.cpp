@@ -19,12 +19,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "nuno/common/config.hpp"
+#include "nuno/learner/files.hpp"
 #include "nuno/learner/runtime.hpp"
 #include "nuno/sim/tasks/experiment.hpp"
 #include "nuno/sim/tasks/task_run.hpp"
@@ -74,9 +76,10 @@ int run_config(const RunOptions& o) {
                 o.config_path.c_str(), share.c_str());
     return 130;
   }
-  std::printf("%d runs (%d finished before, %d resumed), %d iterations run; curves: %s, summary: %s\n", report.runs,
-              report.runs_skipped, report.runs_resumed, report.iterations_run,
-              (config.out / "curves.png").string().c_str(), (config.out / "summary.csv").string().c_str());
+  std::printf("%d runs (%d finished before, %d resumed), %d iterations run; curves: %s, goal episodes: %s, summary: %s\n",
+              report.runs, report.runs_skipped, report.runs_resumed, report.iterations_run,
+              (config.out / "curves.png").string().c_str(), (config.out / "goal-episodes.png").string().c_str(),
+              (config.out / "summary.csv").string().c_str());
   return 0;
 }
 
@@ -135,17 +138,26 @@ int run_single(const SingleOptions& o) {
   }
   std::ofstream csv;
   if (!o.csv.empty()) {
-    const bool append = o.resume && std::filesystem::exists(o.csv);
-    csv.open(o.csv, append ? std::ios::app : std::ios::trunc);
+    std::string kept;  // the rows the checkpoint holds, in this version's columns
+    if (o.resume && std::filesystem::exists(o.csv)) {
+      std::ifstream in(o.csv, std::ios::binary);
+      std::stringstream text;
+      text << in.rdbuf();
+      kept = sim::tasks::metrics_csv_kept(text.str(), static_cast<std::size_t>(run.iteration()), o.csv);
+    } else {
+      kept = sim::tasks::metrics_csv_header() + "\n";
+    }
+    learner::write_file_whole(o.csv, kept);
+    csv.open(o.csv, std::ios::app);
     if (!csv) throw std::runtime_error("cannot write " + o.csv);
-    if (!append) csv << sim::tasks::metrics_csv_header() << '\n';
   }
   while (run.iteration() < o.iterations) {
     const auto it = run.run_iteration();
     const auto& log = it.log;
-    std::printf("iter %4d  return %9.2f  score %6.3f  D_D acc %.2f/%.2f  D_G acc %.2f/%.2f  reward %.3f  "
+    std::printf("iter %4d  return %9.2f  score %6.3f  goal %d/%d  D_D acc %.2f/%.2f  D_G acc %.2f/%.2f  reward %.3f  "
                 "loss %.4f  entropy %.2f  %.1f s (episodes %.1f, D %.1f, P %.1f)\n",
-                log.iteration, log.mean_evaluation_return, it.normalised_score, log.demonstration_accuracy,
+                log.iteration, log.mean_evaluation_return, it.normalised_score, log.goal_episodes, log.episodes,
+                log.demonstration_accuracy,
                 log.demonstration_generated_accuracy, log.goal_accuracy, log.goal_generated_accuracy, log.mean_reward,
                 log.generator_loss, log.mean_policy_entropy, log.seconds, log.generation_seconds, log.discriminator_seconds,
                 log.generator_seconds);

@@ -61,18 +61,30 @@ std::string summary_csv(const ExperimentConfig& config, const std::vector<RunCur
   std::ostringstream out;
   out.precision(9);
   out << "method,method_name,seeds,runs_finished,iterations,final_score_mean,final_score_std,last_tenth_score_mean,"
-         "last_tenth_score_std,final_evaluation_return_mean,random_return,demonstrator_return\n";
+         "last_tenth_score_std,final_evaluation_return_mean,random_return,demonstrator_return,"
+         "final_goal_episode_share_mean,last_tenth_goal_episode_share_mean\n";
+  const double episodes = config.base.settings.episodes_per_iteration;
   for (auto method : config.methods) {
-    std::vector<double> final_scores, last_tenth, final_returns;
+    std::vector<double> final_scores, last_tenth, final_returns, final_goal, last_tenth_goal;
+    bool goal_known = true;  // false when a run's window holds rows from before goal_episodes
     int finished = 0, iterations = config.iterations;
     for (const auto& c : curves) {
       if (c.method != method || c.scores.empty()) continue;
       final_scores.push_back(c.scores.back());
       final_returns.push_back(c.evaluation_returns.back());
       const std::size_t tail = std::max<std::size_t>(1, c.scores.size() / 10);
-      double sum = 0;
-      for (std::size_t i = c.scores.size() - tail; i < c.scores.size(); ++i) sum += c.scores[i];
+      double sum = 0, goal_sum = 0;
+      goal_known = goal_known && c.goal_episodes.size() == c.scores.size();
+      for (std::size_t i = c.scores.size() - tail; i < c.scores.size(); ++i) {
+        sum += c.scores[i];
+        goal_known = goal_known && c.goal_episodes[i] >= 0;
+        if (goal_known) goal_sum += c.goal_episodes[i] / episodes;
+      }
       last_tenth.push_back(sum / static_cast<double>(tail));
+      if (goal_known) {
+        final_goal.push_back(c.goal_episodes.back() / episodes);
+        last_tenth_goal.push_back(goal_sum / static_cast<double>(tail));
+      }
       iterations = std::min(iterations, static_cast<int>(c.scores.size()));
       if (static_cast<int>(c.scores.size()) >= config.iterations) ++finished;
     }
@@ -80,7 +92,12 @@ std::string summary_csv(const ExperimentConfig& config, const std::vector<RunCur
     const Stats f = stats_of(final_scores), l = stats_of(last_tenth), r = stats_of(final_returns);
     out << learner::method_key(method) << ",\"" << learner::method_name(method) << "\"," << final_scores.size() << ','
         << finished << ',' << iterations << ',' << f.mean << ',' << f.std << ',' << l.mean << ',' << l.std << ','
-        << r.mean << ',' << normalisation.random_return << ',' << normalisation.demonstrator_return << '\n';
+        << r.mean << ',' << normalisation.random_return << ',' << normalisation.demonstrator_return << ',';
+    if (goal_known && !final_goal.empty())
+      out << stats_of(final_goal).mean << ',' << stats_of(last_tenth_goal).mean;
+    else
+      out << ',';  // unknown: empty
+    out << '\n';
   }
   return out.str();
 }
@@ -130,11 +147,13 @@ RunCurve read_metrics(const fs::path& csv) {
   if (!in) throw std::runtime_error(csv.string() + ": cannot read");
   std::string line;
   int line_number = 0;
+  std::size_t field_count = 0;
   while (std::getline(in, line)) {
     ++line_number;
     if (line_number == 1) {
-      if (line != metrics_csv_header())
-        throw std::runtime_error(csv.string() + ":1: not a metrics.csv of this version (fix: move the run folder away)");
+      if (line == metrics_csv_header()) field_count = 21;
+      else if (line == previous_metrics_csv_header()) field_count = 19;
+      else throw std::runtime_error(csv.string() + ":1: not a metrics.csv of this version (fix: move the run folder away)");
       continue;
     }
     if (line.empty()) continue;
@@ -142,8 +161,9 @@ RunCurve read_metrics(const fs::path& csv) {
     std::stringstream row(line);
     std::string field;
     while (std::getline(row, field, ',')) fields.push_back(field);
+    if (!line.empty() && line.back() == ',') fields.emplace_back();  // getline drops a last empty field
     try {
-      if (fields.size() != 19) throw std::invalid_argument("field count");
+      if (fields.size() != field_count) throw std::invalid_argument("field count");
       const int iteration = std::stoi(fields[0]);
       if (iteration != static_cast<int>(curve.iterations.size()) + 1) throw std::invalid_argument("iteration order");
       curve.iterations.push_back(iteration);
@@ -151,6 +171,8 @@ RunCurve read_metrics(const fs::path& csv) {
       curve.scores.push_back(std::stod(fields[2]));
       curve.evaluation_returns.push_back(std::stod(fields[3]));
       curve.seconds.push_back(std::stod(fields[15]));
+      // Empty in the rows a resumed run kept from before the column (and in every row of such a file).
+      curve.goal_episodes.push_back(field_count == 21 && !fields[19].empty() ? std::stoi(fields[19]) : -1);
     } catch (const std::exception&) {
       // A row cut short by a crash: the run continues from its checkpoint, which rewrites it.
       if (in.peek() == std::char_traits<char>::eof()) break;
@@ -210,9 +232,12 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
                  << "T-step returns: random " << normalisation.random_return << " (score 0), demonstrator "
                  << normalisation.demonstrator_return << " (score 1)" << std::endl;
   }
-  const std::string title = config.base.task + ", " + (config.base.perfect_demonstrations ? "perfect" : "imperfect") +
-                            " demonstrations: normalised score, mean +- std over " +
-                            std::to_string(config.seeds.size()) + (config.seeds.size() == 1 ? " seed" : " seeds");
+  const std::string demonstrations =
+      config.base.task + ", " + (config.base.perfect_demonstrations ? "perfect" : "imperfect") + " demonstrations: ";
+  const std::string over_seeds =
+      ", mean +- std over " + std::to_string(config.seeds.size()) + (config.seeds.size() == 1 ? " seed" : " seeds");
+  const std::string title = demonstrations + "normalised score" + over_seeds;
+  const std::string goal_title = demonstrations + "generated episodes reaching a goal state" + over_seeds;
   const auto publish = [&] {
     for (std::size_t k = 0; k < plan.size(); ++k) {  // the other processes' runs, as far as they are
       if (plan[k].mine || !fs::exists(plan[k].dir / "metrics.csv")) continue;
@@ -221,6 +246,8 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
       curves[k].seed = plan[k].seed;
     }
     plot_learning_curves(curves, config.methods, title, config.out / "curves.png");
+    plot_goal_episodes(curves, config.methods, config.base.settings.episodes_per_iteration, goal_title,
+                       config.out / "goal-episodes.png");
     learner::write_file_whole(config.out / "summary.csv", summary_csv(config, curves, normalisation));
   };
   publish();
@@ -255,16 +282,14 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
                                " rows (fix: move the run folder away and run it again)");
     remaining += planned.done - static_cast<long>(keep);  // rows dropped are run again
     {
-      std::istringstream in(fs::exists(planned.dir / "metrics.csv") ? read_file(planned.dir / "metrics.csv") : "");
-      std::string text = metrics_csv_header() + "\n", line;
-      std::getline(in, line);
-      for (std::size_t i = 0; i < keep && std::getline(in, line); ++i) text += line + "\n";
-      learner::write_file_whole(planned.dir / "metrics.csv", text);
+      const fs::path csv = planned.dir / "metrics.csv";
+      learner::write_file_whole(csv, metrics_csv_kept(fs::exists(csv) ? read_file(csv) : "", keep, csv.string()));
       curve.iterations.resize(keep);
       curve.samples.resize(keep);
       curve.scores.resize(keep);
       curve.evaluation_returns.resize(keep);
       curve.seconds.resize(keep);
+      curve.goal_episodes.resize(keep);
     }
     learner::write_file_whole(planned.dir / "run.txt", spec.describe());
     // What the run learns from, on disk for anyone who wants to look (the run makes them again from its seed).
@@ -287,6 +312,7 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
       curve.scores.push_back(it.normalised_score);
       curve.evaluation_returns.push_back(it.log.mean_evaluation_return);
       curve.seconds.push_back(it.log.seconds);
+      curve.goal_episodes.push_back(it.log.goal_episodes);
       publish();
       ++report.iterations_run;
       --remaining;
@@ -294,10 +320,11 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
         const double elapsed = std::chrono::duration<double>(Clock::now() - started).count();
         const double eta = elapsed / report.iterations_run * static_cast<double>(remaining);
         char text[256];
-        std::snprintf(text, sizeof text, "run %d/%d (%s, seed %llu): iteration %d/%d, score %.3f, elapsed %s, ETA %s",
+        std::snprintf(text, sizeof text,
+                      "run %d/%d (%s, seed %llu): iteration %d/%d, score %.3f, goal %d/%d episodes, elapsed %s, ETA %s",
                       number, report.runs, learner::method_key(planned.method), planned.seed, it.log.iteration,
-                      config.iterations, it.normalised_score, format_duration(elapsed).c_str(),
-                      format_duration(eta).c_str());
+                      config.iterations, it.normalised_score, it.log.goal_episodes, it.log.episodes,
+                      format_duration(elapsed).c_str(), format_duration(eta).c_str());
         if (options.progress_in_place) *options.progress << "\r\033[K" << text << std::flush;
         else *options.progress << text << std::endl;
       }

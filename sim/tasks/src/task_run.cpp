@@ -289,7 +289,23 @@ std::string metrics_csv_header() {
   return "iteration,samples,normalised_score,evaluation_return,demonstration_accuracy,"
          "demonstration_generated_accuracy,goal_accuracy,goal_generated_accuracy,demonstration_loss,goal_loss,"
          "mean_reward,generator_loss,mean_teaching_signal,mean_episode_length,policy_entropy,seconds,"
-         "generation_seconds,discriminator_seconds,generator_seconds";
+         "generation_seconds,discriminator_seconds,generator_seconds,goal_episodes,goal_steps";
+}
+
+std::string previous_metrics_csv_header() {
+  const std::string header = metrics_csv_header();
+  return header.substr(0, header.rfind(",goal_episodes"));
+}
+
+std::string metrics_csv_kept(const std::string& text, std::size_t rows, const std::string& file) {
+  std::istringstream in(text);
+  std::string kept = metrics_csv_header() + "\n", line;
+  if (!std::getline(in, line)) return kept;
+  const bool previous = line == previous_metrics_csv_header();  // its rows get the new columns empty
+  if (!previous && line != metrics_csv_header())
+    throw std::runtime_error(file + ":1: not a metrics.csv of this version (fix: move it and its run's checkpoint away)");
+  for (std::size_t i = 0; i < rows && std::getline(in, line); ++i) kept += line + (previous ? ",,\n" : "\n");
+  return kept;
 }
 
 std::string metrics_csv_row(const ScoredIteration& it) {
@@ -301,7 +317,7 @@ std::string metrics_csv_row(const ScoredIteration& it) {
       << l.goal_generated_accuracy << ',' << l.demonstration_loss << ',' << l.goal_loss << ',' << l.mean_reward << ','
       << l.generator_loss << ',' << l.mean_teaching_signal << ',' << l.mean_episode_length << ','
       << l.mean_policy_entropy << ',' << l.seconds << ',' << l.generation_seconds << ',' << l.discriminator_seconds
-      << ',' << l.generator_seconds;
+      << ',' << l.generator_seconds << ',' << l.goal_episodes << ',' << l.goal_steps;
   return out.str();
 }
 

@@ -58,13 +58,15 @@ std::vector<std::string> lines_of(const fs::path& path) {
   return lines;
 }
 
-// The columns that do not depend on timing (all but the four seconds columns at the end).
+// The columns that do not depend on timing: all but the four seconds columns (fields 16-19).
 std::vector<std::string> untimed_rows(const fs::path& csv) {
   std::vector<std::string> rows;
   for (const auto& line : lines_of(csv)) {
-    std::size_t cut = line.size();
-    for (int i = 0; i < 4; ++i) cut = line.rfind(',', cut - 1);
-    rows.push_back(line.substr(0, cut));
+    std::string row, field;
+    std::stringstream fields(line);
+    for (int i = 0; std::getline(fields, field, ','); ++i)
+      if (i < 15 || i > 18) row += field + ',';
+    rows.push_back(row);
   }
   return rows;
 }
@@ -131,6 +133,8 @@ TEST_F(TinyExperiment, WritesMetricsCheckpointsCurvesAndSummary) {
       const RunCurve curve = read_metrics(run / "metrics.csv");
       ASSERT_EQ(curve.scores.size(), 2u);
       EXPECT_TRUE(std::isfinite(curve.scores[0]) && std::isfinite(curve.scores[1]));
+      ASSERT_EQ(curve.goal_episodes.size(), 2u);
+      for (int g : curve.goal_episodes) EXPECT_TRUE(g >= 0 && g <= 2) << g;  // of M = 2 episodes
       EXPECT_TRUE(fs::exists(run / "checkpoint" / "trainer.txt"));
       EXPECT_NE(read(run / "run.txt").find("method = " + std::string(method)), std::string::npos);
       const auto demonstrations = learner::load_demonstrations(run / "demonstrations.bin");
@@ -148,6 +152,7 @@ TEST_F(TinyExperiment, WritesMetricsCheckpointsCurvesAndSummary) {
   ASSERT_FALSE(png.empty());
   EXPECT_EQ(png.cols, 1200);
   EXPECT_EQ(png.rows, 640);
+  EXPECT_EQ(cv::imread((out / "goal-episodes.png").string()).cols, 1200);
   const auto summary = lines_of(out / "summary.csv");
   ASSERT_EQ(summary.size(), 3u);
   EXPECT_EQ(summary[1].substr(0, 22), "ga-gail,\"GA-GAIL\",2,2,");
@@ -192,6 +197,40 @@ TEST_F(TinyExperiment, ResumeFinishesAStoppedExperimentWithoutRedoingFinishedRun
   const auto third = run_experiment(config, resume);  // nothing left
   EXPECT_EQ(third.runs_skipped, 4);
   EXPECT_EQ(third.iterations_run, 0);
+}
+
+// A run folder written before metrics.csv had goal_episodes and goal_steps: read, resumed,
+// its rows kept (the new columns empty in them) and the new rows whole.
+TEST_F(TinyExperiment, ResumeCarriesOnAMetricsFileFromBeforeTheGoalColumns) {
+  const fs::path dir = scratch("previous_columns");
+  const auto config = load_experiment_config(write_config(dir, (dir / "out").string()));
+  ExperimentOptions stop_early;
+  stop_early.keep_going = [] { return false; };  // ga-gail seed 1 at iteration 1
+  run_experiment(config, stop_early);
+  const fs::path csv = dir / "out" / "ga-gail" / "seed-1" / "metrics.csv";
+  auto rows = lines_of(csv);
+  ASSERT_EQ(rows.size(), 2u);
+  const auto without_goal_columns = [](const std::string& row) {
+    return row.substr(0, row.rfind(',', row.rfind(',') - 1));
+  };
+  const std::string old_row = without_goal_columns(rows[1]);
+  std::ofstream(csv, std::ios::trunc) << previous_metrics_csv_header() << '\n' << old_row << '\n';
+  const RunCurve before = read_metrics(csv);
+  ASSERT_EQ(before.goal_episodes, std::vector<int>{-1});
+  EXPECT_EQ(before.scores.size(), 1u);
+
+  ExperimentOptions resume;
+  resume.resume = true;
+  EXPECT_EQ(run_experiment(config, resume).iterations_run, 7);
+  rows = lines_of(csv);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0], metrics_csv_header());
+  EXPECT_EQ(rows[1], old_row + ",,");
+  EXPECT_EQ(untimed_rows(csv)[2], untimed_rows(*dir_ / "out" / "ga-gail" / "seed-1" / "metrics.csv")[2]);
+  const RunCurve after = read_metrics(csv);
+  ASSERT_EQ(after.goal_episodes.size(), 2u);
+  EXPECT_EQ(after.goal_episodes[0], -1);
+  EXPECT_GE(after.goal_episodes[1], 0);
 }
 
 TEST_F(TinyExperiment, RefusesAnOutFolderHoldingRunsWithoutResume) {

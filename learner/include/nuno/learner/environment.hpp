@@ -49,8 +49,9 @@ class Environment {
   const Observation& observation() const;
 
   /// Whether the current state is a goal state by the task's rule (the paper's "Goal
-  /// state" rows). Used only to pick goal labels out of demonstrations; the learner's
-  /// reward never reads it.
+  /// state" rows). Picks goal labels out of demonstrations, and counts the generated
+  /// episodes that reach a goal (IterationLog, for evaluation only); the learner's reward
+  /// never reads it.
   bool is_goal() const;
 
   /// The task's reward for the current state (the paper's "Reward for evaluation"): for

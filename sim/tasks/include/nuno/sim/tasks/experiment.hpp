@@ -60,10 +60,11 @@ struct RunCurve {
   std::vector<double> evaluation_returns;
   std::vector<long long> samples;
   std::vector<double> seconds;
+  std::vector<int> goal_episodes;  // -1: a row written before the column was added
 };
 
-/// Reads a metrics.csv (header metrics_csv_header()); throws std::runtime_error naming the
-/// file and line of a malformed row.
+/// Reads a metrics.csv (header metrics_csv_header() or previous_metrics_csv_header()); throws
+/// std::runtime_error naming the file and line of a malformed row.
 RunCurve read_metrics(const std::filesystem::path& csv);
 
 /// What run_experiment() reports.
@@ -100,5 +101,11 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
 /// `png` whole. `title` goes above the plot.
 void plot_learning_curves(const std::vector<RunCurve>& curves, const std::vector<learner::Method>& methods,
                           const std::string& title, const std::filesystem::path& png);
+
+/// Draws, the same way, the share of each iteration's generated episodes that pass through a
+/// goal state (RunCurve::goal_episodes over `episodes_per_iteration`, M), 0 to 1; rows from
+/// before the goal columns are left out.
+void plot_goal_episodes(const std::vector<RunCurve>& curves, const std::vector<learner::Method>& methods,
+                        int episodes_per_iteration, const std::string& title, const std::filesystem::path& png);
 
 }  // namespace nuno::sim::tasks

@@ -165,5 +165,12 @@ class TaskRun {
 /// The per-iteration CSV of a run (metrics.csv): the header, and one row.
 std::string metrics_csv_header();
 std::string metrics_csv_row(const ScoredIteration& iteration);
+/// The header before goal_episodes and goal_steps were added: read_metrics() reads such
+/// files, and metrics_csv_kept() rewrites them with the two columns empty in the old rows.
+std::string previous_metrics_csv_header();
+/// A metrics.csv's text (empty: none yet) cut to its first `rows` rows, in this version's
+/// header: what a resumed run continues (a crash may have left a row its checkpoint does not
+/// hold). Throws std::runtime_error naming `file` when the header is neither version's.
+std::string metrics_csv_kept(const std::string& text, std::size_t rows, const std::string& file);
 
 }  // namespace nuno::sim::tasks
