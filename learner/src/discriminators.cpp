@@ -84,6 +84,22 @@ int64_t read_int_or(torch::serialize::InputArchive& archive, const std::string& 
 
 }  // namespace
 
+const char* penalised_discriminators_name(PenalisedDiscriminators on) {
+  switch (on) {
+    case PenalisedDiscriminators::kBoth: return "both";
+    case PenalisedDiscriminators::kDemonstration: return "demonstration";
+    case PenalisedDiscriminators::kGoal: return "goal";
+  }
+  return "?";
+}
+
+PenalisedDiscriminators parse_penalised_discriminators(const std::string& name) {
+  for (auto on : {PenalisedDiscriminators::kBoth, PenalisedDiscriminators::kDemonstration, PenalisedDiscriminators::kGoal}) {
+    if (name == penalised_discriminators_name(on)) return on;
+  }
+  throw std::invalid_argument("penalised discriminators '" + name + "' are unknown; use both, demonstration or goal");
+}
+
 struct Discriminators::Impl {
   explicit Impl(const DiscriminatorSettings& s) : settings(s) {
     if (!s.demonstration && !s.goal) throw std::invalid_argument("Discriminators: enable D_D, D_G or both");
@@ -302,7 +318,10 @@ DiscriminatorStep Discriminators::update(const DiscriminatorBatch& batch) {
     step.goal_generated_accuracy = share(gen_g.detach() < 0);
   }
   // D_D(s, a) takes no penalty (its input is a pair, not an image between two images).
-  if (m.settings.gradient_penalty > 0 && (use_g || (use_d && !pairs))) {
+  const auto on = m.settings.gradient_penalty_on;
+  const bool penalise_d = use_d && !pairs && on != PenalisedDiscriminators::kGoal;
+  const bool penalise_g = use_g && on != PenalisedDiscriminators::kDemonstration;
+  if (m.settings.gradient_penalty > 0 && (penalise_d || penalise_g)) {
     // Points between generated (label 0) and labelled (label 1) states, the same weights for
     // both discriminators; the image's gradient kept in the graph (create_graph) so that the
     // penalty's own gradient reaches the weights. With input shifts on, input() shifts these
@@ -322,8 +341,8 @@ DiscriminatorStep Discriminators::update(const DiscriminatorBatch& batch) {
       return slope.flatten(1).pow(2).sum(1).mean();
     };
     const auto fake = input({generated});
-    if (use_d && !pairs) loss = loss + m.settings.gradient_penalty * squared_slope(fake, input({demonstration}), m.conv_d, m.head_d);
-    if (use_g) loss = loss + m.settings.gradient_penalty * squared_slope(fake, input({goal}), m.conv_g, m.head_g);
+    if (penalise_d) loss = loss + m.settings.gradient_penalty * squared_slope(fake, input({demonstration}), m.conv_d, m.head_d);
+    if (penalise_g) loss = loss + m.settings.gradient_penalty * squared_slope(fake, input({goal}), m.conv_g, m.head_g);
   }
   loss.backward();  // Algorithm 1: one gradient step on J_D + J_G (and the penalty, when set)
   m.optimiser->step();

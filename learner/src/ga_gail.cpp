@@ -154,6 +154,18 @@ void GaGailSettings::validate() const {
                                 number_text(discriminator_gradient_penalty) +
                                 ": must be in [0, 1e6] (0: the paper, none)");
   }
+  if (discriminator_gradient_penalty_on != PenalisedDiscriminators::kBoth) {
+    const bool goal = discriminator_gradient_penalty_on == PenalisedDiscriminators::kGoal;
+    const std::string setting = std::string("GA-GAIL setting discriminator_gradient_penalty_on = ") +
+                                penalised_discriminators_name(discriminator_gradient_penalty_on);
+    if (discriminator_gradient_penalty == 0)
+      throw std::invalid_argument(setting + " without a penalty (fix: set discriminator_gradient_penalty > 0)");
+    const bool exists = goal ? uses_goal_discriminator(method)
+                             : uses_demonstration_discriminator(method) && method != Method::kGaGailStateActionDd;
+    if (!exists)
+      throw std::invalid_argument(setting + ": " + method_name(method) + " has no " + (goal ? "D_G" : "D_D(s)") +
+                                  " to penalise (fix: penalise both, or the other)");
+  }
   discriminator_optimiser.validate();
   generator_optimiser.validate();
   if (method == Method::kGaGailFixedDg) {
@@ -269,7 +281,8 @@ struct GaGailTrainer::Impl {
           .optimiser = settings.discriminator_optimiser,
           .random_seed = settings.random_seed * 2 + 2,
           .input_shift_px = settings.discriminator_input_shift_px,
-          .gradient_penalty = settings.discriminator_gradient_penalty});
+          .gradient_penalty = settings.discriminator_gradient_penalty,
+          .gradient_penalty_on = settings.discriminator_gradient_penalty_on});
     }
     if (m == Method::kGaGailFixedDg) {
       fixed_goal = std::make_unique<Discriminators>(DiscriminatorSettings{.demonstration = false,
@@ -277,7 +290,8 @@ struct GaGailTrainer::Impl {
                                                                           .optimiser = settings.discriminator_optimiser,
                                                                           .random_seed = settings.random_seed * 2 + 3,
                                                                           .input_shift_px = settings.discriminator_input_shift_px,
-                                                                          .gradient_penalty = settings.discriminator_gradient_penalty});
+                                                                          .gradient_penalty = settings.discriminator_gradient_penalty,
+                                                                          .gradient_penalty_on = settings.discriminator_gradient_penalty_on});
     }
   }
 

@@ -478,6 +478,43 @@ TEST_F(DiscriminatorsTest, AGradientPenaltyKeepsTheLogitFromJumpingBetweenGenera
   EXPECT_LT(penalised_g, 0.5 * free_g);
 }
 
+TEST_F(DiscriminatorsTest, AGradientPenaltyOnOneDiscriminatorLeavesTheOtherAsWithoutIt) {
+  const auto trained = [&](DiscriminatorSettings s) {
+    s.optimiser = {.learning_rate = 0.001};
+    s.random_seed = 9;
+    auto d = std::make_unique<Discriminators>(s);
+    for (int i = 0; i < 6; ++i) {
+      const auto none = std::vector<const Observation*>{};
+      d->update(refs(green, i * 8, 8), s.demonstration ? refs(red, i * 8, 8) : none, s.goal ? refs(blue, i * 8, 8) : none);
+    }
+    return d;
+  };
+  const auto logits_of = [&](const Discriminators& d) {  // of the discriminators there are
+    std::vector<float> x(d.settings().demonstration ? 16 : 0), x_g(d.settings().goal ? 16 : 0);
+    d.logits(refs(red, 200, 16), x, x_g);
+    x.insert(x.end(), x_g.begin(), x_g.end());
+    return x;
+  };
+  using P = PenalisedDiscriminators;
+  // Alone, D_D(s) with the penalty on D_G trains as without one, and with it on D_D(s) as with both.
+  const DiscriminatorSettings dd_only{.goal = false, .gradient_penalty = 10};
+  auto on = [](DiscriminatorSettings s, P p) { s.gradient_penalty_on = p; return s; };
+  auto free = [](DiscriminatorSettings s) { s.gradient_penalty = 0; return s; };
+  EXPECT_EQ(logits_of(*trained(on(dd_only, P::kGoal))), logits_of(*trained(free(dd_only))));
+  EXPECT_EQ(logits_of(*trained(on(dd_only, P::kDemonstration))), logits_of(*trained(dd_only)));
+  EXPECT_NE(logits_of(*trained(dd_only)), logits_of(*trained(free(dd_only))));
+  const DiscriminatorSettings dg_only{.demonstration = false, .gradient_penalty = 10};
+  EXPECT_EQ(logits_of(*trained(on(dg_only, P::kDemonstration))), logits_of(*trained(free(dg_only))));
+  EXPECT_EQ(logits_of(*trained(on(dg_only, P::kGoal))), logits_of(*trained(dg_only)));
+  // Both, sharing their trunk: the penalty on D_G alone is another run than on both or none.
+  const DiscriminatorSettings both{.gradient_penalty = 10};
+  EXPECT_NE(logits_of(*trained(on(both, P::kGoal))), logits_of(*trained(both)));
+  EXPECT_NE(logits_of(*trained(on(both, P::kGoal))), logits_of(*trained(free(both))));
+  for (auto p : {P::kBoth, P::kDemonstration, P::kGoal})
+    EXPECT_EQ(parse_penalised_discriminators(penalised_discriminators_name(p)), p);
+  EXPECT_TRUE(contains(invalid_argument_of([] { parse_penalised_discriminators("d_d"); }), "use both, demonstration or goal"));
+}
+
 TEST_F(DiscriminatorsTest, TheGradientPenaltyFollowsTheSeedAndACheckpointCarriesItOn) {
   const auto trained = [&](int updates) {
     auto d = std::make_unique<Discriminators>(DiscriminatorSettings{.random_seed = 7, .gradient_penalty = 1});

@@ -457,6 +457,14 @@ TEST_F(GaGailTest, BadSettingsAreRefusedNamingTheFieldAndTheRange) {
       {[](GaGailSettings& s) { s.discriminator_input_shift_px = 21; }, "discriminator_input_shift_px = 21: must be in [0, 20]"},
       {[](GaGailSettings& s) { s.discriminator_gradient_penalty = 2e6; }, "discriminator_gradient_penalty = 2e+06: must"},
       {[](GaGailSettings& s) { s.discriminator_gradient_penalty = -1; }, "discriminator_gradient_penalty = -1: must be in [0, 1e6]"},
+      {[](GaGailSettings& s) { s.discriminator_gradient_penalty_on = PenalisedDiscriminators::kGoal; },
+       "discriminator_gradient_penalty_on = goal without a penalty"},
+      {[](GaGailSettings& s) {
+         s.method = Method::kGaGailStateActionDd;
+         s.discriminator_gradient_penalty = 1;
+         s.discriminator_gradient_penalty_on = PenalisedDiscriminators::kDemonstration;
+       },
+       "GA-GAIL w/ D_D(s,a) and D_G(s) has no D_D(s) to penalise"},
   };
   for (const auto& c : cases) {
     auto s = tiny(Method::kGaGail);

@@ -181,6 +181,8 @@ ExperimentConfig load_experiment_config(const std::filesystem::path& path) {
   s.discriminator_gradient_penalty =
       ls.take_double("discriminator_gradient_penalty", s.discriminator_gradient_penalty, 0.0,
                      learner::DiscriminatorSettings::kMaxGradientPenalty);
+  s.discriminator_gradient_penalty_on = learner::parse_penalised_discriminators(
+      ls.take_choice("discriminator_gradient_penalty_on", "both", {"both", "demonstration", "goal"}));
   read_optimiser(ls, "generator", s.generator_optimiser);
   ls.finish();
   for (auto method : config.methods) {

@@ -217,6 +217,9 @@ std::string RunSpec::describe() const {
   if (s.discriminator_input_shift_px > 0) out << "discriminator_input_shift_px = " << s.discriminator_input_shift_px << '\n';
   if (s.discriminator_gradient_penalty > 0)
     out << "discriminator_gradient_penalty = " << s.discriminator_gradient_penalty << '\n';
+  if (s.discriminator_gradient_penalty_on != learner::PenalisedDiscriminators::kBoth)
+    out << "discriminator_gradient_penalty_on = " << learner::penalised_discriminators_name(s.discriminator_gradient_penalty_on)
+        << '\n';
   optimiser("generator", s.generator_optimiser);
   if (learner::uses_task_reward(s.method)) out << "demonstration_pretraining_updates = " << s.demonstration_pretraining_updates << '\n';
   if (s.method == learner::Method::kDqfd) {

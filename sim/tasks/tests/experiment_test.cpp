@@ -395,6 +395,14 @@ TEST(ExperimentConfig, ReadsTheDiscriminatorRegularisersAndWritesThemToRunTxtOnl
   EXPECT_NE(with.find("discriminator_input_shift_px = 4\n"), std::string::npos) << with;
   EXPECT_DOUBLE_EQ(shifted.base.settings.discriminator_gradient_penalty, 10);
   EXPECT_NE(with.find("discriminator_gradient_penalty = 10\n"), std::string::npos) << with;
+  EXPECT_EQ(with.find("gradient_penalty_on"), std::string::npos) << with;  // both: the default, not written
+  const auto [goal_only, both] =
+      with_and_without("penalty_on", "[experiment]\ntask = twice-reaching\nmethods = ga-gail\nseeds = 1\nout = x\n",
+                       "[learner]\ndiscriminator_gradient_penalty = 1\ndiscriminator_gradient_penalty_on = goal\n");
+  EXPECT_EQ(goal_only.base.settings.discriminator_gradient_penalty_on, learner::PenalisedDiscriminators::kGoal);
+  EXPECT_EQ(both.base.settings.discriminator_gradient_penalty_on, learner::PenalisedDiscriminators::kBoth);
+  const std::string on_goal = goal_only.run_spec(learner::Method::kGaGail, 1).describe();
+  EXPECT_NE(on_goal.find("discriminator_gradient_penalty_on = goal\n"), std::string::npos) << on_goal;
   // The run.txt of the paper's settings is as before the keys existed (--resume still matches).
   const std::string without = paper.run_spec(learner::Method::kGaGail, 1).describe();
   EXPECT_EQ(without.find("input_shift"), std::string::npos);
@@ -493,6 +501,12 @@ TEST(ExperimentConfig, BadLinesNameFileLineAndFix) {
       {head + "[learner]\nE = 4\nT = 8\n", ":6:", "[learner]: GA-GAIL setting memory_transitions (E) = 4"},
       {head + "[learner]\ndiscriminator_input_shift_px = 30\n", ":7:", "outside [0, 20]"},
       {head + "[learner]\ndiscriminator_gradient_penalty = -1\n", ":7:", "outside [0"},
+      {head + "[learner]\ndiscriminator_gradient_penalty_on = d_d\n", ":7:", "discriminator_gradient_penalty_on"},
+      {head + "[learner]\ndiscriminator_gradient_penalty_on = goal\n", ":6:",
+       "discriminator_gradient_penalty_on = goal without a penalty (fix: set discriminator_gradient_penalty > 0)"},
+      {"[experiment]\ntask = twice-reaching\nmethods = gail-edpn\nseeds = 1\nout = x\n[learner]\n"
+       "discriminator_gradient_penalty = 1\ndiscriminator_gradient_penalty_on = goal\n",
+       ":6:", "GAIL (EDPN) has no D_G to penalise (fix: penalise both, or the other)"},
       {head + "[lerner]\n", ":6:", "unknown section [lerner] (fix: use one of: experiment, learner)"},
   };
   for (const auto& c : cases) {

@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <memory>
 #include <span>
+#include <string>
 
 #include "nuno/learner/observation.hpp"
 #include "nuno/learner/optimiser.hpp"
@@ -26,6 +27,17 @@ namespace nuno::learner {
 namespace detail {
 struct NetworkAccess;  // grad_cam.cpp's way to the networks (src/torch_nets.hpp)
 }  // namespace detail
+
+/// The discriminators a gradient penalty applies to (DiscriminatorSettings::gradient_penalty_on).
+enum class PenalisedDiscriminators {
+  kBoth,           // D_D(s) and D_G
+  kDemonstration,  // D_D(s) only
+  kGoal,           // D_G only
+};
+/// "both", "demonstration", "goal".
+const char* penalised_discriminators_name(PenalisedDiscriminators on);
+/// The inverse of penalised_discriminators_name(); throws std::invalid_argument listing the names.
+PenalisedDiscriminators parse_penalised_discriminators(const std::string& name);
 
 /// Which discriminators exist and how they are trained. Defaults: GA-GAIL as in the paper.
 struct DiscriminatorSettings {
@@ -54,6 +66,8 @@ struct DiscriminatorSettings {
   /// near them; the penalty makes the logit climb along the way.
   double gradient_penalty = 0;
   static constexpr double kMaxGradientPenalty = 1e6;  // the configs' bound: any larger swamps J_D
+  /// Which of the two take gradient_penalty; a discriminator that does not exist takes none.
+  PenalisedDiscriminators gradient_penalty_on = PenalisedDiscriminators::kBoth;
 };
 
 /// Losses and batch accuracies of one discriminator step, measured on the batch before

@@ -96,6 +96,9 @@ struct GaGailSettings {
   /// The discriminators' zero-centred gradient penalty (DiscriminatorSettings::gradient_penalty),
   /// a regulariser the paper does not use; 0: none.
   double discriminator_gradient_penalty = 0;
+  /// Which discriminators take it (DiscriminatorSettings::gradient_penalty_on); a choice
+  /// other than both needs a penalty, and the discriminator it names in the method.
+  PenalisedDiscriminators discriminator_gradient_penalty_on = PenalisedDiscriminators::kBoth;
   RmsPropSettings generator_optimiser{};      // the paper gives none; the same table
   /// The fixed D_G(s) variant: D_G is trained before the first iteration on the goal labels
   /// (label 1) against this many states of uniformly random episodes of T steps (label 0),
