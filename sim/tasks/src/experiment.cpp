@@ -148,12 +148,14 @@ RunCurve read_metrics(const fs::path& csv) {
   std::string line;
   int line_number = 0;
   std::size_t field_count = 0;
+  bool goal_columns = false;  // false: a file from before goal_episodes and goal_steps
   while (std::getline(in, line)) {
     ++line_number;
     if (line_number == 1) {
-      if (line == metrics_csv_header()) field_count = 21;
-      else if (line == previous_metrics_csv_header()) field_count = 19;
-      else throw std::runtime_error(csv.string() + ":1: not a metrics.csv of this version (fix: move the run folder away)");
+      goal_columns = line == metrics_csv_header();
+      if (!goal_columns && line != previous_metrics_csv_header())
+        throw std::runtime_error(csv.string() + ":1: not a metrics.csv of this version (fix: move the run folder away)");
+      field_count = static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
       continue;
     }
     if (line.empty()) continue;
@@ -172,7 +174,7 @@ RunCurve read_metrics(const fs::path& csv) {
       curve.evaluation_returns.push_back(std::stod(fields[3]));
       curve.seconds.push_back(std::stod(fields[15]));
       // Empty in the rows a resumed run kept from before the column (and in every row of such a file).
-      curve.goal_episodes.push_back(field_count == 21 && !fields[19].empty() ? std::stoi(fields[19]) : -1);
+      curve.goal_episodes.push_back(goal_columns && !fields[19].empty() ? std::stoi(fields[19]) : -1);
     } catch (const std::exception&) {
       // A row cut short by a crash: the run continues from its checkpoint, which rewrites it.
       if (in.peek() == std::char_traits<char>::eof()) break;

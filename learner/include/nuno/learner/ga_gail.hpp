@@ -133,11 +133,11 @@ struct IterationLog {
   double mean_episode_length = 0;
   double mean_policy_entropy = 0;  // nats, the behaviour policy's at every generated step (uniform: log of the action count)
   int aborted_episodes = 0;        // episodes an aborted step ended early (StepResult::aborted)
-  // The task's goal test on the generated states s_1 .. s_n, for evaluation only, as
+  std::vector<std::string> abort_reasons;  // their StepResult::abort_reason, in order (not in the CSV)
+  // The task's goal test on the generated states s_1 .. s_n, for evaluation only like
   // mean_evaluation_return (not in the CSV: nuno train's success columns measure its tasks):
   int goal_episodes = 0;  // this iteration's episodes that pass through a goal state
   int goal_steps = 0;     // their steps that end in one, summed
-  std::vector<std::string> abort_reasons;  // their StepResult::abort_reason, in order (not in the CSV)
   int memory_transitions = 0;
   double demonstration_loss = 0;                 // J_D
   double goal_loss = 0;                          // J_G
