@@ -44,16 +44,21 @@ def frames(path):
 
 def terms(params, states):
     conv = torch.nn.functional.conv2d
+
+    def trunk(x, name):
+        x = torch.relu(conv(x, params[f"{name}.conv1.weight"], params[f"{name}.conv1.bias"], stride=4))
+        x = torch.relu(conv(x, params[f"{name}.conv2.weight"], params[f"{name}.conv2.bias"], stride=2))
+        return torch.relu(conv(x, params[f"{name}.conv3.weight"], params[f"{name}.conv3.bias"], stride=1)).flatten(1)
+
     out = {"D_D": [], "D_G": []}
     with torch.no_grad():
         for i in range(0, len(states), 256):
-            x = torch.from_numpy(states[i:i + 256]).float().permute(0, 3, 1, 2) / 255
-            x = torch.relu(conv(x, params["conv_d.conv1.weight"], params["conv_d.conv1.bias"], stride=4))
-            x = torch.relu(conv(x, params["conv_d.conv2.weight"], params["conv_d.conv2.bias"], stride=2))
-            x = torch.relu(conv(x, params["conv_d.conv3.weight"], params["conv_d.conv3.bias"], stride=1)).flatten(1)
-            for name, head in (("D_D", "head_d"), ("D_G", "head_g")):
+            images = torch.from_numpy(states[i:i + 256]).float().permute(0, 3, 1, 2) / 255
+            for name, head, own in (("D_D", "head_d", "conv_d"), ("D_G", "head_g", "conv_g")):
                 if f"{head}.hidden.weight" not in params:
-                    continue
+                    continue  # GA-GAIL w/o D_D, GAIL (EDPN)
+                # D_G's own trunk when it has one (w/o D_D), else the trunk both share.
+                x = trunk(images, own if f"{own}.conv1.weight" in params else "conv_d")
                 h = torch.relu(x @ params[f"{head}.hidden.weight"].T + params[f"{head}.hidden.bias"])
                 logit = h @ params[f"{head}.out.weight"].T + params[f"{head}.out.bias"]
                 out[name].append(torch.nn.functional.softplus(logit).squeeze(1))
@@ -81,16 +86,16 @@ def main():
                 if not mask.any():
                     cells.append("–")
                     continue
-                cell = f"{mask.mean():.0%}: " + " / ".join(f"{values[k][mask].mean():.2f}" for k in ("D_D", "D_G") if k in values)
+                cell = f"{mask.mean():.0%}: " + " / ".join(f"{values[k][mask].mean():.2f}" if k in values else "–" for k in ("D_D", "D_G"))
                 cells.append(cell)
             print(f"{run} @ {iterations[-1]}, {name} | {len(states)} | " + " | ".join(cells))
             if step.max() > DEMONSTRATION_STEPS:
                 # The demonstrations' steps against the rest: with draw_step_count the frames
                 # tell them apart by the number alone.
                 early = step <= DEMONSTRATION_STEPS
-                print(f"    steps 1-{DEMONSTRATION_STEPS}: " + " / ".join(f"{values[k][early].mean():.2f}" for k in ("D_D", "D_G") if k in values)
+                print(f"    steps 1-{DEMONSTRATION_STEPS}: " + " / ".join(f"{values[k][early].mean():.2f}" if k in values else "–" for k in ("D_D", "D_G"))
                       + f"; steps {DEMONSTRATION_STEPS + 1}-{step.max()}: "
-                      + " / ".join(f"{values[k][~early].mean():.2f}" for k in ("D_D", "D_G") if k in values))
+                      + " / ".join(f"{values[k][~early].mean():.2f}" if k in values else "–" for k in ("D_D", "D_G")))
 
 
 if __name__ == "__main__":
