@@ -2,6 +2,7 @@
 // normalised score against iteration per method, and how many of the generated episodes
 // reach a goal state, drawn by learner::plot_curves.
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 
@@ -22,6 +23,9 @@ std::vector<learner::CurveSeries> series_of(const std::vector<RunCurve>& curves,
       if (c.method != method || c.scores.empty()) continue;
       auto& run = one.runs.emplace_back();
       for (std::size_t i = 0; i < c.scores.size(); ++i) run.emplace_back(c.iterations[i], value(c, i));
+      // A run without a single value (goal columns from before they existed) is not one of the legend's runs.
+      if (std::all_of(run.begin(), run.end(), [](const auto& point) { return std::isnan(point.second); }))
+        one.runs.pop_back();
     }
     series.push_back(std::move(one));
   }
