@@ -19,7 +19,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -138,16 +137,9 @@ int run_single(const SingleOptions& o) {
   }
   std::ofstream csv;
   if (!o.csv.empty()) {
-    std::string kept;  // the rows the checkpoint holds, in this version's columns
-    if (o.resume && std::filesystem::exists(o.csv)) {
-      std::ifstream in(o.csv, std::ios::binary);
-      std::stringstream text;
-      text << in.rdbuf();
-      kept = sim::tasks::metrics_csv_kept(text.str(), static_cast<std::size_t>(run.iteration()), o.csv);
-    } else {
-      kept = sim::tasks::metrics_csv_header() + "\n";
-    }
-    learner::write_file_whole(o.csv, kept);
+    // The rows the checkpoint holds, in this version's columns (none without --resume).
+    learner::write_file_whole(o.csv, o.resume ? sim::tasks::metrics_csv_kept(o.csv, static_cast<std::size_t>(run.iteration()))
+                                              : sim::tasks::metrics_csv_header() + "\n");
     csv.open(o.csv, std::ios::app);
     if (!csv) throw std::runtime_error("cannot write " + o.csv);
   }

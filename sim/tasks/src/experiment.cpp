@@ -285,7 +285,7 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
     remaining += planned.done - static_cast<long>(keep);  // rows dropped are run again
     {
       const fs::path csv = planned.dir / "metrics.csv";
-      learner::write_file_whole(csv, metrics_csv_kept(fs::exists(csv) ? read_file(csv) : "", keep, csv.string()));
+      learner::write_file_whole(csv, metrics_csv_kept(csv, keep));
       curve.iterations.resize(keep);
       curve.samples.resize(keep);
       curve.scores.resize(keep);

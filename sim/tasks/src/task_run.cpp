@@ -1,6 +1,7 @@
 #include "nuno/sim/tasks/task_run.hpp"
 
 #include <algorithm>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <random>
@@ -300,13 +301,13 @@ std::string previous_metrics_csv_header() {
   return header.substr(0, header.rfind(",goal_episodes"));
 }
 
-std::string metrics_csv_kept(const std::string& text, std::size_t rows, const std::string& file) {
-  std::istringstream in(text);
+std::string metrics_csv_kept(const std::filesystem::path& csv, std::size_t rows) {
+  std::ifstream in(csv);  // absent: no rows yet
   std::string kept = metrics_csv_header() + "\n", line;
   if (!std::getline(in, line)) return kept;
   const bool previous = line == previous_metrics_csv_header();  // its rows get the new columns empty
   if (!previous && line != metrics_csv_header())
-    throw std::runtime_error(file + ":1: not a metrics.csv of this version (fix: move it and its run's checkpoint away)");
+    throw std::runtime_error(csv.string() + ":1: not a metrics.csv of this version (fix: move it and its run's checkpoint away)");
   for (std::size_t i = 0; i < rows && std::getline(in, line); ++i) kept += line + (previous ? ",,\n" : "\n");
   return kept;
 }

@@ -168,9 +168,9 @@ std::string metrics_csv_row(const ScoredIteration& iteration);
 /// The header before goal_episodes and goal_steps were added: read_metrics() reads such
 /// files, and metrics_csv_kept() rewrites them with the two columns empty in the old rows.
 std::string previous_metrics_csv_header();
-/// A metrics.csv's text (empty: none yet) cut to its first `rows` rows, in this version's
-/// header: what a resumed run continues (a crash may have left a row its checkpoint does not
-/// hold). Throws std::runtime_error naming `file` when the header is neither version's.
-std::string metrics_csv_kept(const std::string& text, std::size_t rows, const std::string& file);
+/// The metrics.csv at `csv` (none yet: only the header) cut to its first `rows` rows, in this
+/// version's header: what a resumed run continues (a crash may have left a row its checkpoint
+/// does not hold). Throws std::runtime_error naming the file when the header is neither version's.
+std::string metrics_csv_kept(const std::filesystem::path& csv, std::size_t rows);
 
 }  // namespace nuno::sim::tasks
