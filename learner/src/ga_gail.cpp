@@ -26,7 +26,7 @@ constexpr int kCheckpointVersion = 2;  // 2: the networks and memory in the subf
 constexpr Method kMethods[] = {Method::kGaGail,          Method::kGailEdpn,           Method::kGaGailDqn,
                                Method::kGailDqn,         Method::kBehaviouralCloning, Method::kGaGailWithoutDd,
                                Method::kGaGailFixedDg,   Method::kGaGailStateActionDd, Method::kDqfd,
-                               Method::kNac};
+                               Method::kNac,             Method::kEdpnTaskReward};
 
 // Index in [0, n) from the generator, the same on every standard library (n > 0).
 std::size_t below(std::mt19937_64& rng, std::size_t n) { return static_cast<std::size_t>(rng() % n); }
@@ -68,6 +68,7 @@ const char* method_name(Method m) {
     case Method::kGaGailStateActionDd: return "GA-GAIL w/ D_D(s,a) and D_G(s)";
     case Method::kDqfd: return "DQfD";
     case Method::kNac: return "NAC";
+    case Method::kEdpnTaskReward: return "EDPN (task reward)";
   }
   return "?";
 }
@@ -84,6 +85,7 @@ const char* method_key(Method m) {
     case Method::kGaGailStateActionDd: return "ga-gail-state-action-dd";
     case Method::kDqfd: return "dqfd";
     case Method::kNac: return "nac";
+    case Method::kEdpnTaskReward: return "edpn-task-reward";
   }
   return "?";
 }
@@ -110,7 +112,8 @@ bool uses_goal_discriminator(Method m) {
          m == Method::kGaGailStateActionDd;
 }
 bool uses_dqn(Method m) { return m == Method::kGaGailDqn || m == Method::kGailDqn; }
-bool uses_task_reward(Method m) { return m == Method::kDqfd || m == Method::kNac; }
+bool uses_task_reward(Method m) { return m == Method::kDqfd || m == Method::kNac || m == Method::kEdpnTaskReward; }
+bool pretrains_on_demonstrations(Method m) { return m == Method::kDqfd || m == Method::kNac; }
 
 int GaGailSettings::memory_capacity() const {
   return memory_transitions > 0 ? memory_transitions : episodes_per_iteration * steps_per_episode;
@@ -172,7 +175,7 @@ void GaGailSettings::validate() const {
     check_positive("fixed_goal_random_states", fixed_goal_random_states);
     check_positive("fixed_goal_epochs", fixed_goal_epochs);
   }
-  if (uses_task_reward(method) && demonstration_pretraining_updates < 0) {
+  if (pretrains_on_demonstrations(method) && demonstration_pretraining_updates < 0) {
     throw std::invalid_argument("GA-GAIL setting demonstration_pretraining_updates = " +
                                 std::to_string(demonstration_pretraining_updates) + ": must be >= 0");
   }
@@ -238,7 +241,8 @@ struct GaGailTrainer::Impl {
     }
     concurrent = std::all_of(envs.begin(), envs.end(), [](const Environment* e) { return e->steps_concurrently(); });
     const Method m = settings.method;
-    const bool need_demos = uses_demonstration_discriminator(m) || m == Method::kBehaviouralCloning || uses_task_reward(m);
+    const bool need_demos =
+        uses_demonstration_discriminator(m) || m == Method::kBehaviouralCloning || pretrains_on_demonstrations(m);
     // Checked whenever given: the index below relies on the shapes.
     if (need_demos || !demos.trajectories.empty()) {
       demos.validate(std::string("GaGailTrainer (") + method_name(m) + ")", actions);
@@ -642,7 +646,7 @@ struct GaGailTrainer::Impl {
   void compute_rewards(IterationLog& log) {
     std::vector<const Observation*> next(memory_size());
     for (std::size_t k = 0; k < next.size(); ++k) next[k] = next_state(transitions[k]);
-    if (uses_task_reward(settings.method)) {  // DQfD, NAC: the task's reward of s'
+    if (uses_task_reward(settings.method)) {  // DQfD, NAC, EDPN (task reward): the task's reward of s'
       for (std::size_t k = 0; k < rewards.size(); ++k) {
         const Index& x = transitions[k];
         rewards[k] = static_cast<float>(memory[x.episode].evaluation_reward[x.step + 1]);
@@ -786,7 +790,7 @@ IterationLog GaGailTrainer::run_iteration() {
   IterationLog log;
   log.iteration = m.iteration + 1;
   if (m.fixed_goal && !m.fixed_goal_trained) m.pretrain_fixed_goal();
-  if (uses_task_reward(m.settings.method) && !m.demonstrations_pretrained) m.pretrain_on_demonstrations();
+  if (pretrains_on_demonstrations(m.settings.method) && !m.demonstrations_pretrained) m.pretrain_on_demonstrations();
   const auto generation_start = Clock::now();
   m.generate(log);
   log.generation_seconds = since(generation_start);
@@ -909,7 +913,7 @@ void GaGailTrainer::load_checkpoint(const std::filesystem::path& directory) {
   m.rng = rng;
   m.iteration = std::stoi(fields["iteration"]);
   m.fixed_goal_trained = m.fixed_goal && m.iteration > 0;  // pre-training happens at the start of iteration 1
-  m.demonstrations_pretrained = uses_task_reward(m.settings.method) && m.iteration > 0;
+  m.demonstrations_pretrained = pretrains_on_demonstrations(m.settings.method) && m.iteration > 0;
   m.environment_steps = std::stoll(fields["environment_steps"]);
 }
 

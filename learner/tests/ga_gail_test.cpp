@@ -247,7 +247,7 @@ TEST_F(GaGailTest, AnAbortedStepEndsOnlyItsEpisodeAndIsReported) {
 TEST_F(GaGailTest, EveryVariantRunsAnIterationWithTheDiscriminatorsItNames) {
   for (Method m : {Method::kGailEdpn, Method::kGaGailDqn, Method::kGailDqn, Method::kBehaviouralCloning,
                    Method::kGaGailWithoutDd, Method::kGaGailFixedDg, Method::kGaGailStateActionDd, Method::kDqfd,
-                   Method::kNac}) {
+                   Method::kNac, Method::kEdpnTaskReward}) {
     auto settings = tiny(m);
     settings.fixed_goal_random_states = 48;
     settings.fixed_goal_epochs = 1;
@@ -348,8 +348,27 @@ TEST_F(GaGailTest, DqfdAndNacTrainOnTheTaskRewardAndLearnTheCorridor) {
   }
 }
 
+// EDPN (task reward) is the generator alone on the task's reward: no demonstrations are
+// needed or read, and from the reward alone it learns to walk right.
+TEST_F(GaGailTest, EdpnOnTheTaskRewardLearnsTheCorridorWithoutDemonstrations) {
+  const double random = random_policy_return(env, 50, kSteps, 3);
+  const double demonstrated = demos.mean_evaluation_return();
+  auto settings = tiny(Method::kEdpnTaskReward);
+  settings.demonstration_pretraining_updates = -1;  // not read: nothing to pre-train on
+  GaGailTrainer trainer(env, Demonstrations{}, {}, settings);
+  EXPECT_EQ(trainer.discriminators(), nullptr);
+  double best = -1e9;
+  for (int i = 0; i < 8; ++i) {
+    const IterationLog log = trainer.run_iteration();
+    if (verbose()) std::cout << log.csv_row() << "\n";
+    best = std::max(best, (log.mean_evaluation_return - random) / (demonstrated - random));
+    EXPECT_NEAR(log.mean_reward, log.mean_evaluation_return / kSteps, 1e-6);
+  }
+  EXPECT_GT(best, 0.5) << "random " << random << ", demonstrations " << demonstrated;
+}
+
 TEST_F(GaGailTest, NewVariantsContinueFromACheckpointExactly) {
-  for (Method m : {Method::kGaGailStateActionDd, Method::kDqfd, Method::kNac}) {
+  for (Method m : {Method::kGaGailStateActionDd, Method::kDqfd, Method::kNac, Method::kEdpnTaskReward}) {
     auto settings = tiny(m, 3);
     settings.demonstration_pretraining_updates = 8;
     const auto goal_labels = uses_goal_discriminator(m) ? goals : std::vector<Observation>{};

@@ -222,7 +222,7 @@ std::string RunSpec::describe() const {
     out << "discriminator_gradient_penalty_on = " << learner::penalised_discriminators_name(s.discriminator_gradient_penalty_on)
         << '\n';
   optimiser("generator", s.generator_optimiser);
-  if (learner::uses_task_reward(s.method)) out << "demonstration_pretraining_updates = " << s.demonstration_pretraining_updates << '\n';
+  if (learner::pretrains_on_demonstrations(s.method)) out << "demonstration_pretraining_updates = " << s.demonstration_pretraining_updates << '\n';
   if (s.method == learner::Method::kDqfd) {
     out << "dqfd_margin = " << s.dqfd.margin << '\n'
         << "dqfd_supervised_weight = " << s.dqfd.supervised_weight << '\n'

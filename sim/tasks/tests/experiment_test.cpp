@@ -479,7 +479,7 @@ TEST(ExperimentConfig, BadLinesNameFileLineAndFix) {
       {"[experiment]\ntask = twice-reaching\nmethods = ga-gail, gial\nseeds = 1\nout = x\n", ":3:",
        "'gial' is not a method (fix: use some of ga-gail, gail-edpn"},
       {"[experiment]\ntask = twice-reaching\nmethods = ga-gail, gial\nseeds = 1\nout = x\n", ":3:",
-       "ga-gail-state-action-dd, dqfd, nac)"},  // every method, as learner::method_keys() lists them
+       "ga-gail-state-action-dd, dqfd, nac, edpn-task-reward)"},  // every method, as learner::method_keys() lists them
       {"[experiment]\ntask = twice-reaching\nmethods = bc\nseeds = 1, x\nout = x\n", ":4:", "'x' is not a whole number"},
       {"[experiment]\ntask = twice-reaching\nmethods = bc\nseeds = 1, 1\nout = x\n", ":4:", "appears twice (fix:"},
       {"[experiment]\ntask = twice-reachin\n", ":2:", "is not one of: twice-reaching, pick-and-place"},

@@ -20,7 +20,10 @@
 // reward of s', and start with demonstration_pretraining_updates minibatches of the
 // demonstrations' transitions (with those rewards) before iteration 1. Then step 4 runs on
 // the memory with that reward: DQfD adds a demonstration minibatch with its margin loss to
-// every update, NAC trains on its own transitions only.
+// every update, NAC trains on its own transitions only. EDPN (task reward), ours, is the
+// EDPN generator on that reward with no demonstrations and no pre-training: how far the
+// generator of the paper's tables gets when its reward is the task's own (a diagnostic for
+// the adversarial methods, which can do no better than the reward they learn).
 //
 // For every other method the environment's evaluation reward is read only to log how well
 // the episodes did (IterationLog::mean_evaluation_return); nothing that trains reads it.
@@ -53,14 +56,15 @@ enum class Method {
   kGaGailStateActionDd,  // "GA-GAIL w/ D_D(s,a) and D_G(s)": D_D sees the action too
   kDqfd,               // "DQfD": DQN with demonstrations on the task reward
   kNac,                // "NAC": Normalized Actor-Critic on the task reward
+  kEdpnTaskReward,     // "EDPN (task reward)": EDPN on the task reward alone (ours, a diagnostic)
 };
 
 /// The paper's name: "GA-GAIL", "GAIL (EDPN)", "GA-GAIL (DQN)", "GAIL (DQN)", "BC",
 /// "GA-GAIL w/o D_D(s)", "GA-GAIL w/ D_D(s) and fixed D_G(s)", "GA-GAIL w/ D_D(s,a) and
-/// D_G(s)", "DQfD", "NAC".
+/// D_G(s)", "DQfD", "NAC", and ours, "EDPN (task reward)".
 const char* method_name(Method method);
 /// The same names in config spelling: ga-gail, gail-edpn, ga-gail-dqn, gail-dqn, bc,
-/// ga-gail-without-dd, ga-gail-fixed-dg, ga-gail-state-action-dd, dqfd, nac.
+/// ga-gail-without-dd, ga-gail-fixed-dg, ga-gail-state-action-dd, dqfd, nac, edpn-task-reward.
 const char* method_key(Method method);
 /// Every method_key(), comma-separated, in the order above (for --help and error messages).
 std::string method_keys();
@@ -71,8 +75,12 @@ bool uses_demonstration_discriminator(Method method);
 /// Whether the method has a D_G(s), adversarial or fixed (both need goal labels).
 bool uses_goal_discriminator(Method method);
 bool uses_dqn(Method method);
-/// DQfD and NAC: trained on the environment's evaluation reward, not on discriminators.
+/// DQfD, NAC and EDPN (task reward): trained on the environment's evaluation reward, not
+/// on discriminators.
 bool uses_task_reward(Method method);
+/// DQfD and NAC: demonstration_pretraining_updates minibatches of the demonstrations before
+/// iteration 1 (EDPN (task reward) has no demonstrations: what the generator learns alone).
+bool pretrains_on_demonstrations(Method method);
 
 /// Everything Algorithm 1 is given. Defaults: the paper's twice-reaching tables (Table
 /// "Parameter setting of GA-GAIL algorithm" and the discriminators' RMSProp table).
