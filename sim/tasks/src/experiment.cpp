@@ -239,7 +239,6 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
   const std::string over_seeds =
       ", mean +- std over " + std::to_string(config.seeds.size()) + (config.seeds.size() == 1 ? " seed" : " seeds");
   const std::string title = demonstrations + "normalised score" + over_seeds;
-  const std::string goal_title = demonstrations + "generated episodes reaching a goal state" + over_seeds;
   const auto publish = [&] {
     for (std::size_t k = 0; k < plan.size(); ++k) {  // the other processes' runs, as far as they are
       if (plan[k].mine || !fs::exists(plan[k].dir / "metrics.csv")) continue;
@@ -247,6 +246,12 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
       curves[k].method = plan[k].method;
       curves[k].seed = plan[k].seed;
     }
+    // Runs from before the goal columns have none to show (the legend counts those that do).
+    const bool all_with_goals = std::all_of(curves.begin(), curves.end(), [](const RunCurve& c) {
+      return c.scores.empty() || std::any_of(c.goal_episodes.begin(), c.goal_episodes.end(), [](int g) { return g >= 0; });
+    });
+    const std::string goal_title = demonstrations + "generated episodes reaching a goal state" +
+                                   (all_with_goals ? over_seeds : ", mean +- std over runs that log it");
     plot_learning_curves(curves, config.methods, title, config.out / "curves.png");
     plot_goal_episodes(curves, config.methods, config.base.settings.episodes_per_iteration, goal_title,
                        config.out / "goal-episodes.png");
