@@ -121,7 +121,8 @@ struct Discriminators::Impl {
     }
     if (!(s.gradient_penalty >= 0.0 && s.gradient_penalty <= DiscriminatorSettings::kMaxGradientPenalty)) {
       throw std::invalid_argument("Discriminators: DiscriminatorSettings::gradient_penalty is " +
-                                  number_text(s.gradient_penalty) + "; use 0 (the paper: none) or a weight up to 1e6");
+                                  number_text(s.gradient_penalty) + "; use 0 (the paper: none) or a weight up to " +
+                                  number_text(DiscriminatorSettings::kMaxGradientPenalty));
     }
     s.optimiser.validate();
     seed_torch(s.random_seed);

@@ -114,6 +114,10 @@ bool uses_goal_discriminator(Method m) {
 bool uses_dqn(Method m) { return m == Method::kGaGailDqn || m == Method::kGailDqn; }
 bool uses_task_reward(Method m) { return m == Method::kDqfd || m == Method::kNac || m == Method::kEdpnTaskReward; }
 bool pretrains_on_demonstrations(Method m) { return m == Method::kDqfd || m == Method::kNac; }
+bool learns_from_demonstrations(Method m) {
+  return uses_demonstration_discriminator(m) || uses_goal_discriminator(m) || pretrains_on_demonstrations(m) ||
+         m == Method::kBehaviouralCloning;
+}
 
 int GaGailSettings::memory_capacity() const {
   return memory_transitions > 0 ? memory_transitions : episodes_per_iteration * steps_per_episode;
@@ -154,8 +158,8 @@ void GaGailSettings::validate() const {
   if (!(discriminator_gradient_penalty >= 0.0 &&
         discriminator_gradient_penalty <= DiscriminatorSettings::kMaxGradientPenalty)) {
     throw std::invalid_argument("GA-GAIL setting discriminator_gradient_penalty = " +
-                                number_text(discriminator_gradient_penalty) +
-                                ": must be in [0, 1e6] (0: the paper, none)");
+                                number_text(discriminator_gradient_penalty) + ": must be in [0, " +
+                                number_text(DiscriminatorSettings::kMaxGradientPenalty) + "] (0: the paper, none)");
   }
   if (discriminator_gradient_penalty_on != PenalisedDiscriminators::kBoth) {
     const bool goal = discriminator_gradient_penalty_on == PenalisedDiscriminators::kGoal;

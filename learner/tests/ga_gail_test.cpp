@@ -260,6 +260,7 @@ TEST_F(GaGailTest, EveryVariantRunsAnIterationWithTheDiscriminatorsItNames) {
     EXPECT_EQ(log.goal_accuracy + log.goal_generated_accuracy > 0, uses_goal_discriminator(m)) << method_name(m);
     EXPECT_EQ(trainer.discriminators() == nullptr, m == Method::kBehaviouralCloning || uses_task_reward(m))
         << method_name(m);
+    EXPECT_EQ(learns_from_demonstrations(m), m != Method::kEdpnTaskReward) << method_name(m);
     EXPECT_GT(log.generator_loss, 0.0) << method_name(m);
     EXPECT_EQ(parse_method(method_key(m)), m);
     EXPECT_EQ(parse_method(method_name(m)), m);
@@ -475,7 +476,7 @@ TEST_F(GaGailTest, BadSettingsAreRefusedNamingTheFieldAndTheRange) {
       {[](GaGailSettings& s) { s.discriminator_optimiser.learning_rate = 0; }, "learning_rate"},
       {[](GaGailSettings& s) { s.discriminator_input_shift_px = 21; }, "discriminator_input_shift_px = 21: must be in [0, 20]"},
       {[](GaGailSettings& s) { s.discriminator_gradient_penalty = 2e6; }, "discriminator_gradient_penalty = 2e+06: must"},
-      {[](GaGailSettings& s) { s.discriminator_gradient_penalty = -1; }, "discriminator_gradient_penalty = -1: must be in [0, 1e6]"},
+      {[](GaGailSettings& s) { s.discriminator_gradient_penalty = -1; }, "discriminator_gradient_penalty = -1: must be in [0, 1e+06]"},
       {[](GaGailSettings& s) { s.discriminator_gradient_penalty_on = PenalisedDiscriminators::kGoal; },
        "discriminator_gradient_penalty_on = goal without a penalty"},
       {[](GaGailSettings& s) {

@@ -234,8 +234,12 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
                  << "T-step returns: random " << normalisation.random_return << " (score 0), demonstrator "
                  << normalisation.demonstrator_return << " (score 1)" << std::endl;
   }
-  const std::string demonstrations =
-      config.base.task + ", " + (config.base.perfect_demonstrations ? "perfect" : "imperfect") + " demonstrations: ";
+  // Methods that never see the demonstrations (EDPN (task reward)) are only scored against them.
+  const bool any_learns_from_demonstrations =
+      std::any_of(config.methods.begin(), config.methods.end(), learner::learns_from_demonstrations);
+  const std::string demonstrations = config.base.task + ", " + (any_learns_from_demonstrations ? "" : "scored against ") +
+                                     (config.base.perfect_demonstrations ? "perfect" : "imperfect") +
+                                     " demonstrations: ";
   const std::string over_seeds =
       ", mean +- std over " + std::to_string(config.seeds.size()) + (config.seeds.size() == 1 ? " seed" : " seeds");
   const std::string title = demonstrations + "normalised score" + over_seeds;

@@ -81,6 +81,9 @@ bool uses_task_reward(Method method);
 /// DQfD and NAC: demonstration_pretraining_updates minibatches of the demonstrations before
 /// iteration 1 (EDPN (task reward) has no demonstrations: what the generator learns alone).
 bool pretrains_on_demonstrations(Method method);
+/// Every method but EDPN (task reward): the demonstrations (or their goal labels) shape what
+/// it learns, not only the score's scale.
+bool learns_from_demonstrations(Method method);
 
 /// Everything Algorithm 1 is given. Defaults: the paper's twice-reaching tables (Table
 /// "Parameter setting of GA-GAIL algorithm" and the discriminators' RMSProp table).
