@@ -171,19 +171,21 @@ TEST_F(TrainTest, TrainsOnTwoScenesAtOnceAndTestsFromFlatGreenUp) {
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs();
   r = nuno({"dataset", "label", demos, "--episode", "0", "--frame", "1"});
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
-  // With the discriminators' input shifts and gradient penalty (not the paper's) on: run.txt keeps
+  // With the discriminators' input shifts and a gradient penalty on D_G (not the paper's): run.txt keeps
   // them, a resume without is refused.
   r = nuno({"train", "--demos", demos, "--episodes", "2", "--steps", "2", "--threads", "1", "--iterations", "1",
             "--scenes", "2", "--test-trials", "1", "--discriminator-input-shift", "4",
-            "--discriminator-gradient-penalty", "2.5", "--out", run});
+            "--discriminator-gradient-penalty", "2.5", "--discriminator-gradient-penalty-on", "goal", "--out", run});
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err << robot_->logs() << second.logs();
   const auto settings = lines_of(fs::path(run) / "run.txt");
   EXPECT_NE(std::find(settings.begin(), settings.end(), "discriminator_input_shift_px = 4"), settings.end());
   EXPECT_NE(std::find(settings.begin(), settings.end(), "discriminator_gradient_penalty = 2.5"), settings.end());
+  EXPECT_NE(std::find(settings.begin(), settings.end(), "discriminator_gradient_penalty_on = goal"), settings.end());
   const auto unshifted = nuno({"train", "--demos", demos, "--episodes", "2", "--steps", "2", "--iterations", "2",
                                "--resume", "--out", run});
   EXPECT_EQ(unshifted.exit_code, 2);
-  EXPECT_NE(unshifted.err.find("--seed, --discriminator-input-shift and --discriminator-gradient-penalty"),
+  EXPECT_NE(unshifted.err.find("--seed, --discriminator-input-shift, --discriminator-gradient-penalty and "
+                               "--discriminator-gradient-penalty-on"),
             std::string::npos)
       << unshifted.err;
   EXPECT_NE(r.err.find("2 scenes at once, domains " + std::to_string(robot_->domain())), std::string::npos) << r.err;

@@ -57,6 +57,9 @@ struct RunSpec {
   int discriminator_input_shift_px = 0;
   /// The discriminators' gradient penalty (learner::GaGailSettings::discriminator_gradient_penalty).
   double discriminator_gradient_penalty = 0;
+  /// Which of them it applies to: both, demonstration or goal
+  /// (learner::GaGailSettings::discriminator_gradient_penalty_on).
+  std::string discriminator_gradient_penalty_on = "both";
 
   /// run.txt's text ("key = value" lines; the shift only when set, so that runs from before
   /// it still resume).

@@ -74,6 +74,11 @@ int main(int argc, char** argv) {
                                        "frames they memorised (D_D(s) and D_G; D_G only with D_D(s,a))")
                          ->check(CLI::Range(0.0, learner::DiscriminatorSettings::kMaxGradientPenalty))
                          ->capture_default_str());
+  settings.push_back(train->add_option("--discriminator-gradient-penalty-on", spec.discriminator_gradient_penalty_on,
+                                       "which discriminators the penalty applies to: both, demonstration (D_D(s)) or "
+                                       "goal (D_G)")
+                         ->check(CLI::IsMember({"both", "demonstration", "goal"}))
+                         ->capture_default_str());
   settings.push_back(train->add_option("--test-trials", options.test_trials,
                     "after every iteration, trials of T steps from flat green-up (folding: the garment laid out "
                     "straight) with the policy as it is (the paper's learning curves: 3; the simulation lays the cloth "
@@ -152,10 +157,12 @@ int main(int argc, char** argv) {
         if (check_config) {
           std::printf("[train]\ntask = %s\ndemos = %s\nmethod = %s\niterations = %d\nout = %s\nepisodes = %d\n"
                       "steps = %d\nseed = %llu\ntest_trials = %d\nscenes = %d\nthreads = %d\n"
-                      "discriminator_input_shift_px = %d\ndiscriminator_gradient_penalty = %s\n",
+                      "discriminator_input_shift_px = %d\ndiscriminator_gradient_penalty = %s\n"
+                      "discriminator_gradient_penalty_on = %s\n",
                       spec.task.c_str(), spec.demos.c_str(), spec.method.c_str(), options.iterations, options.out.c_str(),
                       spec.episodes, spec.steps, spec.seed, options.test_trials, connection.scenes, connection.threads,
-                      spec.discriminator_input_shift_px, common::config_number(spec.discriminator_gradient_penalty).c_str());
+                      spec.discriminator_input_shift_px, common::config_number(spec.discriminator_gradient_penalty).c_str(),
+                      spec.discriminator_gradient_penalty_on.c_str());
           return 0;
         }
       } else {

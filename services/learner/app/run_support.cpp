@@ -28,6 +28,8 @@ std::string RunSpec::describe() const {
   if (discriminator_input_shift_px > 0) out << "discriminator_input_shift_px = " << discriminator_input_shift_px << "\n";
   if (discriminator_gradient_penalty > 0)
     out << "discriminator_gradient_penalty = " << common::config_number(discriminator_gradient_penalty) << "\n";
+  if (discriminator_gradient_penalty_on != "both")
+    out << "discriminator_gradient_penalty_on = " << discriminator_gradient_penalty_on << "\n";
   return out.str();
 }
 
@@ -57,6 +59,8 @@ RunSpec RunSpec::read(const fs::path& run) {
       spec.discriminator_input_shift_px = std::stoi(shift->second);
     if (const auto penalty = values.find("discriminator_gradient_penalty"); penalty != values.end())
       spec.discriminator_gradient_penalty = std::stod(penalty->second);
+    if (const auto on = values.find("discriminator_gradient_penalty_on"); on != values.end())
+      spec.discriminator_gradient_penalty_on = on->second;
   } catch (const std::invalid_argument&) {
     throw std::runtime_error(file.string() + " holds a value that is not a number (fix: it was not written by nuno train)");
   }
@@ -112,6 +116,8 @@ TrainOptions read_train_config(const fs::path& file, RunSpec& spec, Connection& 
   spec.discriminator_gradient_penalty =
       train.take_double("discriminator_gradient_penalty", spec.discriminator_gradient_penalty, 0.0,
                         learner::DiscriminatorSettings::kMaxGradientPenalty);
+  spec.discriminator_gradient_penalty_on = train.take_choice(
+      "discriminator_gradient_penalty_on", spec.discriminator_gradient_penalty_on, {"both", "demonstration", "goal"});
   TrainOptions options;
   options.service = true;
   options.out = path_of("out", "the run folder; a restart continues the run in it");
@@ -158,6 +164,7 @@ std::unique_ptr<learner::GaGailTrainer> make_trainer(const RunSpec& spec, std::v
   settings.random_seed = spec.seed;
   settings.discriminator_input_shift_px = spec.discriminator_input_shift_px;
   settings.discriminator_gradient_penalty = spec.discriminator_gradient_penalty;
+  settings.discriminator_gradient_penalty_on = learner::parse_penalised_discriminators(spec.discriminator_gradient_penalty_on);
   settings.validate();
   return std::make_unique<learner::GaGailTrainer>(std::move(envs), std::move(demos), std::move(goals), settings);
 }

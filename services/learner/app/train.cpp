@@ -249,8 +249,9 @@ int train_command(const RunSpec& spec, const TrainOptions& options, const Connec
   const bool resume = options.resume || (options.service && fs::exists(run_txt));
   const std::string same_settings = options.service ? "put back the [train] settings it was started with"
                                                     : "resume with the same --task, --demos, --method, --episodes, "
-                                                      "--steps, --seed, --discriminator-input-shift and "
-                                                      "--discriminator-gradient-penalty";
+                                                      "--steps, --seed, --discriminator-input-shift, "
+                                                      "--discriminator-gradient-penalty and "
+                                                      "--discriminator-gradient-penalty-on";
   if (resume) {
     if (!fs::exists(run_txt)) throw SettingsError(out.string() + " holds no run to resume (no run.txt); drop --resume");
     if (read_text(run_txt) != spec.describe())
